@@ -41,8 +41,8 @@ def test_controllers_to_control():
     pid = PID(kp=0.2, ti=0.4, td=0.1)
     np.testing.assert_allclose(_fr(to_control(pid), W)[0], pid.freqresp(W), rtol=1e-9)
     fo = make_controller("fo-self-zero-skyhook", {"k_t": 190e3, "n": 0.71, "w_fc": 2.02, "approx": "oustaloup"})
-    # the realisation carries the feedback sign: f_a = -K z''_m
-    np.testing.assert_allclose(-_fr(to_control(fo), W)[0], fo.freqresp(W), rtol=1e-8)
+    # the realisation is K itself; the vehicle applies the feedback sign, f_a = -K z''_m (issue 12)
+    np.testing.assert_allclose(_fr(to_control(fo), W)[0], fo.freqresp(W), rtol=1e-8)
     z = Zpk([-1.0], [-2.0, -3.0], 4.0)
     np.testing.assert_allclose(_fr(to_control(z), W)[0], z.freqresp(W), rtol=1e-10)
     exact = make_controller("fo-skyhook", {"k_t": 4e4, "n": 1.14})

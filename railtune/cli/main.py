@@ -5,6 +5,7 @@
     railtune sweep quarter-car --controller self-zero-skyhook --grid c_t=40e3:300e3:25 w_fc=0.3:3:25 --out DIR
     railtune reproduce fo-skyhook-2018|tilt-pid-2017|all --out results
     railtune run STUDY.toml --out DIR [--quick]
+    railtune compare-scorecards OLD NEW [--rtol 1e-6]
 
 Bad input exits with status 2 and one line naming the parameter, its value and the valid range.
 """
@@ -81,7 +82,23 @@ def _build_parser() -> _Parser:
     rs.add_argument("study_file", metavar="STUDY.toml", help="the study file (docs/study-files.md)")
     rs.add_argument("--out", default="results", help="output folder; writes OUT/<study name>/ (default: results)")
     rs.add_argument("--quick", action="store_true", help="small settings: 1 start, 9 plants, 3 points per sweep axis")
+    c = sub.add_parser("compare-scorecards", help="list the scorecard cells that differ between two results folders "
+                       "(exit 1 when any differ)")
+    c.add_argument("old", help="results folder (or folder of scorecard CSVs) to compare against")
+    c.add_argument("new", help="results folder (or folder of scorecard CSVs) to check")
+    c.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance on 'ours' (default 1e-6)")
     return p
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from railtune.errors import check_positive
+    from railtune.report.compare import compare_scorecards
+
+    changes = compare_scorecards(args.old, args.new, rtol=check_positive("--rtol", args.rtol))
+    for ch in changes:
+        print(ch)
+    print(f"{len(changes)} cell(s) differ")
+    return 1 if changes else 0
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -136,6 +153,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run(args)
         if args.command == "reproduce":
             return _reproduce(args)
+        if args.command == "compare-scorecards":
+            return _compare(args)
         if args.command == "sweep":
             from railtune.cli.sweep import sweep_command
 

@@ -91,6 +91,7 @@ class _Fractional:
     """Shared behaviour: gain/order validation, exact vs rational evaluation."""
 
     measured = "zm_ddot"
+    sign_convention = "K"
     k_t: float
     n: float
     approx: Approximation
@@ -126,7 +127,8 @@ class _Fractional:
         return self._approximant() * self.k_t
 
     def state_space(self) -> StateSpace:
-        """Realisation of f_a = −K(s) z̈_m (approximant modes only).
+        """Realisation of the approximant of K(s), input ``zm_ddot``, output ``f_a`` (the vehicle applies
+        f_a = −K z̈_m).
 
         Oustaloup approximants use the section layout of :func:`approximant_batch` (so a design point
         gives the same realisation alone or in a sweep); others the generic cascade of ``Zpk.to_ss``.
@@ -140,7 +142,7 @@ class _Fractional:
             ss = self.zpk().to_ss()
             states = (ss.A, ss.B, ss.C, ss.D)
         A, B, C, D = states
-        return StateSpace(A, B, -C, -D, ("zm_ddot",), ("f_a",), tuple(f"K.x[{i}]" for i in range(A.shape[0])))
+        return StateSpace(A, B, C, D, ("zm_ddot",), ("f_a",), tuple(f"K.x[{i}]" for i in range(A.shape[0])))
 
     def freqresp(self, omega: np.ndarray) -> np.ndarray:
         """K(jω): exact fractional response, or the approximant's, per ``approx``."""

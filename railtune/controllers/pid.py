@@ -51,6 +51,7 @@ class PID:
     ti: float
     td: float = 0.0
     N: float = 1000.0
+    sign_convention = "K"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kp", check_real("kp", self.kp))

@@ -1,8 +1,9 @@
 """Integer-order skyhook damping controllers for the quarter car (fo-skyhook-2018 §4, Figs 1–2).
 
-Every controller maps its measured signal to the actuator force with f_a = −K(s)·y (the minus sign of
-skyhook damping is inside ``state_space``); ``freqresp`` returns K(jω) itself, so the loop transfer is
-L = K·G with G of eq. (2) and the sensitivity to plant variations is S = 1/(1 + L).
+Every controller is K(s) from its measured signal to the actuator force: the vehicle applies the feedback
+f_a = −K(s)·y (:meth:`railtune.models.base.Vehicle.close`). ``state_space`` realises K and ``freqresp`` returns
+K(jω), so the loop transfer is L = K·G with G of eq. (2) and the sensitivity to plant variations is
+S = 1/(1 + L).
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ class PureSkyhook:
     measured = "zm_dot"
     is_rational = True
     name = "skyhook"
+    sign_convention = "K"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "c_t", check_positive("c_t", self.c_t, "N s/m"))
@@ -62,7 +64,8 @@ class PureSkyhook:
         return np.full(np.shape(omega), self.c_t, dtype=complex)
 
     def state_space(self) -> StateSpace:
-        return StateSpace.gain(-self.c_t, inputs=("zm_dot",), outputs=("f_a",))
+        """K = c_t as a static gain, input ``zm_dot``, output ``f_a`` (the vehicle applies f_a = −K ż_m)."""
+        return StateSpace.gain(self.c_t, inputs=("zm_dot",), outputs=("f_a",))
 
 
 @dataclass(frozen=True)
@@ -87,6 +90,7 @@ class SelfZeroSkyhook:
     measured = "zm_ddot"
     is_rational = True
     name = "self-zero-skyhook"
+    sign_convention = "K"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "c_t", check_positive("c_t", self.c_t, "N s/m"))
@@ -99,9 +103,9 @@ class SelfZeroSkyhook:
         return self.c_t * s / (s ** 2 + 2.0 * self.zeta * self.w_fc * s + self.w_fc ** 2)
 
     def state_space(self) -> StateSpace:
-        """Controllable-canonical realisation of −c_t s/(s² + 2ζω s + ω²), input ``zm_ddot``."""
+        """Controllable-canonical realisation of K = c_t s/(s² + 2ζω s + ω²), input ``zm_ddot``."""
         w, z = self.w_fc, self.zeta
         A = np.array([[-2.0 * z * w, -w ** 2], [1.0, 0.0]])
         B = np.array([[1.0], [0.0]])
-        C = np.array([[-self.c_t, 0.0]])
+        C = np.array([[self.c_t, 0.0]])
         return StateSpace(A, B, C, np.zeros((1, 1)), ("zm_ddot",), ("f_a",), ("hpf.x1", "hpf.x2"))

@@ -79,6 +79,7 @@ class FOPID:
     omega_h: float = 1e3
     order: int = 7
     _parts: tuple[Zpk, Zpk] = field(init=False, repr=False, compare=False)
+    sign_convention = "K"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kp", check_real("kp", self.kp))

@@ -12,29 +12,64 @@ import numpy as np
 
 from railtune.errors import ParameterError
 
-__all__ = ["zpk_freqresp", "zpk_to_ss", "pair_roots", "zpk_sections"]
+__all__ = ["SortedZpk", "zpk_freqresp", "zpk_to_ss", "pair_roots", "zpk_sections"]
+
+
+class SortedZpk:
+    """k Π(s − z_i) / Π(s − p_i) with the roots sorted by magnitude once: the one zero-pole-gain evaluator.
+
+    :meth:`response` applies the factors as ratios (s − z_i)/(s − p_i), smallest roots first, so the running
+    product never overflows or underflows for high orders spread over many decades; :meth:`point` does the
+    same at one complex point in plain Python arithmetic (no NumPy temporaries: the scalar searches of the
+    loop metrics call it thousands of times).
+    """
+
+    __slots__ = ("zeros", "poles", "gain", "_pairs", "_zr", "_pr", "_k")
+
+    def __init__(self, zeros: np.ndarray, poles: np.ndarray, gain: complex) -> None:
+        z = np.asarray(zeros, complex).ravel()
+        p = np.asarray(poles, complex).ravel()
+        self.zeros = z[np.argsort(np.abs(z), kind="stable")]
+        self.poles = p[np.argsort(np.abs(p), kind="stable")]
+        self.gain = complex(gain)
+        m = min(len(self.zeros), len(self.poles))
+        zs = [complex(x) for x in self.zeros]
+        ps = [complex(x) for x in self.poles]
+        self._pairs = list(zip(zs[:m], ps[:m]))
+        self._zr, self._pr, self._k = zs[m:], ps[m:], self.gain
+
+    def response(self, s: np.ndarray) -> np.ndarray:
+        """G at the complex points ``s`` (any shape)."""
+        s = np.asarray(s, complex)
+        out = np.full(s.shape, self.gain)
+        k = min(len(self.zeros), len(self.poles))
+        for z, p in zip(self.zeros[:k], self.poles[:k]):
+            out = out * ((s - z) / (s - p))
+        for z in self.zeros[k:]:
+            out = out * (s - z)
+        for p in self.poles[k:]:
+            out = out / (s - p)
+        return out
+
+    def point(self, s: complex) -> complex:
+        """G at one complex point (ZeroDivisionError exactly at a pole)."""
+        out = self._k
+        for z, p in self._pairs:
+            out = out * ((s - z) / (s - p))
+        for z in self._zr:
+            out = out * (s - z)
+        for p in self._pr:
+            out = out / (s - p)
+        return out
 
 
 def zpk_freqresp(zeros: np.ndarray, poles: np.ndarray, gain: float, s: np.ndarray) -> np.ndarray:
-    """k Π(s − z_i) / Π(s − p_i) evaluated factor by factor at complex points ``s``.
+    """k Π(s − z_i) / Π(s − p_i) evaluated factor by factor at complex points ``s`` (:class:`SortedZpk`).
 
     Zeros and poles are sorted by magnitude and applied as ratios (s − z_i)/(s − p_i), so the running
     product never overflows or underflows for high orders spread over many decades.
     """
-    s = np.asarray(s, complex)
-    zeros = np.asarray(zeros, complex).ravel()
-    poles = np.asarray(poles, complex).ravel()
-    zeros = zeros[np.argsort(np.abs(zeros), kind="stable")]
-    poles = poles[np.argsort(np.abs(poles), kind="stable")]
-    out = np.full(s.shape, complex(gain))
-    k = min(len(zeros), len(poles))
-    for z, p in zip(zeros[:k], poles[:k]):
-        out = out * ((s - z) / (s - p))
-    for z in zeros[k:]:
-        out = out * (s - z)
-    for p in poles[k:]:
-        out = out / (s - p)
-    return out
+    return SortedZpk(zeros, poles, gain).response(s)
 
 
 def pair_roots(roots: np.ndarray, tol: float = 1e-9) -> tuple[list[tuple[float, float]], list[float]]:

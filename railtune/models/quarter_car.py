@@ -17,21 +17,22 @@ Outputs: ``zm_ddot`` (body acceleration z̈_m [m/s²]), ``deflection`` (z_r − 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from railtune.errors import ParameterError, check_positive
-from railtune.lti import StateSpace, connect
+from railtune.lti import StateSpace
+from railtune.models.base import Signal, Vehicle
+from railtune.params import param
 
 __all__ = ["QuarterCar", "QUARTER_CAR_DEFAULTS"]
 
-#: fo-skyhook-2018 §3.1 (the parameter set of Li & Goodall 1999): SI units.
-QUARTER_CAR_DEFAULTS = {"m": 30e3, "k_s": 700e3, "c_s": 50e3, "k_d": 7e6}
+_SOURCE = "fo-skyhook-2018 §3.1 (Li & Goodall 1999)"
 
 
 @dataclass(frozen=True)
-class QuarterCar:
+class QuarterCar(Vehicle):
     """Quarter-car parameters [SI].
 
     Parameters
@@ -46,24 +47,28 @@ class QuarterCar:
         Damper end stiffness in series with c_s [N/m] (7 MN/m), passive vehicle only.
     """
 
-    m: float = QUARTER_CAR_DEFAULTS["m"]
-    k_s: float = QUARTER_CAR_DEFAULTS["k_s"]
-    c_s: float = QUARTER_CAR_DEFAULTS["c_s"]
-    k_d: float = QUARTER_CAR_DEFAULTS["k_d"]
+    kind: ClassVar[str] = "quarter-car"
+    title: ClassVar[str] = "quarter car: body on the secondary suspension (vertical)"
+    actuators: ClassVar[tuple[Signal, ...]] = (Signal("f_a", "N", "actuator force between bogie and body"),)
+    measurements: ClassVar[tuple[Signal, ...]] = (Signal("zm_ddot", "m/s^2", "body vertical acceleration"),
+                                                   Signal("zm_dot", "m/s", "body vertical velocity (absolute)"))
+    disturbances: ClassVar[tuple[Signal, ...]] = (Signal("zr_dot", "m/s", "track (bogie) vertical velocity"),)
+    performance: ClassVar[tuple[Signal, ...]] = (Signal("zm_ddot", "m/s^2", "body vertical acceleration"),
+                                                  Signal("deflection", "m", "suspension deflection z_r - z_m"),
+                                                  Signal("zm_dot", "m/s", "body vertical velocity"))
+    legacy_sign_convention: ClassVar[str] = "-K"
+    default_measurement: ClassVar[str] = "zm_ddot"
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "m", check_positive("m", self.m, "kg"))
-        object.__setattr__(self, "k_s", check_positive("k_s", self.k_s, "N/m"))
-        object.__setattr__(self, "c_s", check_positive("c_s", self.c_s, "N s/m"))
-        object.__setattr__(self, "k_d", check_positive("k_d", self.k_d, "N/m"))
+    m: float = param(30e3, "kg", "body mass", source=_SOURCE, low=0.0, low_open=True)
+    k_s: float = param(700e3, "N/m", "secondary suspension stiffness", source=_SOURCE, low=0.0, low_open=True)
+    c_s: float = param(50e3, "N s/m", "passive secondary damper (passive vehicle only)", source=_SOURCE, low=0.0,
+                       low_open=True)
+    k_d: float = param(7e6, "N/m", "damper end stiffness in series with c_s (passive vehicle only)", source=_SOURCE,
+                       low=0.0, low_open=True)
 
     def replace(self, **changes: float) -> QuarterCar:
         """A copy with some parameters changed (validated; unknown names raise :class:`ParameterError`)."""
-        for name in changes:
-            if name not in QUARTER_CAR_DEFAULTS:
-                valid = ", ".join(QUARTER_CAR_DEFAULTS)
-                raise ParameterError(name, changes[name], f"a parameter of QuarterCar ({valid})")
-        return replace(self, **changes)
+        return super().replace(**changes)  # type: ignore[return-value]
 
     @property
     def natural_frequency(self) -> float:
@@ -97,19 +102,19 @@ class QuarterCar:
         D = np.zeros((3, 1))
         return StateSpace(A, B, C, D, ("zr_dot",), ("zm_ddot", "deflection", "zm_dot"), ("d", "zm_dot", "e"))
 
-    def close(self, controller) -> StateSpace:
-        """The closed loop from ``zr_dot`` to the plant outputs with ``f_a = −K(s)·(measured signal)``.
+    def state_space(self) -> StateSpace:
+        """The open-loop plant with the ideal actuator (:meth:`active_plant`)."""
+        return self.active_plant()
 
-        ``controller`` provides ``state_space()`` (input: its measured signal name, ``zm_ddot`` or
-        ``zm_dot``; output ``f_a``; the minus sign of the feedback is inside the controller) or is
-        ``None``/``"passive"`` for the passive vehicle.
+    def close(self, controller, outputs: tuple[str, ...] | None = None) -> StateSpace:
+        """The closed loop from ``zr_dot`` with ``f_a = −K(s)·y`` (y: the controller's measured signal, ``zm_ddot``
+        or ``zm_dot``); ``None``/``"passive"`` gives the passive vehicle (:meth:`passive`).
+
+        Outputs ``zm_ddot``, ``deflection``, ``zm_dot`` and the actuator force ``f_a``. The vehicle applies the
+        minus sign (:meth:`railtune.models.base.Vehicle.close`); a controller without ``sign_convention`` is
+        read as before, its ``state_space()`` realising −K.
         """
-        if controller is None or controller == "passive":
-            return self.passive()
-        ctrl = controller.state_space()
-        plant = self.active_plant()
-        return connect([plant, ctrl], inputs=["zr_dot"], outputs=list(plant.outputs),
-                       connections={"f_a": "f_a", ctrl.inputs[0]: ctrl.inputs[0]})
+        return super().close(controller, outputs)
 
     def loop_transfer(self, controller):
         """L(jω) = K(jω)·G(jω), G the plant from f_a to the controller's measured signal (eq. (2)).
@@ -144,3 +149,7 @@ class QuarterCar:
             return den / (den + controller.freqresp(w) * num)
 
         return S
+
+
+#: fo-skyhook-2018 §3.1 (the parameter set of Li & Goodall 1999): SI units.
+QUARTER_CAR_DEFAULTS = {p.name: p.default for p in QuarterCar.parameters()}

@@ -24,18 +24,20 @@ import dataclasses
 import functools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
 from railtune._scipy_lazy import eigvals
-from railtune.errors import ParameterError, ParameterTypeError, check_positive, check_real
+from railtune.errors import ParameterError, check_positive
 from railtune.lti.freqresp import default_omega
 from railtune.lti.margins import bandwidth_from_sensitivity, loop_margins
 from railtune.lti.scalar_search import fminbound, refined_grid_peak
 from railtune.lti.statespace import StateSpace
 from railtune.lti.zpk import zpk_freqresp
+from railtune.models.base import Signal, Vehicle
+from railtune.params import param
 
 __all__ = [
     "TiltEndView", "TILT_STATES", "TILT_INPUTS", "TILT_OUTPUTS", "TABLE7_PERTURBATIONS",
@@ -50,8 +52,13 @@ TILT_OUTPUTS = ("y_ecd", "accel_passenger", "theta_2sr", "roll_gyro", "theta_v",
                 "y_v", "y_b")
 
 
-def _p(default: float, unit: str, source: str, doc: str) -> Any:
-    return field(default=default, metadata={"unit": unit, "source": source, "doc": doc})
+def _p(default: float, unit: str, source: str, doc: str, bound: str = "") -> Any:
+    """A parameter field: ``bound`` "positive" (> 0), "nonnegative" (>= 0) or "" (any finite number)."""
+    if bound == "positive":
+        return param(default, unit, doc, source=source, low=0.0, low_open=True)
+    if bound == "nonnegative":
+        return param(default, unit, doc, source=source, low=0.0)
+    return param(default, unit, doc, source=source)
 
 
 SEED = "seed (paper Appendix 1/3)"
@@ -60,7 +67,7 @@ ASSUMED = "assumed"
 
 
 @dataclass(frozen=True)
-class TiltEndView:
+class TiltEndView(Vehicle):
     """Parameters of the ARB tilt end-view vehicle (paper Appendix 1 and 3) and its LTI model.
 
     Defaults are the project's published parameter set: the paper's Appendix 3 values ("seed"), the
@@ -106,60 +113,56 @@ class TiltEndView:
         are reproduced with these terms left out, so the ``theta0_ddot`` input column is zero unless True.
     """
 
-    m_v: float = _p(19_000.0, "kg", SEED, "half body mass")
-    i_vr: float = _p(25_000.0, "kg m^2", SEED, "half body roll inertia")
-    m_b: float = _p(2_500.0, "kg", SEED, "bogie mass")
-    i_br: float = _p(1_500.0, "kg m^2", SEED, "bogie roll inertia")
-    k_az: float = _p(210e3, "N/m", SEED, "air-spring area stiffness")
-    k_sz: float = _p(620e3, "N/m", SEED, "air-spring series stiffness")
-    k_rz: float = _p(244e3, "N/m", SEED, "air-spring reservoir stiffness")
-    c_rz: float = _p(33e3, "N s/m", SEED, "air-spring reservoir damping")
-    k_sy: float = _p(260e3, "N/m", SEED, "secondary lateral stiffness")
-    c_sy: float = _p(33e3, "N s/m", SEED, "secondary lateral damping")
-    k_vr: float = _p(2.0e6, "N m/rad", IDENT, "anti-roll-bar roll stiffness")
+    m_v: float = _p(19_000.0, "kg", SEED, "half body mass", "positive")
+    i_vr: float = _p(25_000.0, "kg m^2", SEED, "half body roll inertia", "positive")
+    m_b: float = _p(2_500.0, "kg", SEED, "bogie mass", "positive")
+    i_br: float = _p(1_500.0, "kg m^2", SEED, "bogie roll inertia", "positive")
+    k_az: float = _p(210e3, "N/m", SEED, "air-spring area stiffness", "positive")
+    k_sz: float = _p(620e3, "N/m", SEED, "air-spring series stiffness", "positive")
+    k_rz: float = _p(244e3, "N/m", SEED, "air-spring reservoir stiffness", "positive")
+    c_rz: float = _p(33e3, "N s/m", SEED, "air-spring reservoir damping", "positive")
+    k_sy: float = _p(260e3, "N/m", SEED, "secondary lateral stiffness", "positive")
+    c_sy: float = _p(33e3, "N s/m", SEED, "secondary lateral damping", "nonnegative")
+    k_vr: float = _p(2.0e6, "N m/rad", IDENT, "anti-roll-bar roll stiffness", "positive")
     h1: float = _p(0.90, "m", IDENT, "body c.o.g. above secondary lateral suspension")
     h2: float = _p(0.25, "m", IDENT, "secondary lateral suspension above bogie c.o.g.")
     h3: float = _p(-0.09, "m", IDENT, "primary lateral suspension height (seed sign convention)")
-    d1: float = _p(0.90, "m", IDENT, "air-spring semi-spacing")
-    d2: float = _p(1.0, "m", ASSUMED, "primary vertical semi-spacing (only d2^2 k_pz, d2^2 c_pz identified)")
-    k_pz: float = _p(2.0e6, "N/m", IDENT, "primary vertical stiffness per side")
-    c_pz: float = _p(2.0e4, "N s/m", IDENT, "primary vertical damping per side")
-    k_py: float = _p(35e6, "N/m", IDENT, "primary lateral stiffness")
-    c_py: float = _p(16e3, "N s/m", IDENT, "primary lateral damping")
+    d1: float = _p(0.90, "m", IDENT, "air-spring semi-spacing", "positive")
+    d2: float = _p(1.0, "m", ASSUMED, "primary vertical semi-spacing (only d2^2 k_pz, d2^2 c_pz identified)",
+                   "positive")
+    k_pz: float = _p(2.0e6, "N/m", IDENT, "primary vertical stiffness per side", "positive")
+    c_pz: float = _p(2.0e4, "N s/m", IDENT, "primary vertical damping per side", "nonnegative")
+    k_py: float = _p(35e6, "N/m", IDENT, "primary lateral stiffness", "positive")
+    c_py: float = _p(16e3, "N s/m", IDENT, "primary lateral damping", "nonnegative")
     h_g1: float = _p(1.65, "m", ASSUMED, "body c.o.g. above rail (theta0_ddot term only)")
     h_g2: float = _p(0.50, "m", ASSUMED, "bogie c.o.g. above rail (theta0_ddot term only)")
     lambda1: float = _p(0.6154, "-", IDENT, "acceleration weight of eq. (7)")
     lambda2: float = _p(0.3852, "-", IDENT, "secondary roll weight of eq. (7)")
-    speed: float = _p(58.0, "m/s", "paper Table 2 / §2.2", "forward speed")
-    g: float = _p(9.81, "m/s^2", "standard", "gravitational acceleration")
-    actuator_c1: float = _p(22.0, "1/s", SEED, "eq. (A6) velocity coefficient")
-    actuator_c0: float = _p(483.6, "1/s^2", SEED, "eq. (A6) position coefficient")
-    wheelset_c1: float = _p(12.57, "1/s", SEED, "eq. (A7) velocity coefficient")
-    wheelset_c0: float = _p(987.0, "1/s^2", SEED, "eq. (A7) position coefficient")
-    include_theta0_ddot: bool = field(default=False, metadata={"unit": "-", "source": ASSUMED,
-                                                               "doc": "keep the theta0_ddot terms"})
+    speed: float = _p(58.0, "m/s", "paper Table 2 / §2.2", "forward speed", "nonnegative")
+    g: float = _p(9.81, "m/s^2", "standard", "gravitational acceleration", "positive")
+    actuator_c1: float = _p(22.0, "1/s", SEED, "eq. (A6) velocity coefficient", "positive")
+    actuator_c0: float = _p(483.6, "1/s^2", SEED, "eq. (A6) position coefficient", "positive")
+    wheelset_c1: float = _p(12.57, "1/s", SEED, "eq. (A7) velocity coefficient", "positive")
+    wheelset_c0: float = _p(987.0, "1/s^2", SEED, "eq. (A7) position coefficient", "positive")
+    include_theta0_ddot: bool = param(False, "-", "keep the theta0_ddot terms", source=ASSUMED, kind="bool")
 
-    _POSITIVE = ("m_v", "i_vr", "m_b", "i_br", "k_az", "k_sz", "k_rz", "c_rz", "k_sy", "k_vr", "d1", "d2",
-                 "k_pz", "k_py", "g", "actuator_c1", "actuator_c0", "wheelset_c1", "wheelset_c0")
-    _NONNEGATIVE = ("c_sy", "c_pz", "c_py", "speed")
-
-    def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if f.name == "include_theta0_ddot":
-                if not isinstance(value, bool | np.bool_):
-                    raise ParameterTypeError(f.name, value, "a bool")
-                continue
-            unit = f.metadata["unit"]
-            if f.name in self._POSITIVE:
-                value = check_positive(f.name, value, unit)
-            elif f.name in self._NONNEGATIVE:
-                value = check_real(f.name, value)
-                if value < 0.0:
-                    raise ParameterError(f.name, value, f"a finite number >= 0 {unit}")
-            else:
-                value = check_real(f.name, value)
-            object.__setattr__(self, f.name, value)
+    kind: ClassVar[str] = "tilt"
+    title: ClassVar[str] = "ARB tilt-across-secondary vehicle, end view (13 states)"
+    actuators: ClassVar[tuple[Signal, ...]] = (Signal("delta_ti", "rad", "tilt command to the ARB actuator"),)
+    measurements: ClassVar[tuple[Signal, ...]] = (
+        Signal("y_ecd", "rad", "effective cant deficiency, eq. (7)"),
+        Signal("accel_passenger", "m/s^2", "passenger lateral acceleration, eq. (8)"),
+        Signal("roll_gyro", "rad/s", "absolute body roll rate"),
+        Signal("theta_2sr", "rad", "secondary roll angle, eq. (9)"))
+    disturbances: ClassVar[tuple[Signal, ...]] = (
+        Signal("inv_R", "1/m", "track curvature"), Signal("inv_R_dot", "1/(m s)", "curvature rate"),
+        Signal("theta0", "rad", "track cant"), Signal("theta0_dot", "rad/s", "cant rate"),
+        Signal("theta0_ddot", "rad/s^2", "cant acceleration"), Signal("y0", "m", "lateral track irregularity"),
+        Signal("y0_dot", "m/s", "lateral irregularity rate"))
+    performance: ClassVar[tuple[Signal, ...]] = tuple(Signal(o, "", "") for o in (
+        "y_ecd", "accel_passenger", "theta_2sr", "roll_gyro", "theta_v", "theta_b", "delta_t", "y_v", "y_b"))
+    legacy_sign_convention: ClassVar[str] = "K"
+    default_measurement: ClassVar[str] = "y_ecd"
 
     # ------------------------------------------------------------------ parameter variants
     def with_speed(self, speed: float) -> TiltEndView:

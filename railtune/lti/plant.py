@@ -1,0 +1,187 @@
+"""One normalisation of a SISO plant for loop analysis: :class:`SisoPlant` from whatever a user has.
+
+:func:`as_siso_plant` accepts
+
+* a railtune :class:`~railtune.lti.StateSpace` with one input and one output;
+* a python-control ``StateSpace`` or ``TransferFunction`` (continuous time; recognised without importing
+  python-control);
+* zero-pole-gain data: ``(zeros, poles, gain)``, a mapping ``{"zeros", "poles", "gain"}``, or any object with
+  ``zeros``, ``poles`` and ``gain`` attributes (a :class:`railtune.fractional.Zpk`) — the roots are kept, never
+  expanded into polynomials;
+* polynomials ``{"num": [...], "den": [...]}`` (highest power first; turned into roots);
+* a measured or computed frequency-response function: :meth:`SisoPlant.from_frf` (ω, G(jω)).
+
+A :class:`SisoPlant` gives G(jω) on arrays (:meth:`SisoPlant.response`), at one frequency in plain complex
+arithmetic (:meth:`SisoPlant.point`, the scalar searches' hot path), a state-space realisation for
+closed-loop poles (``ss``; ``None`` for an FRF) and the roots that place a frequency grid.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from railtune.errors import ParameterError, ParameterTypeError
+from railtune.lti.statespace import StateSpace
+from railtune.lti.zpk import SortedZpk
+
+__all__ = ["SisoPlant", "as_siso_plant"]
+
+
+@dataclass(frozen=True, eq=False)
+class SisoPlant:
+    """A SISO plant prepared for repeated loop metrics (module docstring).
+
+    ``ss``: a state-space realisation (``None`` for a frequency-response function); ``zpk``: the sorted
+    zero-pole-gain form when the plant was given as roots (its response is then evaluated factor by factor,
+    never from the realisation); ``frf``: (ω [rad/s], G(jω)) samples for a measured plant; ``label``: where
+    it came from (reports).
+    """
+
+    ss: StateSpace | None
+    zpk: SortedZpk | None = None
+    label: str = "state space"
+    frf: tuple[np.ndarray, np.ndarray] | None = None
+    _siso: tuple | None = field(default=None, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.ss is None and self.zpk is None and self.frf is None:
+            raise ParameterError("plant", None, "a state space, zero-pole-gain data or a frequency response")
+        if self.ss is not None and (self.ss.ninputs != 1 or self.ss.noutputs != 1):
+            raise ParameterError("plant", repr(self.ss), "a SISO plant (one input, one output)")
+        if self.ss is not None and self.zpk is None:
+            ss = self.ss
+            object.__setattr__(self, "_siso", (ss.A, ss.B[:, 0], ss.C[0], float(ss.D[0, 0])))
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_zpk(cls, zeros: Any, poles: Any, gain: float, label: str = "zpk") -> SisoPlant:
+        z = _roots("zeros", zeros)
+        p = _roots("poles", poles)
+        if isinstance(gain, bool) or not np.isscalar(gain) or np.iscomplexobj(gain) and np.imag(gain) != 0:
+            raise ParameterError("gain", gain, "a finite real number (the leading coefficient)")
+        k = float(np.real(gain))
+        if not math.isfinite(k):
+            raise ParameterError("gain", gain, "a finite real number (the leading coefficient)")
+        if len(z) > len(p):
+            raise ParameterError("plant", f"{len(z)} zeros, {len(p)} poles",
+                                 "a proper plant (at most as many zeros as poles)")
+        return cls(StateSpace.from_zpk(z, p, k), SortedZpk(z, p, k), label)
+
+    @classmethod
+    def from_frf(cls, omega: Any, response: Any, label: str = "frequency response") -> SisoPlant:
+        """A plant known only by samples G(jω) on increasing ω > 0 [rad/s]; in between, log-magnitude and
+        unwrapped phase are interpolated linearly in log ω (outside the samples: held at the end values).
+        No closed-loop poles can be computed from it (``ss`` is ``None``)."""
+        w = np.asarray(omega, float).ravel()
+        g = np.asarray(response, complex).ravel()
+        if w.size < 2 or w.size != g.size:
+            raise ParameterError("frf", f"{w.size} frequencies, {g.size} values",
+                                 "at least two frequencies with one response value each")
+        if not (np.all(np.isfinite(w)) and np.all(w > 0) and np.all(np.diff(w) > 0)):
+            raise ParameterError("frf omega", w, "strictly increasing finite frequencies > 0 rad/s")
+        if not np.all(np.isfinite(g)) or np.any(g == 0):
+            raise ParameterError("frf response", "non-finite or zero values", "finite, non-zero G(jw)")
+        return cls(None, None, label, (w, g))
+
+    # ------------------------------------------------------------------ evaluation
+    def response(self, w: Any) -> np.ndarray:
+        """G(jω) for ω [rad/s] (1-D complex)."""
+        w = np.asarray(w, float)
+        if self.zpk is not None:
+            return self.zpk.response(1j * w)
+        if self.ss is not None:
+            return self.ss.freqresp(w)[:, 0, 0]
+        return self._frf_response(w)
+
+    def point(self, w: float) -> complex:
+        """G(jω) at one frequency ω [rad/s] in plain complex arithmetic (no NumPy temporaries)."""
+        if self.zpk is not None:
+            return self.zpk.point(1j * w)
+        if self.ss is not None:
+            A, b, c, d = self._siso
+            x = np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, b) if A.shape[0] else np.zeros(0)
+            return complex(c @ x + d)
+        return complex(self._frf_response(np.array([w]))[0])
+
+    def _frf_response(self, w: np.ndarray) -> np.ndarray:
+        wk, gk = self.frf
+        lw = np.log(np.clip(w, wk[0], wk[-1]))
+        mag = np.interp(lw, np.log(wk), np.log(np.abs(gk)))
+        ph = np.interp(lw, np.log(wk), np.unwrap(np.angle(gk)))
+        return np.exp(mag + 1j * ph)
+
+    def roots(self) -> np.ndarray:
+        """Poles then zeros (zpk plants) or the poles of the realisation — where a frequency grid must look;
+        for an FRF, the ends of its samples."""
+        if self.zpk is not None:
+            return np.concatenate([self.zpk.poles, self.zpk.zeros])
+        if self.ss is not None:
+            return self.ss.poles()
+        wk = self.frf[0]
+        return np.array([wk[0], wk[-1]], complex)
+
+    def poles(self) -> np.ndarray:
+        if self.zpk is not None:
+            return self.zpk.poles.copy()
+        if self.ss is not None:
+            return self.ss.poles()
+        raise ParameterError("plant", self.label, "a plant with a model (an FRF has no poles)")
+
+    def dc_gain(self) -> float | None:
+        """G(0) when finite and real (no pole at the origin), else ``None``."""
+        try:
+            v = self.point(0.0)
+        except (ZeroDivisionError, np.linalg.LinAlgError):
+            return None
+        return float(v.real) if np.isfinite(v) and abs(v.imag) <= 1e-12 * max(abs(v), 1e-300) else None
+
+
+def _roots(name: str, value: Any) -> np.ndarray:
+    try:
+        arr = np.atleast_1d(np.asarray(value, complex)).ravel()
+    except (TypeError, ValueError):
+        raise ParameterTypeError(name, value, "a sequence of (complex) roots in rad/s") from None
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(name, value, "finite roots")
+    return arr
+
+
+def as_siso_plant(plant: Any, label: str | None = None) -> SisoPlant:
+    """A :class:`SisoPlant` from any accepted form (module docstring)."""
+    if isinstance(plant, SisoPlant):
+        return plant
+    if isinstance(plant, StateSpace):
+        if plant.ninputs != 1 or plant.noutputs != 1:
+            raise ParameterError("plant", repr(plant), "a SISO plant (one input, one output)")
+        return SisoPlant(plant, None, label or "state space")
+    mod = type(plant).__module__ or ""
+    if mod.split(".")[0] == "control":
+        ss = StateSpace.from_control(plant)
+        if ss.ninputs != 1 or ss.noutputs != 1:
+            raise ParameterError("plant", repr(plant), "a SISO python-control system")
+        return SisoPlant(ss, None, label or "python-control")
+    if isinstance(plant, Mapping):
+        if {"num", "den"} <= set(plant):
+            num = np.atleast_1d(np.asarray(plant["num"], float))
+            den = np.atleast_1d(np.asarray(plant["den"], float))
+            if den.size == 0 or den[0] == 0 or not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
+                raise ParameterError("plant", dict(plant), "finite polynomials with a non-zero leading denominator")
+            nz = np.trim_zeros(num, "f")
+            return SisoPlant.from_zpk(np.roots(nz) if nz.size > 1 else [], np.roots(den),
+                                      (nz[0] if nz.size else 0.0) / den[0], label or "polynomials")
+        missing = [k for k in ("zeros", "poles", "gain") if k not in plant]
+        if missing:
+            raise ParameterError("plant", sorted(plant), "a dict with zeros, poles and gain (or num and den)")
+        return SisoPlant.from_zpk(plant["zeros"], plant["poles"], plant["gain"], label or "zpk")
+    if all(hasattr(plant, a) for a in ("zeros", "poles", "gain")) and not callable(plant.zeros):
+        return SisoPlant.from_zpk(plant.zeros, plant.poles, plant.gain, label or "zpk")
+    if isinstance(plant, Sequence) and not isinstance(plant, str) and len(plant) == 3 \
+            and not isinstance(plant[2], list | tuple | np.ndarray):
+        return SisoPlant.from_zpk(plant[0], plant[1], plant[2], label or "zpk")
+    raise ParameterTypeError("plant", plant, "a SISO StateSpace, a python-control system, (zeros, poles, gain), a "
+                             "dict of zeros/poles/gain or num/den, or a Zpk")
