@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -40,8 +41,8 @@ from railtune.errors import (
     check_real,
 )
 
-__all__ = ["REQUIRED", "Param", "param", "parameters_of", "validate_fields", "check_known", "param_table",
-           "suggest"]
+__all__ = ["REQUIRED", "Param", "param", "param_field", "parameters_of", "validate_fields", "check_known",
+           "param_table", "suggest"]
 
 
 class _Required:
@@ -88,6 +89,8 @@ class Param:
     kind: str = "real"
     choices: tuple[str, ...] = ()
     aliases: tuple[str, ...] = ()
+    #: words shown after the range in errors when the parameter has no unit, e.g. "(damping ratio)"
+    note: str = ""
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -103,9 +106,13 @@ class Param:
     def numeric(self) -> bool:
         return self.kind in ("real", "int")
 
+    @property
+    def _message_unit(self) -> str:
+        return self.note if self.unit in ("", "-") else self.unit
+
     def range_text(self) -> str:
         """The valid range in words (as the error messages give it)."""
-        unit = "" if self.unit in ("", "-") else f" {self.unit}"
+        unit = f" {self._message_unit}" if self._message_unit else ""
         if self.kind == "bool":
             return "true or false"
         if self.kind == "choice":
@@ -129,7 +136,9 @@ class Param:
     def check(self, value: Any, name: str | None = None) -> Any:
         """``value`` validated and coerced (float, int, bool or str), or raise naming the parameter."""
         name = self.name if name is None else name
-        unit = "" if self.unit in ("", "-") else self.unit
+        unit = self._message_unit
+        if value is None and self.default is None:
+            return None                      # an optional parameter left unset
         if self.kind == "bool":
             try:
                 import numpy as np
@@ -167,26 +176,61 @@ class Param:
             raise ParameterError(name, v, self.range_text())
         return v
 
+    def check_array(self, values: Any, name: str | None = None) -> Any:
+        """A float array of many values of this (numeric) parameter, checked at once: the first invalid
+        element raises exactly the error :meth:`check` gives for it alone."""
+        import numpy as np
+
+        arr = np.asarray(values, float)
+        flat = arr.ravel()
+        ok = np.isfinite(flat)
+        if self.low is not None:
+            ok &= (flat > self.low) if self.low_open else (flat >= self.low)
+        if self.high is not None:
+            ok &= (flat < self.high) if self.high_open else (flat <= self.high)
+        if self.kind == "int":
+            ok &= flat == np.round(flat)
+        if not np.all(ok):
+            self.check(float(flat[~ok][0]), name)
+        return arr
+
     def with_name(self, name: str) -> Param:
         return dataclasses.replace(self, name=name)
 
 
 def param(default: Any = REQUIRED, unit: str = "-", doc: str = "", *, source: str = "", low: float | None = None,
           high: float | None = None, low_open: bool = False, high_open: bool = False, kind: str = "real",
-          choices: Sequence[str] = (), aliases: Sequence[str] = ()) -> Any:
+          choices: Sequence[str] = (), aliases: Sequence[str] = (), note: str = "") -> Any:
     """A dataclass field carrying its :class:`Param` (the name is taken from the field)."""
     meta = Param("", default, unit, doc, source, low, high, low_open, high_open, kind, tuple(choices),
-                 tuple(aliases))
+                 tuple(aliases), note)
     md = {"param": meta, "unit": unit, "doc": doc, "source": source}
     if default is REQUIRED:
         return dataclasses.field(metadata=md)
     return dataclasses.field(default=default, metadata=md)
 
 
+def param_field(owner: Any, name: str, **changes: Any) -> Any:
+    """A dataclass field declared like ``owner``'s field ``name`` (its :class:`Param`, with ``changes``): a
+    composite (a scenario made of a curve and an irregularity) reuses its parts' declarations instead of
+    writing them again."""
+    for p in parameters_of(owner):
+        if p.name == name:
+            q = dataclasses.replace(p, **changes)
+            return param(q.default, q.unit, q.doc, source=q.source, low=q.low, high=q.high, low_open=q.low_open,
+                         high_open=q.high_open, kind=q.kind, choices=q.choices, aliases=q.aliases, note=q.note)
+    raise ParameterError("name", name, f"a parameter of {getattr(owner, '__name__', type(owner).__name__)}")
+
+
 def parameters_of(obj: Any) -> tuple[Param, ...]:
     """The :class:`Param` of every field of a dataclass (class or instance) declared with :func:`param`."""
+    return _parameters_of_class(obj if isinstance(obj, type) else type(obj))
+
+
+@functools.cache
+def _parameters_of_class(cls: type) -> tuple[Param, ...]:
     out = []
-    for f in dataclasses.fields(obj):
+    for f in dataclasses.fields(cls):
         meta = f.metadata.get("param")
         if meta is not None:
             out.append(meta.with_name(f.name))

@@ -15,6 +15,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("", "_scipy_lazy"),
     ("errors",),
     ("params", "parallel"),
+    ("registry",),
     ("lti",),
     ("fractional",),
     ("track", "comfort", "report"),
@@ -34,15 +35,13 @@ RANK = {pkg: i for i, layer in enumerate(LAYERS) for pkg in layer}
 #: this list (so it cannot come back unnoticed).
 KNOWN_CYCLES: list[list[str]] = [
     ["railtune.metrics.fractional_exact", "railtune.metrics.quarter_car"],
-    ["railtune.design.fopid", "railtune.design.tilt"],
     ["railtune.studies.toml_quarter_car", "railtune.studies.toml_study", "railtune.studies.toml_tilt"],
 ]
 
 #: Modules allowed above the size limit only with a reason in their docstring ("Size: ...").
 MAX_LINES = 500
 #: Modules over the limit today, being split (issue 12); like KNOWN_CYCLES, the list may only shrink.
-KNOWN_LARGE = {"railtune.design.tilt", "railtune.lti.batched", "railtune.metrics.tilt", "railtune.models.tilt",
-               "railtune.studies.tilt_pid_2017"}
+KNOWN_LARGE = {"railtune.lti.batched", "railtune.studies.tilt_pid_2017"}
 
 
 def test_no_new_import_cycle() -> None:

@@ -218,7 +218,8 @@ API_CASES: list[tuple[str, Callable[[], Any], type, str, str, str]] = [
     ("batch-nan-in-grid", lambda: assess_quarter_car_batch(None, "skyhook", {"c_t": [1e5, NAN]}), PE, "c_t",
      "[100000.0, nan]", "finite values > 0"),
     ("batch-zero-mass", lambda: assess_quarter_car_batch({"m": 0.0}, "passive"), PE, "m", "0.0", "finite values > 0"),
-    ("tilt-assess-step-zero", lambda: assess_tilt(PID(0.2, 0.2), dt=0.0), PE, "dt", "0.0", "> 0 s"),
+    # the dt range rule lives in the library since issue 12 (it was the CLI's and the study files' own check)
+    ("tilt-assess-step-zero", lambda: assess_tilt(PID(0.2, 0.2), dt=0.0), PE, "dt", "0.0", "[0.0001, 0.05] s"),
     ("tilt-assess-compensation", lambda: assess_tilt(PID(0.2, 0.2), compensation=1.5), PE, "compensation", "1.5",
      "[0, 1]"),
     ("tilt-assess-curve-speed", lambda: assess_tilt(PID(0.2, 0.2), curve=CurveProfile(speed=45)), PE, "curve.speed",

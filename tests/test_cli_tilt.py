@@ -16,7 +16,7 @@ from railtune.studies.tilt_pid_2017_data import TABLE4_CONTROLLERS
 KEYS = ["gain_margin_db", "phase_margin_deg", "bandwidth_rad_s", "sensitivity_peak", "robust_stability_peak",
         "peak_lateral_accel_pct_g", "rms_lateral_deviation_pct_g", "peak_roll_rate_rad_s", "rms_roll_deviation_rad_s",
         "peak_jerk_pct_g_s", "pct_standing", "pct_seated", "ride_quality_pct_g", "ride_quality_degradation_pct",
-        "stable"]
+        "itae", "iae", "stable"]         # itae, iae: added by issue 12 (ITAE/IAE are metrics like the others)
 CF8 = PID.from_transfer_function(*TABLE4_CONTROLLERS["CF8"])
 
 

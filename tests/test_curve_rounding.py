@@ -28,9 +28,14 @@ def test_rounded_profile_is_the_moving_average_of_the_linear_one(ell, speed):
     np.testing.assert_allclose(curve.theta0(t), _moving_average(curve, t), atol=1e-6 * curve.max_cant)
     # rates integrate to the signal: θ̇0 = d θ0/dt, θ̈0 = d θ̇0/dt (central differences away from blend edges)
     h = 1e-5
-    np.testing.assert_allclose(curve.theta0_dot(t), (curve.theta0(t + h) - curve.theta0(t - h)) / (2 * h),
-                               atol=1e-6 * curve.cant_rate)
     corners = np.array([curve.entry_start, curve.entry_end, curve.exit_start, curve.exit_end])
+    # θ̈0 jumps at the blend edges (corner ± τ/2): a central difference straddling one is off by O(h) there
+    # (found by hypothesis: ell = 100, speed = 44 put a sample 1e-6 s from an edge)
+    edges = np.concatenate([corners - 0.5 * curve.corner_rounding_s, corners + 0.5 * curve.corner_rounding_s])
+    away = np.all(np.abs(t[:, None] - edges[None, :]) > 2 * h, axis=1)
+    np.testing.assert_allclose(curve.theta0_dot(t)[away],
+                               ((curve.theta0(t + h) - curve.theta0(t - h)) / (2 * h))[away],
+                               atol=1e-6 * curve.cant_rate)
     np.testing.assert_allclose(curve.theta0_ddot(corners), np.array([1, -1, -1, 1]) * curve.cant_rate
                                / curve.corner_rounding_s, rtol=1e-12)
     # same transition windows and the same steady values

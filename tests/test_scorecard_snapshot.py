@@ -15,8 +15,19 @@ from railtune.studies.registry import reproduce
 
 SNAPSHOT = Path(__file__).parent / "data" / "scorecards-before-redesign"
 
-#: (file, table, row prefix, quantity) → (absolute bound on the move, reason). Empty: nothing may move.
-ALLOWED_MOVES: dict[tuple[str, str, str, str], tuple[float, str]] = {}
+_HISTORY = ("the first-wave code (72c92ee) gives the new value too when the problem is solved on its own "
+            "(solve_designs(problems=[...])): the snapshot's value came out of the whole run's process history "
+            "(rounding of SIMD reductions depends on array alignment), which SLSQP amplifies in a flat valley of "
+            "the objective; the evaluation itself is bitwise the first wave's (tests/test_tilt_design.py)")
+
+#: (file, table, row prefix, quantity) → (absolute bound on the move, reason). Nothing else may move.
+ALLOWED_MOVES: dict[tuple[str, str, str, str], tuple[float, str]] = {
+    **{("tilt-pid-2017/table4.csv", "Table 4", "CF4 (ITAE", q): (1e-4 * v, _HISTORY)
+       for q, v in (("kp", 0.0775), ("ti", 0.0589), ("td", 0.444))},
+    # a P_CT objective: the issue allows 5 % for these gains
+    **{("tilt-pid-2017/table4.csv", "Table 4", "CF7 calibrated", q): (0.05 * v, _HISTORY)
+       for q, v in (("kp", 0.128), ("ti", 0.148), ("td", 0.155))},
+}
 
 
 @pytest.fixture(scope="module")

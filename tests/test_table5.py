@@ -220,7 +220,7 @@ def _timed(fn):
 
 def test_peak_refinement_skips_samples_straddling_a_kink():
     """A parabola through samples around a jump invents an overshoot; with the knot given, the sample max."""
-    from railtune.metrics.tilt import _refined_peak
+    from railtune.lti.pwl_uniform import refined_peak as _refined_peak
 
     h = 0.005
     t = np.arange(200) * h

@@ -1,9 +1,9 @@
 """The fast paths of the tilt design point against the general routes they replace.
 
-assess_tilt prepares everything controller-independent once (cached per vehicle/track/weighting/grid) and
-then works from one eigendecomposition of the closed loop, algebraic frequency responses and scalar
-searches; the design evaluator shares some of these kernels. Each is checked here against the general
-state-space route of the package (or SciPy) it stands in for.
+The tilt evaluator (railtune.metrics.tilt_evaluator; assess_tilt and the design problems both use it)
+prepares everything controller-independent once (cached per vehicle/track/weighting/grid) and then works
+from one eigendecomposition of the closed loop, algebraic frequency responses and scalar searches. Each is
+checked here against the general state-space route of the package (or SciPy) it stands in for.
 """
 
 from __future__ import annotations
@@ -14,14 +14,16 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
-import railtune.metrics.tilt as mtilt
+import railtune.metrics.tilt_evaluator as tev
 from railtune.comfort.pct import PctWindows, pct_peaks
 from railtune.controllers.pid import PID
-from railtune.design.tilt import CF_PROBLEMS, _sensitivity_peak, _sorted_zpk, _sorted_zpk_response
-from railtune.lti import StateSpace, feedback, hinf_peak, modal_form, pwl_response, series
+from railtune.design.tilt import CF_PROBLEMS
+from railtune.lti import StateSpace, default_omega, feedback, hinf_peak, modal_form, pwl_response, series
+from railtune.lti.loop import _sensitivity_peak, loop_metrics
 from railtune.lti.margins import bandwidth_from_sensitivity, loop_margins, sensitivity_peak
+from railtune.lti.pwl_uniform import real_modes, refined_peak
 from railtune.lti.scalar_search import fminbound, refined_grid_peak
-from railtune.lti.zpk import zpk_freqresp
+from railtune.lti.zpk import SortedZpk, zpk_freqresp
 from railtune.metrics.tilt import (
     assess_tilt,
     curve_response,
@@ -82,14 +84,15 @@ def test_loop_metrics_on_a_state_space_plant():
 @pytest.mark.parametrize("kw", [{}, {"transition": "worst"}, {"weighting": "en12299_wd"}, {"dt": 0.01},
                                 {"compensation": 0.5}], ids=["default", "worst", "wd", "dt", "compensation"])
 def test_design_point_equals_the_general_routes(kw):
-    """Curve metrics from FOH stepping of the connect()-built loop, ride quality from its state-space
-    frequency response, loop metrics from tilt_loop_metrics."""
+    """Curve metrics from FOH stepping of the connect()-built loop on the evaluator's grid (transition corners on
+    samples), ride quality from its state-space frequency response, loop metrics from tilt_loop_metrics."""
     m = assess_tilt(CF8, **kw)
     curve = CurveProfile()
     loop = tilt_closed_loop(CF8)
     dt, c = kw.get("dt", 0.005), kw.get("compensation", 0.6)
-    n_run = int(np.ceil(curve.duration / dt))
-    h = curve.duration / n_run
+    h, aligned = tev.aligned_step(curve, dt)
+    assert aligned
+    n_run = int(round(curve.duration / h))
     t = np.arange(n_run + 1) * h
     tk, uk = curve.input_knots(loop.inputs)
     y = pwl_response(loop, tk, uk, t)[0]
@@ -97,13 +100,16 @@ def test_design_point_equals_the_general_routes(kw):
     ideal = (1 - c) * curve.cant_deficiency(t)
     rms = np.sqrt(np.trapezoid((acc - ideal) ** 2, t) / t[-1])
     assert m.rms_lateral_deviation_pct_g == pytest.approx(100 * rms / 9.81, rel=1e-8)
-    # no parabola across an input knot: the roll gyro (θ̇0 + θ̇_v) jumps at the transitions' corners
-    assert m.peak_lateral_accel_pct_g == pytest.approx(100 * mtilt._refined_peak(acc, h, tk)[0] / 9.81, rel=1e-8)
-    assert m.peak_roll_rate_rad_s == pytest.approx(mtilt._refined_peak(roll, h, tk)[0], rel=1e-8)
+    # no parabola across an input knot: the roll gyro (θ̇0 + θ̇_v) jumps at the transitions' corners, where the
+    # left limits count too (just before each corner, where the knots' 1 µs rate ramps have not started)
+    assert m.peak_lateral_accel_pct_g == pytest.approx(100 * refined_peak(acc, h, tk)[0] / 9.81, rel=1e-8)
+    corners = np.array([curve.entry_start, curve.entry_end, curve.exit_start, curve.exit_end])
+    left = pwl_response(loop, tk, uk, corners - 2e-6)[0][:, loop.output_index("roll_gyro")]
+    assert m.peak_roll_rate_rad_s == pytest.approx(max(refined_peak(roll, h, tk)[0], np.abs(left).max()), rel=1e-6)
     rq, _ = spectral_ride_quality(loop.select(inputs="y0", outputs="accel_passenger"), LateralIrregularity(),
                                   kw.get("weighting", "sperling"))
     assert m.ride_quality_pct_g == pytest.approx(rq, rel=1e-11)
-    lm = tilt_loop_metrics(CF8, omega=mtilt.default_omega(np.concatenate(
+    lm = tilt_loop_metrics(CF8, omega=default_omega(np.concatenate(
         [CF8.state_space().poles(), tilt_design_plant_zpk()[1]]), points_per_decade=80))
     for key in ("gain_margin_db", "phase_margin_deg", "bandwidth_rad_s", "sensitivity_peak", "robust_stability_peak"):
         assert getattr(m, key) == lm[key]
@@ -115,6 +121,15 @@ def test_curve_signals_equal_curve_response():
     pk = pct_peaks(cr.t, cr.accel, cr.roll_rate, *CurveProfile().transition_window("exit"))
     assert m.pct_standing == pytest.approx(pk.pct("standing"), rel=1e-11)
     assert m.peak_jerk_pct_g_s == pytest.approx(pk.jerk_pct_g_s, rel=1e-10)
+    assert m.details["time_method"] == "modal-aligned" and cr.method == "modal"
+    # Table 5's scenario (rounded corners, theta0_ddot kept: 180 knots superposed): the two routes differ by
+    # rounding in the cancellation of the knots' ramp responses, 9.6e-10 relative on P_CT — as before the
+    # redesign (72c92ee gives the same two numbers), hence 1e-8 here
+    curve, vehicle = CurveProfile(corner_rounding_m=29.0), TiltEndView(include_theta0_ddot=True)
+    m = assess_tilt(CF3, vehicle, curve, transition="exit")
+    cr = curve_response(tilt_closed_loop(CF3, vehicle), curve)
+    pk = pct_peaks(cr.t, cr.accel, cr.roll_rate, *curve.transition_window("exit"))
+    assert m.pct_standing == pytest.approx(pk.pct("standing"), rel=1e-8)
     assert m.details["time_method"] == cr.method == "modal"
 
 
@@ -124,7 +139,7 @@ def test_foh_fallback_agrees_with_the_modal_path(monkeypatch):
 
     monkeypatch.setattr(timeresp, "EIGVEC_COND_LIMIT", 0.0)      # every eigenbasis "ill-conditioned"
     foh = assess_tilt(CF8)
-    assert foh.details["time_method"] == "foh" and modal.details["time_method"] == "modal"
+    assert foh.details["time_method"] == "foh" and modal.details["time_method"] == "modal-aligned"
     for key in ("peak_lateral_accel_pct_g", "rms_lateral_deviation_pct_g", "peak_roll_rate_rad_s",
                 "pct_standing", "peak_jerk_pct_g_s"):
         assert getattr(foh, key) == pytest.approx(getattr(modal, key), rel=1e-8), key
@@ -140,13 +155,13 @@ def test_cached_preparation_is_keyed_on_the_inputs():
     warm = [assess_tilt(*a, **k).as_dict() for a, k in variants]
     assert len({tuple(d.values()) for d in warm}) == len(variants)          # every variant differs
     for (a, k), w in zip(variants, warm):
-        mtilt._point_context.cache_clear()
+        tev._EVALUATORS.clear()
         assert assess_tilt(*a, **k).as_dict() == w
     # equal-valued inputs built separately share the preparation
-    mtilt._point_context.cache_clear()
+    tev._EVALUATORS.clear()
     assess_tilt(CF8, TiltEndView(speed=45.0))
     assess_tilt(CF3, dataclasses.replace(TiltEndView(), speed=45.0))
-    assert mtilt._point_context.cache_info().hits == 1
+    assert len(tev._EVALUATORS) == 1
 
 
 def test_uniform_response_pairs_conjugate_modes_and_keeps_complex_forms():
@@ -155,14 +170,14 @@ def test_uniform_response_pairs_conjugate_modes_and_keeps_complex_forms():
     curve = CurveProfile()
     tk, uk = curve.input_knots(loop.inputs)
     rows = [loop.output_index("accel_passenger"), loop.output_index("delta_ti")]
-    lam, _, _ = mtilt._real_modes(mf.lam, mf.Bt, mf.Ct[rows])
+    lam, _, _ = real_modes(mf.lam, mf.Bt, mf.Ct[rows])
     assert lam.size < mf.lam.size and np.all(lam.imag >= 0)
     y = uniform_pwl_response(mf, tk, uk, 0.01, 2100, rows)
     ref = pwl_response(loop, tk, uk, np.arange(0, 2100, 50) * 0.01)[0][:, rows]
     assert np.allclose(y[::50], ref, rtol=0, atol=1e-10 * np.abs(ref).max(axis=0))
     # a modal form that is not the conjugate-symmetric one of a real system is used as it is
     broken = dataclasses.replace(mf, Ct=mf.Ct * np.exp(1j * np.arange(mf.lam.size)))
-    lam2, _, Ct2 = mtilt._real_modes(broken.lam, broken.Bt, broken.Ct[rows])
+    lam2, _, Ct2 = real_modes(broken.lam, broken.Bt, broken.Ct[rows])
     assert lam2.size == mf.lam.size and np.array_equal(Ct2, broken.Ct[rows])
 
 
@@ -200,14 +215,16 @@ def test_pct_windows_equal_pct_peaks():
 def test_design_kernels_equal_the_general_ones():
     z, p, k = tilt_design_plant_zpk()
     s = 1j * np.logspace(-2, 4, 300)
-    assert np.array_equal(_sorted_zpk_response(_sorted_zpk(z, p, k), s), zpk_freqresp(z, p, k, s))
+    assert np.array_equal(SortedZpk(z, p, k).response(s), zpk_freqresp(z, p, k, s))
     ev = CF_PROBLEMS["CF8"].evaluator()
+    G = ev.loop_plant
     for ctrl in (CF8, CF3, PID(2.0, 0.1, 0.1), PID(0.01, 3.0, 0.0)):
         K = ctrl.state_space()
-        assert ev.loop_stable(K) == feedback(series(K, ev._G_ss), StateSpace.gain(1.0)).is_stable()
         w = ev.loop_grid(K.poles())
+        stable = loop_metrics(K, G, w, want={"stability"})["closed_loop_stable"]
+        assert stable == feedback(series(K, G.ss), StateSpace.gain(1.0)).is_stable()
 
         def L(x, ctrl=ctrl):
-            return ev.plant.response(x) * ctrl.freqresp(x)
+            return G.response(x) * ctrl.freqresp(x)
 
         assert _sensitivity_peak(L, w) == sensitivity_peak(L, w)[0]

@@ -17,21 +17,55 @@ every first-order factor of the self-zero integrator's power (shifted Oustaloup,
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from railtune.controllers.skyhook import W_FC_MAX
-from railtune.errors import ParameterError, check_choice, check_in_range, check_positive
+from railtune.controllers.skyhook import hpf_cutoff, hpf_damping
+from railtune.errors import ParameterError, ParameterTypeError, check_choice, check_positive
 from railtune.fractional import Zpk, oustaloup, refined_oustaloup, zpk_power_oustaloup, zpk_power_response
 from railtune.fractional.oustaloup import MAX_BAND_DECADES, check_order
 from railtune.lti import StateSpace
 from railtune.lti.zpk_batch import Section, SectionedZpkBatch
+from railtune.models.quarter_car_batch import ClosedLoopBatch, close_active_loop_batch, loop_from_controller
+from railtune.params import Param, param, parameters_of, validate_fields
 
-__all__ = ["APPROXIMATIONS", "Approximation", "FractionalSkyhook", "FractionalIntegratorSkyhook",
-           "FractionalSelfZeroSkyhook", "approximant_batch"]
+__all__ = ["APPROXIMATIONS", "APPROXIMATION_PARAMS", "Approximation", "parse_band", "FractionalSkyhook",
+           "FractionalIntegratorSkyhook", "FractionalSelfZeroSkyhook", "FRACTIONAL_CLASSES", "approximant_batch",
+           "stacked_approximants", "vectorised_points", "fractional_quarter_car_batch",
+           "exact_response_batch"]
 
 APPROXIMATIONS = ("exact", "oustaloup", "refined-oustaloup")
+
+
+def parse_band(value: Any) -> tuple[float, float]:
+    """``"LO:HI"`` (or a pair) → (LO, HI) floats [rad/s]; the range is checked by :class:`Approximation`."""
+    if isinstance(value, str):
+        lo, sep, hi = value.partition(":")
+        try:
+            if not sep:
+                raise ValueError
+            return float(lo), float(hi)
+        except ValueError:
+            raise ParameterError("band", value, "LO:HI in rad/s with 0 < LO < HI") from None
+    try:
+        lo, hi = value
+        return float(lo), float(hi)
+    except (TypeError, ValueError):
+        raise ParameterError("band", value, "LO:HI in rad/s with 0 < LO < HI") from None
+
+
+#: The settings every fractional family takes (how its operator is evaluated), declared once.
+APPROXIMATION_PARAMS: tuple[Param, ...] = (
+    Param("approx", "exact", "-", "evaluation: exact, or a rational approximant", "fo-skyhook-2018 §6",
+          kind="choice", choices=APPROXIMATIONS),
+    Param("approx_order", 3, "-", "approximant pole/zero pairs per operator", "fo-skyhook-2018 §6 (3rd order)",
+          low=1, high=1000, kind="int"),
+    Param("band", "0.01:100", "rad/s", "approximation band LO:HI", "fo-skyhook-2018 §6 (1e-2 to 1e2 rad/s)",
+          kind="text"),
+)
 
 
 @dataclass(frozen=True)
@@ -79,6 +113,17 @@ class Approximation:
     def is_exact(self) -> bool:
         return self.method == "exact"
 
+    @classmethod
+    def from_settings(cls, approx: Any = "exact", approx_order: Any = 3, band: Any = "0.01:100") -> Approximation:
+        """From the family settings of :data:`APPROXIMATION_PARAMS` (``band`` as ``"LO:HI"`` or a pair)."""
+        if not isinstance(approx, str):
+            raise ParameterTypeError("approx", approx, "one of " + ", ".join(APPROXIMATIONS))
+        return cls(approx, approx_order, parse_band(band))
+
+    def settings(self) -> dict[str, Any]:
+        """The family settings that give this approximation back (:meth:`from_settings`)."""
+        return {"approx": self.method, "approx_order": self.order, "band": f"{self.band[0]:g}:{self.band[1]:g}"}
+
     def power(self, nu: float) -> Zpk:
         """Approximant of s^ν."""
         lo, hi = self.band
@@ -87,8 +132,21 @@ class Approximation:
         return oustaloup(nu, lo, hi, self.order)
 
 
+def _gain() -> float:
+    """The k_t field: tilted-integrator gain, > 0."""
+    return param(unit="-", doc="controller gain of the tilted integrator", source="fo-skyhook-2018 §6", low=0.0,
+                 low_open=True, note="(controller gain)")
+
+
+def _order() -> float:
+    """The n field: integration order 1/n. Between 1e-3 and 1e3: outside that the "fractional integrator" is a
+    constant or a differentiator of absurd order, and the approximants' roots leave floating point."""
+    return param(unit="-", doc="tilted integrator: integration order 1/n", source="fo-skyhook-2018 eq. (10)",
+                 low=1e-3, high=1e3, note="(integration order 1/n)")
+
+
 class _Fractional:
-    """Shared behaviour: gain/order validation, exact vs rational evaluation."""
+    """Shared behaviour: validation, exact vs rational evaluation."""
 
     measured = "zm_ddot"
     sign_convention = "K"
@@ -96,19 +154,10 @@ class _Fractional:
     n: float
     approx: Approximation
 
-    def _validate(self) -> None:
-        object.__setattr__(self, "k_t", check_positive("k_t", self.k_t, "(controller gain)"))
-        # 1/n between 1e-3 and 1e3: outside that the "fractional integrator" is a constant or a pure delay-free
-        # differentiator of absurd order, and the approximants' roots leave floating point
-        object.__setattr__(self, "n", check_in_range("n", self.n, 1e-3, 1e3, unit="(integration order 1/n)"))
+    def __post_init__(self) -> None:
+        validate_fields(self)
         if not isinstance(self.approx, Approximation):
             raise ParameterError("approx", self.approx, "an Approximation")
-
-    def _validate_hpf(self) -> None:
-        """The self-zero / high-pass part: ω_fc in (0, W_FC_MAX] rad/s, ζ > 0."""
-        object.__setattr__(self, "w_fc", check_in_range("w_fc", self.w_fc, 0.0, W_FC_MAX, low_open=True,
-                                                        unit="rad/s"))
-        object.__setattr__(self, "zeta", check_positive("zeta", self.zeta, "(damping ratio)"))
 
     @property
     def is_rational(self) -> bool:
@@ -164,13 +213,10 @@ class _Fractional:
 class FractionalSkyhook(_Fractional):
     """tpCsky: K(s) = k_t s^(−1/n) on z̈_m (eq. (10)); the gain multiplies s^(−1/n) directly (App. C)."""
 
-    k_t: float
-    n: float
+    k_t: float = _gain()
+    n: float = _order()
     approx: Approximation = Approximation()
     name = "fo-skyhook"
-
-    def __post_init__(self) -> None:
-        self._validate()
 
     def _exact(self, w: np.ndarray) -> np.ndarray:
         from railtune.fractional import fractional_power_response
@@ -194,16 +240,12 @@ def _hpf_poles(w_fc: float, zeta: float) -> np.ndarray:
 class FractionalIntegratorSkyhook(_Fractional):
     """tiCsky: K(s) = k_t s^(−1/n) s²/(s² + 2ζω_fc s + ω_fc²) on z̈_m (Fig. 7, eq. (17))."""
 
-    k_t: float
-    n: float
-    w_fc: float
-    zeta: float = 0.707
+    k_t: float = _gain()
+    n: float = _order()
+    w_fc: float = hpf_cutoff()
+    zeta: float = hpf_damping()
     approx: Approximation = Approximation()
     name = "fo-integrator-skyhook"
-
-    def __post_init__(self) -> None:
-        self._validate()
-        self._validate_hpf()
 
     def _exact(self, w: np.ndarray) -> np.ndarray:
         from railtune.fractional import fractional_power_response
@@ -228,16 +270,12 @@ class FractionalIntegratorSkyhook(_Fractional):
 class FractionalSelfZeroSkyhook(_Fractional):
     """tifCsky: K(s) = k_t (s/(s² + 2ζω_fc s + ω_fc²))^(1/n) on z̈_m (eq. (20), Fig. 12)."""
 
-    k_t: float
-    n: float
-    w_fc: float
-    zeta: float = 0.707
+    k_t: float = _gain()
+    n: float = _order()
+    w_fc: float = hpf_cutoff()
+    zeta: float = hpf_damping()
     approx: Approximation = Approximation()
     name = "fo-self-zero-skyhook"
-
-    def __post_init__(self) -> None:
-        self._validate()
-        self._validate_hpf()
 
     def _exact(self, w: np.ndarray) -> np.ndarray:
         return zpk_power_response(np.zeros(1), _hpf_poles(self.w_fc, self.zeta), 1.0, self.alpha, w)
@@ -257,6 +295,12 @@ class FractionalSelfZeroSkyhook(_Fractional):
                                  "s^nu only)")
         return zpk_power_oustaloup(np.zeros(1), _hpf_poles(self.w_fc, self.zeta), 1.0, self.alpha, lo, hi,
                                    self.approx.order)
+
+
+#: Family name → class.
+FRACTIONAL_CLASSES: dict[str, type] = {"fo-skyhook": FractionalSkyhook,
+                                       "fo-integrator-skyhook": FractionalIntegratorSkyhook,
+                                       "fo-self-zero-skyhook": FractionalSelfZeroSkyhook}
 
 
 # ---------------------------------------------------------------------------------------------- batches
@@ -295,23 +339,7 @@ def _first_order_sections(zeros: np.ndarray, poles: np.ndarray) -> list[Section]
 
 def _batch_params(cls, params: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """The numeric parameters as flat arrays, each checked as one point would be (same first error)."""
-    out = {k: np.asarray(params[k], float).ravel() for k in ("k_t", "n")}
-    bad = ~(out["k_t"] > 0) | ~np.isfinite(out["k_t"])
-    if np.any(bad):
-        check_positive("k_t", float(out["k_t"][bad][0]), "(controller gain)")
-    bad = ~((out["n"] >= 1e-3) & (out["n"] <= 1e3))
-    if np.any(bad):
-        check_in_range("n", float(out["n"][bad][0]), 1e-3, 1e3, unit="(integration order 1/n)")
-    if cls is not FractionalSkyhook:
-        w, z = (np.asarray(params[k], float).ravel() for k in ("w_fc", "zeta"))
-        bad = ~((w > 0) & (w <= W_FC_MAX))
-        if np.any(bad):
-            check_in_range("w_fc", float(w[bad][0]), 0.0, W_FC_MAX, low_open=True, unit="rad/s")
-        bad = ~(z > 0) | ~np.isfinite(z)
-        if np.any(bad):
-            check_positive("zeta", float(z[bad][0]), "(damping ratio)")
-        out["w_fc"], out["zeta"] = w, z
-    return out
+    return {p.name: p.check_array(params[p.name]).ravel() for p in parameters_of(cls)}
 
 
 def approximant_batch(family: str, params: dict[str, np.ndarray], approx: Approximation) -> SectionedZpkBatch:
@@ -326,8 +354,7 @@ def approximant_batch(family: str, params: dict[str, np.ndarray], approx: Approx
     """
     if approx.method != "oustaloup":
         raise ParameterError("approx", approx.method, "oustaloup for a vectorised approximant batch")
-    cls = {"fo-skyhook": FractionalSkyhook, "fo-integrator-skyhook": FractionalIntegratorSkyhook,
-           "fo-self-zero-skyhook": FractionalSelfZeroSkyhook}.get(family)
+    cls = FRACTIONAL_CLASSES.get(family)
     if cls is None:
         raise ParameterError("family", family, "fo-skyhook, fo-integrator-skyhook or fo-self-zero-skyhook")
     p = _batch_params(cls, params)
@@ -374,3 +401,93 @@ def approximant_batch(family: str, params: dict[str, np.ndarray], approx: Approx
                                np.stack([shifted[0][1][:, k], shifted[1][1][:, k]], axis=1)))
         cascade.append(sections[k])
     return SectionedZpkBatch(gain, tuple(cascade))
+
+
+def vectorised_points(family: str, approx: Approximation, params: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Points whose approximant :func:`approximant_batch` builds (else: one by one)."""
+    size = len(next(iter(params.values())))
+    if approx.method != "oustaloup":
+        return np.zeros(size, bool)
+    if family == "fo-integrator-skyhook":      # n = 1: no fractional part, an approximant of lower order
+        return np.asarray(params["n"]) != 1.0
+    return np.ones(size, bool)
+
+
+def stacked_approximants(family: str, approx: Approximation, params: Mapping[str, np.ndarray]
+                         ) -> SectionedZpkBatch | _StackedZpks:
+    """Every point's approximant K(s) as one stacked batch (vectorised where the layout allows)."""
+    if np.all(vectorised_points(family, approx, params)):
+        return approximant_batch(family, dict(params), approx)
+    size = len(next(iter(params.values())))
+    cls = FRACTIONAL_CLASSES[family]
+    zpks = [cls(**{k: float(v[i]) for k, v in params.items()}, approx=approx).zpk() for i in range(size)]
+    if any(z.poles.size != zpks[0].poles.size for z in zpks):
+        raise ParameterError("approx", approx, "approximants of equal order across the batch")
+    return _StackedZpks(zpks)
+
+
+class _StackedZpks:
+    """Approximants built one by one (refined Oustaloup, tiCsky at n = 1): stacked cascades and roots."""
+
+    def __init__(self, zpks: list) -> None:
+        sss = [z.to_ss() for z in zpks]
+        self._ss = (np.stack([s.A for s in sss]), np.stack([s.B[:, 0] for s in sss]),
+                    np.stack([s.C[0] for s in sss]), np.array([s.D[0, 0] for s in sss]))
+        nz = max(z.zeros.size for z in zpks)
+        npl = zpks[0].poles.size
+        self._zeros = np.full((len(zpks), nz), np.nan, complex)
+        self._poles = np.stack([z.poles for z in zpks]).reshape(len(zpks), npl)
+        self._gain = np.array([z.gain for z in zpks])
+        for i, z in enumerate(zpks):
+            self._zeros[i, : z.zeros.size] = z.zeros
+
+    def to_ss(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return self._ss
+
+    def evaluate(self, s: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        out = np.broadcast_to(self._gain[idx, None], s.shape).astype(complex)
+        nz, npl = self._zeros.shape[1], self._poles.shape[1]
+        for j in range(max(nz, npl)):
+            if j < nz:
+                zj = self._zeros[idx, j][:, None]
+                out = out * np.where(np.isnan(zj), 1.0, s - np.nan_to_num(zj))
+            if j < npl:
+                out = out / (s - self._poles[idx, j][:, None])
+        return out
+
+
+def fractional_quarter_car_batch(family: str, m: np.ndarray, k_s: np.ndarray, c_s: np.ndarray, k_d: np.ndarray,
+                                 params: Mapping[str, np.ndarray], settings: Mapping[str, Any]) -> ClosedLoopBatch:
+    """The quarter car closed by the rational approximants (``settings``: approx, approx_order, band) of the
+    fractional ``family`` at every design point: the batched builder of the quarter-car evaluator."""
+    approx = Approximation.from_settings(**settings)
+    if approx.is_exact:
+        raise ParameterError("approx", "exact", "a rational approximation for batched evaluation")
+    zpk = stacked_approximants(family, approx, params)
+    Ak, Bk, Ck, Dk = zpk.to_ss()
+    A, B, C_acc, C_defl = close_active_loop_batch(m, k_s, Ak, Bk, Ck, Dk, measured="zm_ddot")
+
+    def K(w: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        return zpk.evaluate(1j * w, idx)
+
+    loop = loop_from_controller(K, m, k_s, "zm_ddot")
+    zero = np.zeros(m.size, complex)
+    return ClosedLoopBatch(A, B, C_acc, C_defl, loop, (zero, zero), None)
+
+
+def exact_response_batch(family: str, p: Mapping[str, np.ndarray], s: np.ndarray) -> np.ndarray:
+    """K(s) (positive convention) at complex points ``s`` (M, W) for the M design points ``p`` (principal
+    powers: the phase-continuous response on Re s ≥ 0, as the controllers' ``exact_response_s``)."""
+    s = np.asarray(s, complex)
+    k_t = np.asarray(p["k_t"], float)[:, None]
+    alpha = 1.0 / np.asarray(p["n"], float)[:, None]
+    if family == "fo-skyhook":
+        return k_t * np.power(s, -alpha)
+    w, z = np.asarray(p["w_fc"], float)[:, None], np.asarray(p["zeta"], float)[:, None]
+    if family == "fo-integrator-skyhook":
+        return k_t * np.power(s, -alpha) * s ** 2 / (s ** 2 + 2 * z * w * s + w ** 2)
+    disc = np.sqrt((z * z - 1.0).astype(complex))
+    out = k_t * np.power(s, alpha)
+    for r in (w * (-z + disc), w * (-z - disc)):
+        out = out * np.power(s - r, -alpha)
+    return out

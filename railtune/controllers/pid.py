@@ -20,11 +20,10 @@ from railtune._scipy_lazy import least_squares
 from railtune.errors import (
     ParameterError,
     check_choice,
-    check_nonnegative,
     check_positive,
-    check_real,
 )
 from railtune.lti.statespace import StateSpace
+from railtune.params import param, validate_fields
 
 __all__ = ["PID", "ziegler_nichols", "ZN_RULES"]
 
@@ -47,17 +46,15 @@ class PID:
     N : derivative filter corner [rad/s], > 0; 1000 rad/s in the paper (§4).
     """
 
-    kp: float
-    ti: float
-    td: float = 0.0
-    N: float = 1000.0
+    kp: float = param(unit="-", doc="proportional gain", source="tilt-pid-2017 eq. (10)")
+    ti: float = param(unit="s", doc="integral time constant", source="tilt-pid-2017 eq. (10)", low=0.0,
+                      low_open=True)
+    td: float = param(0.0, "s", "derivative time constant (0: PI)", source="tilt-pid-2017 eq. (10)", low=0.0)
+    N: float = param(1000.0, "rad/s", "derivative filter corner", source="tilt-pid-2017 §4", low=0.0, low_open=True)
     sign_convention = "K"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "kp", check_real("kp", self.kp))
-        object.__setattr__(self, "ti", check_positive("ti", self.ti, "s"))
-        object.__setattr__(self, "td", check_nonnegative("td", self.td, "s"))
-        object.__setattr__(self, "N", check_positive("N", self.N, "rad/s"))
+        validate_fields(self)
 
     # ------------------------------------------------------------------ derived gains
     @property

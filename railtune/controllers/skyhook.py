@@ -12,13 +12,34 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune.errors import check_in_range, check_positive
+from railtune.errors import check_positive
 from railtune.lti import StateSpace
+from railtune.models.quarter_car_batch import ClosedLoopBatch, close_active_loop_batch
+from railtune.params import param, validate_fields
 
-__all__ = ["PureSkyhook", "SelfZeroSkyhook", "routh_hurwitz_wfc_max", "high_pass_2nd_order", "W_FC_MAX"]
+__all__ = ["PureSkyhook", "SelfZeroSkyhook", "routh_hurwitz_wfc_max", "high_pass_2nd_order", "W_FC_MAX",
+           "skyhook_quarter_car_batch", "self_zero_quarter_car_batch"]
 
 #: Largest high-pass cut-off accepted [rad/s]: ω_fc² must be a finite float (no physical meaning).
 W_FC_MAX = 1e150
+_PAPER = "fo-skyhook-2018"
+
+
+def skyhook_gain(default: float = 190e3, doc: str = "skyhook damping coefficient") -> float:
+    """The c_t field of the skyhook family [N s/m], > 0."""
+    return param(default, "N s/m", doc, source=f"{_PAPER} eq. (1)", low=0.0, low_open=True)
+
+
+def hpf_cutoff() -> float:
+    """The ω_fc field (high-pass / self-zero cut-off) [rad/s], in (0, W_FC_MAX] (its square must be finite)."""
+    return param(unit="rad/s", doc="high-pass filter cut-off frequency", source=f"{_PAPER} eq. (A1)", low=0.0,
+                 high=W_FC_MAX, low_open=True)
+
+
+def hpf_damping() -> float:
+    """The ζ field of the high-pass / self-zero filter [-], > 0 (default 0.707)."""
+    return param(0.707, "-", "high-pass filter damping ratio", source=f"{_PAPER} eq. (A1)", low=0.0, low_open=True,
+                 note="(damping ratio)")
 
 
 def high_pass_2nd_order(s: np.ndarray, w_fc: float, zeta: float) -> np.ndarray:
@@ -50,14 +71,14 @@ class PureSkyhook:
         Skyhook damping coefficient [N s/m], > 0.
     """
 
-    c_t: float
+    c_t: float = skyhook_gain()
     measured = "zm_dot"
     is_rational = True
     name = "skyhook"
     sign_convention = "K"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "c_t", check_positive("c_t", self.c_t, "N s/m"))
+        validate_fields(self)
 
     def freqresp(self, omega: np.ndarray) -> np.ndarray:
         """K(jω) = c_t (from ż_m)."""
@@ -84,19 +105,16 @@ class SelfZeroSkyhook:
         High-pass filter damping ratio [-], > 0.
     """
 
-    c_t: float
-    w_fc: float
-    zeta: float = 0.707
+    c_t: float = param(unit="N s/m", doc="controller gain", source=f"{_PAPER} Fig. 2", low=0.0, low_open=True)
+    w_fc: float = hpf_cutoff()
+    zeta: float = hpf_damping()
     measured = "zm_ddot"
     is_rational = True
     name = "self-zero-skyhook"
     sign_convention = "K"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "c_t", check_positive("c_t", self.c_t, "N s/m"))
-        object.__setattr__(self, "w_fc", check_in_range("w_fc", self.w_fc, 0.0, W_FC_MAX, low_open=True,
-                                                        unit="rad/s"))
-        object.__setattr__(self, "zeta", check_positive("zeta", self.zeta, "(damping ratio)"))
+        validate_fields(self)
 
     def freqresp(self, omega: np.ndarray) -> np.ndarray:
         s = 1j * np.asarray(omega, float)
@@ -109,3 +127,80 @@ class SelfZeroSkyhook:
         B = np.array([[1.0], [0.0]])
         C = np.array([[self.c_t, 0.0]])
         return StateSpace(A, B, C, np.zeros((1, 1)), ("zm_ddot",), ("f_a",), ("hpf.x1", "hpf.x2"))
+
+
+# ------------------------------------------------------------------------------- batched quarter-car loops
+def skyhook_quarter_car_batch(m, k_s, c_s, k_d, params, settings=None) -> ClosedLoopBatch:
+    """Pure skyhook f_a = −c_t ż_m: K = c_t (static), L = c_t s/(m s² + k_s) → 0 at ω → 0, ∞."""
+    c_t = params["c_t"]
+    N = m.size
+    A, B, C_acc, C_defl = close_active_loop_batch(m, k_s, np.zeros((N, 0, 0)), np.zeros((N, 0)),
+                                                  np.zeros((N, 0)), c_t, measured="zm_dot")
+
+    def loop(w: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        # L = c_t jω/(k_s − m ω²): purely imaginary, infinite (S = 0) exactly at the body mode √(k_s/m),
+        # which is always on the grid (the closed-loop pole magnitude): keep the real part an exact zero
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = c_t[idx, None] * w / (k_s[idx, None] - m[idx, None] * (w * w))
+        out = np.zeros(np.shape(x), complex)
+        out.imag = x
+        return out
+
+    def sens_sq(w: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        # 1 + L = (d + j c_t ω)/d, d = k_s − m ω²: |S|² = d²/(d² + c_t² ω²) (an exact zero at the body mode)
+        d = k_s[idx, None] - m[idx, None] * (w * w)
+        d *= d
+        x = c_t[idx, None] * w
+        x *= x
+        x += d
+        return np.divide(d, x, out=x)
+
+    zero = np.zeros(N, complex)
+    return ClosedLoopBatch(A, B, C_acc, C_defl, loop, (zero, zero), None, sens_sq)
+
+
+def self_zero_quarter_car_batch(m, k_s, c_s, k_d, params, settings=None) -> ClosedLoopBatch:
+    """Self-zero skyhook K = c_t s/(s² + 2ζω_fc s + ω_fc²) on z̈_m (controllable canonical form)."""
+    c_t, w_fc, zeta = params["c_t"], params["w_fc"], params["zeta"]
+    N = m.size
+    Ak = np.zeros((N, 2, 2))
+    Ak[:, 0, 0] = -2.0 * zeta * w_fc
+    Ak[:, 0, 1] = -w_fc ** 2
+    Ak[:, 1, 0] = 1.0
+    Bk = np.zeros((N, 2))
+    Bk[:, 0] = 1.0
+    Ck = np.zeros((N, 2))
+    Ck[:, 0] = c_t
+    A, B, C_acc, C_defl = close_active_loop_batch(m, k_s, Ak, Bk, Ck, np.zeros(N), measured="zm_ddot")
+
+    def parts(w: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        # L = N/D = c_t s³ / ((s² + 2ζω_f s + ω_f²)(m s² + k_s)), s = jω, in real arithmetic:
+        # N = −j c_t ω³; D = dr + j di from (ω_f² − ω²) + j 2ζω_f ω times k_s − m ω² (real)
+        w2 = w * w
+        wf = w_fc[idx, None]
+        d2 = k_s[idx, None] - m[idx, None] * w2
+        dr = (wf * wf - w2) * d2
+        di = (2.0 * zeta[idx, None] * wf * w) * d2
+        return c_t[idx, None] * w2 * w, dr, di
+
+    def loop(w: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        nc, dr, di = parts(w, idx)
+        num = -nc / (dr * dr + di * di)     # L = j num (dr − j di)
+        out = np.empty(w.shape, complex)
+        out.real = num * di
+        out.imag = num * dr
+        return out
+
+    def sens_sq(w: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        # S = D/(D + N): |S|² = (dr² + di²)/(dr² + (di − c_t ω³)²), exact zeros of S kept
+        nt, dr, di = parts(w, idx)
+        dr *= dr
+        np.subtract(di, nt, out=nt)
+        nt *= nt
+        nt += dr
+        di *= di
+        di += dr
+        return np.divide(di, nt, out=nt)
+
+    zero = np.zeros(N, complex)
+    return ClosedLoopBatch(A, B, C_acc, C_defl, loop, (zero, zero), w_fc[:, None], sens_sq)

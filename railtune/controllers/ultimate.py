@@ -10,11 +10,11 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from railtune.errors import ParameterError, RailtuneError
+from railtune.errors import ParameterError, ParameterTypeError, RailtuneError
 from railtune.lti.freqresp import default_omega
 from railtune.lti.margins import all_crossovers
+from railtune.lti.plant import as_siso_plant
 from railtune.lti.statespace import StateSpace
-from railtune.lti.zpk import zpk_freqresp
 
 __all__ = ["UltimateGain", "ultimate_gain", "closed_loop_poles"]
 
@@ -32,17 +32,15 @@ class UltimateGain(NamedTuple):
 
 
 def _as_plant(plant: Any) -> tuple[StateSpace, Any, np.ndarray]:
-    if isinstance(plant, StateSpace):
-        if plant.ninputs != 1 or plant.noutputs != 1:
-            raise ParameterError("plant", repr(plant), "a SISO StateSpace")
-        return plant, (lambda w: plant.freqresp(w)[:, 0, 0]), plant.poles()
-    if isinstance(plant, tuple) and len(plant) == 3:
-        z = np.asarray(plant[0], complex).ravel()
-        p = np.asarray(plant[1], complex).ravel()
-        k = float(plant[2])
-        return (StateSpace.from_zpk(z, p, k), (lambda w: zpk_freqresp(z, p, k, 1j * np.asarray(w, float))),
-                np.concatenate([p, z]))
-    raise ParameterError("plant", type(plant).__name__, "a SISO StateSpace or a (zeros, poles, gain) tuple")
+    """(realisation, G(jω), grid roots) of any plant :func:`railtune.lti.plant.as_siso_plant` accepts."""
+    try:
+        sp = as_siso_plant(plant)
+    except ParameterTypeError:
+        raise ParameterError("plant", type(plant).__name__,
+                             "a SISO StateSpace or a (zeros, poles, gain) tuple") from None
+    if sp.ss is None:
+        raise ParameterError("plant", sp.label, "a plant with a model (the ultimate gain needs closed-loop poles)")
+    return sp.ss, sp.response, sp.roots()
 
 
 def closed_loop_poles(plant: StateSpace, k: float) -> np.ndarray:
@@ -54,7 +52,7 @@ def closed_loop_poles(plant: StateSpace, k: float) -> np.ndarray:
 
 
 def ultimate_gain(plant: Any, omega: np.ndarray | None = None, verify: bool = True) -> UltimateGain:
-    """(k_u, T_u) of a stable SISO ``plant`` (StateSpace or (zeros, poles, gain)) under u = −k y.
+    """(k_u, T_u) of a stable SISO ``plant`` (any form of :func:`railtune.lti.plant.as_siso_plant`) under u = −k y.
 
     Candidates are the phase crossovers of G (G(jω) real and negative, refined by Brent's method on the
     exact response) with k = 1/|G(jω)|, and ω = 0 when G(0) < 0 (k = −1/G(0), T_u = inf); k_u is the

@@ -24,26 +24,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from railtune.controllers.fopid import FOPID
+from railtune.controllers.registry import family
 from railtune.design.multistart import Constraint
 from railtune.design.quarter_car import Variable
-from railtune.errors import ParameterError, check_in_range, check_int, check_positive, check_real
-from railtune.fractional.oustaloup import oustaloup
-from railtune.fractional.zpk import Zpk
-from railtune.lti.statespace import StateSpace, parallel
-
-if TYPE_CHECKING:
-    from railtune.design.tilt import TiltDesignProblem, TiltDesignResult
+from railtune.design.tilt import TiltDesignProblem, TiltDesignResult
+from railtune.errors import ParameterError
+from railtune.params import parameters_of
 
 __all__ = ["FOPID", "FOPID_PARAMS", "FOPID_VARIABLES", "fopid_from_params", "fopid_reference_point",
            "fopid_problem", "solve_fopid", "compare_fopid_pid"]
 
 #: Parameters of the ``"fopid"`` family (kp, ti [s^λ], td [s^μ], λ, μ, N [rad/s], band [rad/s], order).
-FOPID_PARAMS: tuple[str, ...] = ("kp", "ti", "td", "lam", "mu", "N", "omega_b", "omega_h", "order")
+FOPID_PARAMS: tuple[str, ...] = tuple(p.name for p in parameters_of(FOPID))
 
 #: Default FO-PID design variables: the PID bounds of :data:`railtune.design.tilt.PID_VARIABLES` and
 #: λ ∈ [0.5, 1.5], μ ∈ [0.2, 1.5].
@@ -52,120 +49,23 @@ FOPID_VARIABLES: tuple[Variable, ...] = (Variable("kp", 1e-3, 1.0), Variable("ti
                                          Variable("mu", 0.2, 1.5))
 
 
-@dataclass(frozen=True)
-class FOPID:
-    """K(s) = kp [1 + s^(−λ)/ti + td s^μ N/(s + N)] with Oustaloup approximants (module docstring).
-
-    Parameters
-    ----------
-    kp : proportional gain, finite.
-    ti : integral "time" [s^λ], > 0.
-    td : derivative "time" [s^μ], >= 0.
-    lam : integrator order λ, in (0, 2).
-    mu : differentiator order μ, in [0, 2).
-    N : derivative filter corner [rad/s], > 0 (1000 as eq. (10)).
-    omega_b, omega_h : Oustaloup band [rad/s], 0 < ω_b < ω_h (default 1e-3 … 1e3, centred on the tilt
-        crossover region 0.5–5 rad/s with three decades either side).
-    order : Oustaloup pole/zero pairs per operator, >= 1 (default 7: about one pair per 0.86 decade).
-    """
-
-    kp: float
-    ti: float
-    td: float
-    lam: float = 1.0
-    mu: float = 1.0
-    N: float = 1000.0
-    omega_b: float = 1e-3
-    omega_h: float = 1e3
-    order: int = 7
-    _parts: tuple[Zpk, Zpk] = field(init=False, repr=False, compare=False)
-    sign_convention = "K"
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "kp", check_real("kp", self.kp))
-        object.__setattr__(self, "ti", check_positive("ti", self.ti))
-        td = check_real("td", self.td)
-        if td < 0.0:
-            raise ParameterError("td", td, "a finite number >= 0")
-        object.__setattr__(self, "td", td)
-        object.__setattr__(self, "lam", check_in_range("lam", self.lam, 0.0, 2.0, low_open=True, high_open=True))
-        object.__setattr__(self, "mu", check_in_range("mu", self.mu, 0.0, 2.0, high_open=True))
-        object.__setattr__(self, "N", check_positive("N", self.N, "rad/s"))
-        object.__setattr__(self, "omega_b", check_positive("omega_b", self.omega_b, "rad/s"))
-        object.__setattr__(self, "omega_h", check_real("omega_h", self.omega_h))
-        if not self.omega_h > self.omega_b:
-            raise ParameterError("omega_h", self.omega_h, f"a number > omega_b = {self.omega_b:g} rad/s")
-        object.__setattr__(self, "order", check_int("order", self.order, 1))
-        integ = oustaloup(-self.lam, self.omega_b, self.omega_h, self.order, keep_integer_part=True)
-        deriv = oustaloup(self.mu, self.omega_b, self.omega_h, self.order, keep_integer_part=True)
-        deriv = deriv * Zpk(np.zeros(0), np.array([-self.N]), self.N)
-        if deriv.zeros.size > deriv.poles.size:
-            raise ParameterError("mu", self.mu, "an order < 2 (the filtered differentiator must be proper)")
-        object.__setattr__(self, "_parts", (integ, deriv))
-
-    # ------------------------------------------------------------------ representations
-    @property
-    def integrator(self) -> Zpk:
-        """Approximant of s^(−λ) (exact s^(−1) times Oustaloup of s^(1−λ))."""
-        return self._parts[0]
-
-    @property
-    def differentiator(self) -> Zpk:
-        """Approximant of s^μ times the filter N/(s + N)."""
-        return self._parts[1]
-
-    def freqresp(self, omega: np.ndarray) -> np.ndarray:
-        """K(jω) of the rational approximant [1-D complex]."""
-        w = np.asarray(omega, float)
-        integ, deriv = self._parts
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return self.kp * (1.0 + integ.freqresp(w) / self.ti + self.td * deriv.freqresp(w))
-
-    def exact_freqresp(self, omega: np.ndarray) -> np.ndarray:
-        """K(jω) of the exact fractional operators (for checking the approximation)."""
-        s = 1j * np.asarray(omega, float)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return self.kp * (1.0 + s ** (-self.lam) / self.ti + self.td * s ** self.mu * self.N / (s + self.N))
-
-    def state_space(self) -> StateSpace:
-        """Parallel realisation kp + (kp/ti) I(s) + kp td D(s), input ``e``, output ``u``."""
-        integ, deriv = self._parts
-        parts = [StateSpace.gain(self.kp, inputs=("e",), outputs=("u",)),
-                 (integ * (self.kp / self.ti)).to_ss(input="e", output="u")]
-        if self.td > 0.0:
-            parts.append((deriv * (self.kp * self.td)).to_ss(input="e", output="u"))
-        out = parts[0]
-        for p in parts[1:]:
-            out = parallel(out, p)
-        return out
-
-
 def fopid_from_params(p: Mapping[str, float]) -> FOPID:
-    """Builder of the ``"fopid"`` family for :class:`railtune.design.tilt.TiltDesignProblem`."""
-    kw: dict[str, Any] = {k: float(v) for k, v in p.items() if k != "order"}
-    if "order" in p:
-        kw["order"] = int(round(float(p["order"])))
-    missing = [k for k in ("kp", "ti", "td") if k not in kw]
-    if missing:
-        raise ParameterError("variables", sorted(p), "kp, ti and td among the FO-PID parameters")
-    return FOPID(**kw)
+    """An FO-PID from parameter values (the registry's ``"fopid"`` family; ``order`` may be a float)."""
+    kw: dict[str, Any] = dict(p)
+    if "order" in kw:
+        kw["order"] = int(round(float(kw["order"])))
+    return family("fopid").make(kw)
 
 
 def fopid_reference_point(problem: TiltDesignProblem) -> np.ndarray:
     """x0 of the multi-start box for an FO-PID problem: the Z-N original PID gains with λ = μ = 1."""
-    from railtune.design.tilt import zn_start
-
-    zn = zn_start(problem.plant if problem.plant is not None else problem.evaluator().plant)
-    ref = {"kp": zn.kp, "ti": zn.ti, "td": zn.td, "lam": 1.0, "mu": 1.0, "N": zn.N}
-    return np.array([ref[v.target] / v.scale for v in problem.variables])
+    return problem.reference_x()
 
 
 def fopid_problem(cf: str = "CF7", rqd_limit: float = 7.5, order: int = 7, omega_b: float = 1e-3,
                   omega_h: float = 1e3, **kwargs: Any) -> TiltDesignProblem:
     """FO-PID design under the CF7 or CF8 constraints (Table 3): minimise P_CT (standing) s.t.
     rqd ≤ ``rqd_limit`` %, ‖S‖∞ ≤ 2 (and ‖W_δ T‖∞ ≤ 1 for CF8)."""
-    from railtune.design.tilt import TiltDesignProblem
-
     if cf not in ("CF7", "CF8"):
         raise ParameterError("cf", cf, "CF7 or CF8")
     cons = [Constraint("ride_quality_degradation_pct", upper=float(rqd_limit)),

@@ -43,6 +43,17 @@ class SortedZpk:
         s = np.asarray(s, complex)
         out = np.full(s.shape, self.gain)
         k = min(len(self.zeros), len(self.poles))
+        if s.shape == (1,):
+            # one point (the scalar searches): every factor at once — elementwise the same subtractions and
+            # divisions — then the same running product of one-element arrays, in the same order (same values)
+            s0 = s[0]
+            for r in (s0 - self.zeros[:k]) / (s0 - self.poles[:k]):
+                out = out * r
+            for d in s0 - self.zeros[k:]:
+                out = out * d
+            for d in s0 - self.poles[k:]:
+                out = out / d
+            return out
         for z, p in zip(self.zeros[:k], self.poles[:k]):
             out = out * ((s - z) / (s - p))
         for z in self.zeros[k:]:

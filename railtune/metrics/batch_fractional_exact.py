@@ -26,7 +26,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from railtune.controllers.fractional_skyhook import approximant_batch
+from railtune.controllers.fractional_skyhook import approximant_batch, exact_response_batch
 from railtune.controllers.registry import QUARTER_CAR_FAMILIES, make_controller
 from railtune.errors import ParameterError
 from railtune.lti.batched import modal_batch, peak_abs_output_batch, sensitivity_peak_batch
@@ -40,24 +40,6 @@ __all__ = ["exact_response_batch", "assess_fractional_exact_batch"]
 FAMILIES = ("fo-skyhook", "fo-integrator-skyhook", "fo-self-zero-skyhook")
 ALL_METRICS = frozenset({"ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak"})
 GRAVITY_PCT = 100.0 / 9.81
-
-
-def exact_response_batch(family: str, p: Mapping[str, np.ndarray], s: np.ndarray) -> np.ndarray:
-    """K(s) (positive convention) at complex points ``s`` (M, W) for the M design points ``p`` (principal
-    powers: the phase-continuous response on Re s ≥ 0, as the controllers' ``exact_response_s``)."""
-    s = np.asarray(s, complex)
-    k_t = np.asarray(p["k_t"], float)[:, None]
-    alpha = 1.0 / np.asarray(p["n"], float)[:, None]
-    if family == "fo-skyhook":
-        return k_t * np.power(s, -alpha)
-    w, z = np.asarray(p["w_fc"], float)[:, None], np.asarray(p["zeta"], float)[:, None]
-    if family == "fo-integrator-skyhook":
-        return k_t * np.power(s, -alpha) * s ** 2 / (s ** 2 + 2 * z * w * s + w ** 2)
-    disc = np.sqrt((z * z - 1.0).astype(complex))
-    out = k_t * np.power(s, alpha)
-    for r in (w * (-z + disc), w * (-z - disc)):
-        out = out * np.power(s - r, -alpha)
-    return out
 
 
 def _chi(m: np.ndarray, k_s: np.ndarray, K: np.ndarray, s: np.ndarray) -> np.ndarray:

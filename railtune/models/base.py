@@ -27,7 +27,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from railtune.errors import ParameterError, ParameterTypeError
+from railtune.errors import ParameterError
 from railtune.lti.plant import SisoPlant, as_siso_plant
 from railtune.lti.statespace import StateSpace, connect
 from railtune.params import Param, check_known, parameters_of, validate_fields
@@ -63,6 +63,10 @@ class Vehicle:
     legacy_sign_convention: ClassVar[str] = "K"
     #: The measurement a controller reads when it names none.
     default_measurement: ClassVar[str] = ""
+    #: Where :meth:`close` applies the feedback's minus sign: ``"input"`` (the controller reads −y) or
+    #: ``"output"`` (it drives −K y). The same loop; each vehicle keeps the realisation of its first-wave
+    #: closed loop, so its results stay bitwise what they were.
+    sign_at: ClassVar[str] = "input"
 
     def __post_init__(self) -> None:
         validate_fields(self)
@@ -112,7 +116,8 @@ class Vehicle:
         """The closed loop u = −K(s)·y (``controller=None``: :meth:`passive`).
 
         Inputs: the disturbances; outputs: those of :meth:`state_space` (or ``outputs``) plus the actuator
-        command, named after the actuator, when the plant does not already output it.
+        command, named after the actuator, when the plant does not already output it. The minus sign is
+        applied at the controller's input or output (:attr:`sign_at`): the same loop either way.
         """
         if controller is None or (isinstance(controller, str) and controller == "passive"):
             return self.passive()
@@ -121,15 +126,17 @@ class Vehicle:
         K = controller_realisation(controller, self.legacy_sign_convention)
         P = self.state_space()
         outs = list(P.outputs if outputs is None else outputs)
-        Kn = StateSpace(K.A, K.B, K.C, K.D, ("_ctrl_in",), ("_ctrl_out",), tuple(f"K.{s}" for s in K.states))
-        extra = []
-        if actuator not in P.outputs:
-            extra.append(StateSpace.gain(1.0, inputs=("_u_copy",), outputs=(f"{actuator}_out",)))
-        loop = connect([P, Kn, *extra], inputs=[d.name for d in self.disturbances],
-                       outputs=outs + ([f"{actuator}_out"] if extra else []),
-                       connections={actuator: "_ctrl_out", "_ctrl_in": [(-1.0, measured)],
-                                    **({"_u_copy": "_ctrl_out"} if extra else {})})
-        return loop.rename(outputs={f"{actuator}_out": actuator}) if extra else loop
+        if self.sign_at == "output":
+            K = StateSpace(K.A, K.B, -K.C, -K.D, ("_ctrl_in",), ("_ctrl_out",), tuple(f"K.{s}" for s in K.states))
+            feed: Any = measured
+        else:
+            K = StateSpace(K.A, K.B, K.C, K.D, ("_ctrl_in",), ("_ctrl_out",), tuple(f"K.{s}" for s in K.states))
+            feed = [(-1.0, measured)]
+        copy = actuator not in P.outputs
+        loop = connect([P, K], inputs=[d.name for d in self.disturbances],
+                       outputs=outs + (["_ctrl_out"] if copy else []),
+                       connections={actuator: "_ctrl_out", "_ctrl_in": feed})
+        return loop.rename(outputs={"_ctrl_out": actuator}) if copy else loop
 
     def loop_plant(self, measurement: str | None = None, actuator: str | None = None) -> SisoPlant:
         """The SISO plant actuator → measurement of :meth:`state_space` (what K sees in L = K G)."""
@@ -151,13 +158,13 @@ def controller_realisation(controller: Any, legacy: str = "K") -> StateSpace:
     else:
         make = getattr(controller, "state_space", None)
         if not callable(make):
-            raise ParameterTypeError("controller", controller, "a SISO StateSpace or an object with state_space()")
+            raise ParameterError("controller", controller, "a SISO StateSpace or an object with .state_space()")
         K = make()
         convention = getattr(controller, "sign_convention", legacy)
         if convention not in SIGN_CONVENTIONS:
             raise ParameterError("sign_convention", convention, "one of " + ", ".join(SIGN_CONVENTIONS))
     if not isinstance(K, StateSpace) or K.ninputs != 1 or K.noutputs != 1:
-        raise ParameterError("controller", repr(controller), "a SISO controller (one measured signal, one output)")
+        raise ParameterError("controller", controller, "a SISO StateSpace or an object with .state_space()")
     if convention == "-K":
         K = StateSpace(K.A, K.B, -K.C, -K.D, K.inputs, K.outputs, K.states)
     return K

@@ -57,6 +57,7 @@ class QuarterCar(Vehicle):
                                                   Signal("deflection", "m", "suspension deflection z_r - z_m"),
                                                   Signal("zm_dot", "m/s", "body vertical velocity"))
     legacy_sign_convention: ClassVar[str] = "-K"
+    sign_at: ClassVar[str] = "output"
     default_measurement: ClassVar[str] = "zm_ddot"
 
     m: float = param(30e3, "kg", "body mass", source=_SOURCE, low=0.0, low_open=True)

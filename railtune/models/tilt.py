@@ -22,21 +22,19 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
 from railtune._scipy_lazy import eigvals
-from railtune.errors import ParameterError, check_positive
+from railtune.errors import ParameterError, check_choice, check_positive
 from railtune.lti.freqresp import default_omega
-from railtune.lti.margins import bandwidth_from_sensitivity, loop_margins
-from railtune.lti.scalar_search import fminbound, refined_grid_peak
+from railtune.lti.loop import ControllerResponse, loop_metrics
+from railtune.lti.plant import SisoPlant, as_siso_plant
 from railtune.lti.statespace import StateSpace
-from railtune.lti.zpk import zpk_freqresp
-from railtune.models.base import Signal, Vehicle
+from railtune.lti.zpk import SortedZpk
+from railtune.models.base import Signal, Vehicle, controller_realisation, controller_response
 from railtune.params import param
 
 __all__ = [
@@ -192,6 +190,23 @@ class TiltEndView(Vehicle):
                                    k_sz=self.k_sz * fk, k_rz=self.k_rz * fk, k_vr=self.k_vr * fk,
                                    c_rz=self.c_rz * fc)
 
+    # ------------------------------------------------------------------ loop plant
+    def loop_plant(self, measurement: str | None = None, actuator: str | None = None,
+                   which: str = "auto") -> SisoPlant:
+        """The loop plant G of L = K G (paper Figure 3): δ_ti → y_ecd.
+
+        ``which``: ``"design"`` — the published design transfer function eq. (6) (zero-pole-gain, as the
+        paper's margins are computed); ``"model"`` — this vehicle's own channel of :meth:`state_space`;
+        ``"auto"`` — eq. (6) when the channel is the nominal vehicle's (:attr:`has_design_plant`: the speed
+        and the θ̈0 terms do not enter it), else the model. Other measurements always use the model.
+        """
+        which = check_choice("loop_plant", which, ("auto", "design", "model"))
+        measurement = measurement or self.default_measurement
+        if measurement == "y_ecd" and (actuator in (None, "delta_ti")) and (
+                which == "design" or (which == "auto" and self.has_design_plant)):
+            return _design_siso_plant()
+        return super().loop_plant(measurement, actuator)
+
     # ------------------------------------------------------------------ model
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(A, B, C, D) for states :data:`TILT_STATES`, inputs :data:`TILT_INPUTS`, outputs
@@ -305,6 +320,12 @@ class TiltEndView(Vehicle):
             sys = sys.select(inputs=[u for u in TILT_INPUTS if u != "delta_ti"])
         return sys
 
+    def passive(self) -> StateSpace:
+        """The non-tilting vehicle (δ_ti ≡ 0) from the track inputs to every output plus ``delta_ti`` (zero):
+        the same inputs and outputs as :meth:`close`."""
+        sys = self.state_space(tilting=False)
+        return sys.with_outputs(np.zeros((1, sys.nstates)), np.zeros((1, sys.ninputs)), "delta_ti")
+
 
 # ---------------------------------------------------------------------- Table 7 perturbations
 TABLE7_PERTURBATIONS: dict[str, dict[str, Any]] = {
@@ -337,6 +358,12 @@ def tilt_design_plant_zpk() -> tuple[np.ndarray, np.ndarray, float]:
     return np.asarray(zeros, complex), np.asarray(poles, complex), 27531.0
 
 
+@functools.lru_cache(maxsize=1)
+def _design_siso_plant() -> SisoPlant:
+    z, p, k = tilt_design_plant_zpk()
+    return SisoPlant.from_zpk(z, p, k, "design plant eq. (6)")
+
+
 def tilt_design_plant() -> StateSpace:
     """Eq. (6) as a cascade state-space realisation, input ``delta_ti`` [rad], output ``y_ecd`` [rad]."""
     z, p, k = tilt_design_plant_zpk()
@@ -361,252 +388,11 @@ def w_delta() -> StateSpace:
 PlantLike = StateSpace | tuple
 
 
-class _LoopPlant:
-    """A SISO loop plant G prepared for repeated loop metrics: G(jω) on arrays (exactly as before: the
-    factor-by-factor zero-pole-gain product, or the state-space solve), G(jω) at one frequency in plain
-    complex arithmetic, a state-space realisation for the closed-loop poles, the grid roots."""
-
-    def __init__(self, ss: StateSpace, zpk: tuple[np.ndarray, np.ndarray, float] | None, roots: np.ndarray) -> None:
-        self.ss = ss
-        self.zpk = zpk
-        self.roots = roots
-        self.d = float(ss.D[0, 0])
-        if zpk is not None:
-            z, p, k = zpk
-            zs = [complex(x) for x in z[np.argsort(np.abs(z), kind="stable")]]
-            ps = [complex(x) for x in p[np.argsort(np.abs(p), kind="stable")]]
-            m = min(len(zs), len(ps))
-            self._pairs = list(zip(zs[:m], ps[:m]))
-            self._zr, self._pr, self._k = zs[m:], ps[m:], complex(k)
-
-    def resp(self, w: np.ndarray) -> np.ndarray:
-        if self.zpk is not None:
-            z, p, k = self.zpk
-            return zpk_freqresp(z, p, k, 1j * np.asarray(w, float))
-        return self.ss.freqresp(w)[:, 0, 0]
-
-    def point(self, w: float) -> complex:
-        if self.zpk is None:
-            A = self.ss.A
-            x = np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, self.ss.B[:, 0])
-            return complex(self.ss.C[0] @ x + self.d)
-        s = 1j * w
-        out = self._k
-        for z, p in self._pairs:
-            out = out * ((s - z) / (s - p))
-        for z in self._zr:
-            out = out * (s - z)
-        for p in self._pr:
-            out = out / (s - p)
-        return out
-
-
 @functools.lru_cache(maxsize=1)
-def _design_loop_plant() -> _LoopPlant:
-    z, p, k = tilt_design_plant_zpk()
-    return _LoopPlant(StateSpace.from_zpk(z, p, k), (z, p, k), np.concatenate([p, z]))
-
-
-def _plant_parts(plant: PlantLike | None) -> _LoopPlant:
-    if plant is None:
-        return _design_loop_plant()
-    if isinstance(plant, _LoopPlant):
-        return plant
-    if isinstance(plant, StateSpace):
-        if plant.ninputs != 1 or plant.noutputs != 1:
-            raise ParameterError("plant", repr(plant), "a SISO StateSpace")
-        return _LoopPlant(plant, None, plant.poles())
-    if isinstance(plant, tuple) and len(plant) == 3:
-        z, p, k = (np.asarray(plant[0], complex), np.asarray(plant[1], complex), float(plant[2]))
-        return _LoopPlant(StateSpace.from_zpk(z, p, k), (z, p, k), np.concatenate([p, z]))
-    raise ParameterError("plant", type(plant).__name__, "a SISO StateSpace or a (zeros, poles, gain) tuple")
-
-
-def _controller_ss(controller: Any) -> StateSpace:
-    ss = controller if isinstance(controller, StateSpace) else getattr(controller, "state_space", None)
-    if callable(ss):
-        ss = ss()
-    if not isinstance(ss, StateSpace) or ss.ninputs != 1 or ss.noutputs != 1:
-        raise ParameterError("controller", controller, "a SISO StateSpace or an object with .state_space()")
-    return ss
-
-
-class _SisoResponse:
-    """K(jω) of a small SISO state-space controller, on arrays and at single frequencies.
-
-    A diagonal A (a PID's integrator and derivative filter, or no states) is summed term by term,
-    Σ cᵢ bᵢ/(jω − aᵢ) + d — what the LU solve of (jωI − A) gives for a diagonal matrix; any other A uses
-    the stacked solve of :meth:`StateSpace.freqresp` (arrays) or one dense solve (single frequencies).
-    """
-
-    def __init__(self, K: StateSpace) -> None:
-        self.K = K
-        A = K.A
-        self.d = float(K.D[0, 0])
-        self.diagonal = not np.any(A - np.diag(np.diag(A)))
-        if self.diagonal:
-            self._terms = [(float(a), float(b), float(c)) for a, b, c in zip(np.diag(A), K.B[:, 0], K.C[0])]
-
-    def poles(self) -> np.ndarray:
-        """Eigenvalues of A (the diagonal itself when A is diagonal, as LAPACK returns it)."""
-        if self.diagonal:
-            return np.diag(self.K.A).astype(complex)
-        return self.K.poles()
-
-    def resp(self, w: np.ndarray) -> np.ndarray:
-        w = np.asarray(w, float)
-        if not self.diagonal:
-            return self.K.freqresp(w)[:, 0, 0]
-        s = 1j * w
-        if not self._terms:
-            return np.full(w.shape, complex(self.d))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            a, b, c = self._terms[0]
-            out = c * (b / (s - a))
-            for a, b, c in self._terms[1:]:
-                out = out + c * (b / (s - a))
-        return out + self.d
-
-    def point(self, w: float) -> complex:
-        s = 1j * w
-        if self.diagonal:
-            out = 0j
-            for a, b, c in self._terms:
-                out = out + c * (b / (s - a))
-            return out + self.d
-        K = self.K
-        x = np.linalg.solve(s * np.eye(K.nstates) - K.A, K.B[:, 0])
-        return complex(K.C[0] @ x + self.d)
-
-
-@functools.lru_cache(maxsize=1)
-def _w_delta_zpk() -> tuple[np.ndarray, np.ndarray, float, list[complex], list[complex]]:
+def w_delta_zpk() -> SortedZpk:
+    """W_δ(s) of eq. (15) as zero-pole-gain data (the roots of the printed polynomials)."""
     num, den = (np.asarray(c, float) for c in W_DELTA_EQ15)
-    z, p = np.roots(num), np.roots(den)
-    return z, p, float(num[0] / den[0]), [complex(x) for x in z], [complex(x) for x in p]
-
-
-def _w_delta_point(w: float) -> complex:
-    _, _, k, zs, ps = _w_delta_zpk()
-    s = 1j * w
-    out = complex(k)
-    for z in zs:
-        out = out * (s - z)
-    for p in ps:
-        out = out / (s - p)
-    return out
-
-
-def _extend_below_gain_crossover(L: Callable[[np.ndarray], np.ndarray], w: np.ndarray,
-                                 floor: float = 1e-9) -> np.ndarray:
-    """``w`` extended downwards, a decade at a time (same density), while a gain crossover lies below it.
-
-    With integral action |L| → ∞ as ω → 0, so the gain crossover of a low-gain PI/PID sits at ω ≈ k_i G(0),
-    below a grid built from the pole magnitudes; without the extension it would be missed (phase margin
-    reported as inf, i.e. "no crossover"). The grid is extended while |L| < 1 at its first point and still
-    rising towards lower frequencies (|L(ω₀/10)| > 1.01 |L(ω₀)|), down to ``floor`` rad/s.
-    """
-    w = np.asarray(w, float).ravel()
-    if w.size < 2 or not w[0] > 0.0:
-        return w
-    per_decade = max(10, int(round((w.size - 1) / max(np.log10(w[-1] / w[0]), 1e-12))))
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        while w[0] > floor:
-            here, below = np.abs(L(np.array([w[0], w[0] / 10.0])))
-            if not (here < 1.0 and below > 1.01 * here):
-                break
-            lo = np.log10(w[0])
-            w = np.concatenate([np.logspace(lo - 1.0, lo, per_decade + 1)[:-1], w])
-    return w
-
-
-def _closed_loop_T(K: StateSpace, G: StateSpace) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """(A, B, C, D) of T = KG/(1 + KG) (negative unity feedback around ``series(K, G)``)."""
-    nk, ng = K.nstates, G.nstates
-    A = np.zeros((nk + ng, nk + ng))
-    A[:nk, :nk] = K.A
-    A[nk:, :nk] = G.B @ K.C
-    A[nk:, nk:] = G.A
-    B = np.vstack([K.B, G.B @ K.D])
-    C = np.hstack([G.D @ K.C, G.C])
-    D = float((G.D @ K.D)[0, 0])
-    if 1.0 + D == 0.0:
-        raise ParameterError("controller", repr(K), "a well-posed loop (1 + K(inf) G(inf) != 0)")
-    C, D = C / (1.0 + D), D / (1.0 + D)
-    return A - B @ C, B * (1.0 - D), C, D
-
-
-def _loop_metrics(K: StateSpace, G: _LoopPlant, w: np.ndarray,
-                  Kr: _SisoResponse | None = None) -> dict[str, float | bool]:
-    """:func:`tilt_loop_metrics` for a validated controller and prepared plant on the grid ``w``."""
-    Kr = _SisoResponse(K) if Kr is None else Kr
-    w0 = np.asarray(w, float)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        Lw0 = G.resp(w0) * Kr.resp(w0)
-    grid = {"w": w0, "L": Lw0}
-
-    def L(x: np.ndarray) -> np.ndarray:
-        x = np.asarray(x, float)
-        if x.ndim == 1 and x.size <= 4:                 # the searches' single points: plain complex arithmetic
-            try:
-                return np.array([G.point(v) * Kr.point(v) for v in x.tolist()])
-            except ZeroDivisionError:
-                pass
-        elif x.shape == grid["w"].shape and np.array_equal(x, grid["w"]):
-            return grid["L"]
-        return G.resp(x) * Kr.resp(x)
-
-    w = _extend_below_gain_crossover(L, w0)
-    if w.size != w0.size:
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            grid["w"], grid["L"] = w, G.resp(w) * Kr.resp(w)
-    m = loop_margins(L, w)
-    # ‖S‖∞ (as railtune.lti.margins.sensitivity_peak, with the allocation-free bounded search)
-    wp = w[w > 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        S = np.abs(1.0 / (1.0 + L(wp)))
-    S = np.where(np.isfinite(S), S, np.inf)
-    k = int(np.argmax(S))
-    ms = float(S[k])
-    if 0 < k < len(wp) - 1:
-        def neg_s(lw: float) -> float:
-            return -float(np.abs(1.0 / (1.0 + L(np.array([math.exp(lw)]))))[0])
-
-        _, f = fminbound(neg_s, math.log(wp[k - 1]), math.log(wp[k + 1]), 1e-12)
-        ms = max(ms, -f)
-    # closed loop on the loop plant and ‖W_δ T‖∞ (as hinf_peak on series(T, W_δ), from the loop response)
-    A_T, B_T, C_T, D_T = _closed_loop_T(K, G.ss)
-    stable = bool(np.all(np.linalg.eigvals(A_T).real < 0.0)) if A_T.size else True
-    if stable:
-        wd_z, wd_p, wd_k, _, _ = _w_delta_zpk()
-        wu = np.unique(w)
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            Lu = L(wu)
-            mags = np.abs(zpk_freqresp(wd_z, wd_p, wd_k, 1j * wu) * (Lu / (1.0 + Lu)))
-
-        def point(x: float) -> float:
-            try:
-                v = G.point(x) * Kr.point(x)
-            except ZeroDivisionError:          # a pole of G or K exactly at x: NumPy's inf/nan
-                v = complex(L(np.array([x]))[0])
-            try:
-                return abs(_w_delta_point(x) * (v / (1.0 + v)))
-            except ZeroDivisionError:          # 1 + L = 0 on the axis: not for a stable loop
-                return float("inf")
-
-        t0 = float(C_T[0] @ np.linalg.solve(-A_T, B_T[:, 0]) + D_T) if A_T.size else D_T
-        dc = abs(complex(zpk_freqresp(wd_z, wd_p, wd_k, np.array([0j]))[0])) * abs(t0)
-        rs = refined_grid_peak(mags, wu, point, n_refine=3, xatol=1e-10, dc=dc, hf=abs(wd_k * D_T))[0]
-    else:
-        rs = float("inf")
-    return {
-        "gain_margin_db": m.gain_margin_db,
-        "phase_margin_deg": m.phase_margin_deg,
-        "bandwidth_rad_s": bandwidth_from_sensitivity(L, w),
-        "sensitivity_peak": ms,
-        "robust_stability_peak": rs,
-        "closed_loop_stable": stable,
-    }
+    return SortedZpk(np.roots(num), np.roots(den), float(num[0] / den[0]))
 
 
 def tilt_loop_metrics(controller: Any, plant: PlantLike | None = None,
@@ -627,11 +413,13 @@ def tilt_loop_metrics(controller: Any, plant: PlantLike | None = None,
     the searches of :func:`railtune.lti.margins.sensitivity_peak` and :func:`railtune.lti.norms.hinf_peak`
     (the three highest grid maxima, ω = 0 and ω → ∞); stability from the poles of T = KG/(1 + KG).
     """
-    K = _controller_ss(controller)
-    G = _plant_parts(plant)
-    Kr = _SisoResponse(K)
-    w = default_omega(np.concatenate([G.roots, Kr.poles()])) if omega is None else np.asarray(omega, float)
-    return _loop_metrics(K, G, w, Kr)
+    K = controller_realisation(controller, "K")
+    G = _design_siso_plant() if plant is None else as_siso_plant(plant)
+    Kr = ControllerResponse(K)
+    w = default_omega(np.concatenate([G.roots(), Kr.poles()])) if omega is None else np.asarray(omega, float)
+    out = loop_metrics(K, G, w, w_delta_zpk(), Kr, k_resp=controller_response(controller, "K"))
+    out.pop("gain_margin")
+    return out
 
 
 # ---------------------------------------------------------------------- minimal SISO zpk

@@ -1,26 +1,15 @@
 """Published data of Hassan, Zolotas & Margetts (2017), "Optimised PID control for tilting trains",
 Systems Science & Control Engineering 5(1), 25–41 (``shared/papers/tilt-pid-2017.md``).
 
-Values exactly as printed; read them with :meth:`railtune.controllers.pid.PID.from_transfer_function`.
+Values exactly as printed; Table 4's controllers are published data of :mod:`railtune.controllers.published`
+(re-exported here); read them with :meth:`railtune.controllers.pid.PID.from_transfer_function`.
 """
 
 from __future__ import annotations
 
-__all__ = ["TABLE4_CONTROLLERS", "TABLE6_MARGINS", "ZN_ULTIMATE"]
+from railtune.controllers.published import TABLE4_CONTROLLERS
 
-TABLE4_CONTROLLERS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
-    "Z-N PID (Original)": ((8.377, 80.57, 194.7), (0.4129, 412.9, 0.0)),
-    "Z-N PID (De-tuned)": ((4.188, 40.38, 194.7), (0.2064, 206.4, 0.0)),
-    "CF1": ((4.254, 20.56, 186.3), (0.1093, 109.3, 0.0)),
-    "CF2": ((4.253, 20.55, 186.3), (0.1093, 109.3, 0.0)),
-    "CF3": ((5.305, 43.43, 243.6), (0.1773, 177.3, 0.0)),
-    "CF4": ((2.468, 6.957, 93.67), (0.07328, 73.28, 0.0)),
-    "CF5": ((3.828, 18.97, 145.5), (0.1294, 129.4, 0.0)),
-    "CF6": ((2.675, 8.778, 92.37), (0.09404, 94.04, 0.0)),
-    "CF7": ((2.098, 7.161, 80.63), (0.08781, 87.81, 0.0)),
-    "CF8": ((1.328, 2.533, 44.84), (0.05548, 55.48, 0.0)),
-}
-"""Table 4: K_PID(s) = (num[0] s² + num[1] s + num[2]) / (den[0] s² + den[1] s + den[2])."""
+__all__ = ["TABLE4_CONTROLLERS", "TABLE6_MARGINS", "ZN_ULTIMATE"]
 
 TABLE6_MARGINS: dict[str, dict[str, float]] = {
     "Z-N PID (Original)": {"gain_margin_db": 2.40, "phase_margin_deg": 80.9, "bandwidth_rad_s": 0.486,

@@ -36,12 +36,15 @@ curve) and the ideal absolute body roll is θ0 + c a_cd/g, i.e. an ideal roll ra
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 
-from railtune.errors import ParameterError, check_in_range, check_nonnegative, check_positive
+from railtune.errors import ParameterError, check_in_range, check_positive
+from railtune.params import param, validate_fields
 
 __all__ = ["CurveProfile", "CURVE_SIGNALS"]
 
@@ -51,6 +54,8 @@ CURVE_SIGNALS = ("inv_R", "inv_R_dot", "theta0", "theta0_dot", "theta0_ddot")
 _ZERO_SIGNALS = ("delta_ti", "y0", "y0_dot")
 #: Knots per corner blend for the (quadratic) θ0 and 1/R when the corners are rounded.
 BLEND_SUBKNOTS = 16
+_T2 = "tilt-pid-2017 Table 2"
+_SPLIT = "tilt-vehicle-parameters.md (the 1200 m split is not printed)"
 
 
 def _smoothed_ramp(x: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -86,26 +91,20 @@ class CurveProfile:
         the straight before.
     """
 
-    max_cant_deg: float = 6.0
-    radius_m: float = 1000.0
-    transition_m: float = 145.0
-    straight_before_m: float = 100.0
-    straight_after_m: float = 100.0
-    steady_m: float = 710.0
-    speed: float = 58.0
-    g: float = 9.81
-    corner_rounding_m: float = 0.0
+    max_cant_deg: float = param(6.0, "deg", "steady-curve cant", source=_T2, low=0.0, high=15.0)
+    radius_m: float = param(1000.0, "m", "steady-curve radius", source=_T2, low=0.0, low_open=True)
+    transition_m: float = param(145.0, "m", "length of each linear transition", source=_T2, low=0.0, low_open=True)
+    straight_before_m: float = param(100.0, "m", "straight track before the curve", source=_SPLIT, low=0.0)
+    straight_after_m: float = param(100.0, "m", "straight track after the curve", source=_SPLIT, low=0.0)
+    steady_m: float = param(710.0, "m", "length of steady curve", source=_SPLIT, low=0.0)
+    speed: float = param(58.0, "m/s", "vehicle speed", source=_T2, low=0.0, low_open=True)
+    g: float = param(9.81, "m/s^2", "gravitational acceleration", source="standard", low=0.0, low_open=True)
+    corner_rounding_m: float = param(0.0, "m", "length over which the transition corners are rounded (0: sharp)",
+                                     source="railtune (identified on Table 5: 29 m)", low=0.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "max_cant_deg", check_in_range("max_cant_deg", self.max_cant_deg, 0.0, 15.0,
-                                                                unit="deg"))
-        object.__setattr__(self, "radius_m", check_positive("radius_m", self.radius_m, "m"))
-        object.__setattr__(self, "transition_m", check_positive("transition_m", self.transition_m, "m"))
-        for name in ("straight_before_m", "straight_after_m", "steady_m"):
-            object.__setattr__(self, name, check_nonnegative(name, getattr(self, name), "m"))
-        object.__setattr__(self, "speed", check_positive("speed", self.speed, "m/s"))
-        object.__setattr__(self, "g", check_positive("g", self.g, "m/s^2"))
-        ell = check_nonnegative("corner_rounding_m", self.corner_rounding_m, "m")
+        validate_fields(self)
+        ell = self.corner_rounding_m
         segments = [x for x in (self.transition_m, self.steady_m, self.straight_after_m) if x > 0]
         limit = min(min(segments), 2.0 * self.straight_before_m)
         if ell > limit:
@@ -114,6 +113,22 @@ class CurveProfile:
         object.__setattr__(self, "corner_rounding_m", ell)
 
     # ------------------------------------------------------------------ scalar facts
+    def aligned_step(self, dt: float) -> tuple[float, bool]:
+        """(h, aligned): the largest step ≤ ``dt`` [s] that divides every transition start/end time and the run
+        duration (their lengths' common divisor in metres, over v), else duration/ceil(duration/dt). Rounded
+        corners are never aligned: the input is then no longer four ramps of one trapezoid (and θ̈0, if kept,
+        is finite), so the curve's own knots are stepped."""
+        lengths = (self.straight_before_m, self.transition_m, self.steady_m, self.straight_after_m)
+        fr = [Fraction(x).limit_denominator(1000) for x in lengths]
+        if self.corner_rounding_m == 0 and all(abs(float(f) - x) <= 1e-12 * max(1.0, x) for f, x in zip(fr, lengths)):
+            den = math.lcm(*(f.denominator for f in fr))
+            g = math.gcd(*(int(f * den) for f in fr if f != 0))
+            base = g / den / self.speed                       # every corner time is a multiple of base [s]
+            m = max(1, math.ceil(base / dt - 1e-9))
+            return base / m, True
+        n_run = int(np.ceil(self.duration / dt))
+        return self.duration / n_run, False
+
     @property
     def length_m(self) -> float:
         """Total track length [m] (1200 m by default)."""

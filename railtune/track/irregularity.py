@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune.errors import check_positive
+from railtune.params import param, validate_fields
 
 __all__ = ["VerticalIrregularity"]
 
@@ -27,12 +27,12 @@ class VerticalIrregularity:
         Vehicle speed [m/s], > 0.
     """
 
-    A_r: float = 2.5e-7
-    speed: float = 55.0
+    A_r: float = param(2.5e-7, "m", "track roughness factor of A_r/n^2 (typical mainline)",
+                       source="fo-skyhook-2018 §3.2", low=0.0, low_open=True)
+    speed: float = param(55.0, "m/s", "vehicle speed", source="fo-skyhook-2018 §3.2", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "A_r", check_positive("A_r", self.A_r, "m"))
-        object.__setattr__(self, "speed", check_positive("speed", self.speed, "m/s"))
+        validate_fields(self)
 
     @property
     def velocity_psd_level(self) -> float:

@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from railtune.errors import ParameterError, ParameterTypeError, check_choice, check_int, check_positive
+from railtune.params import param, validate_fields
 
 __all__ = ["LateralIrregularity", "LateralRealisation"]
 
@@ -48,13 +49,13 @@ class LateralIrregularity:
     band_hz : (f_lo, f_hi) temporal band [Hz], 0 < f_lo < f_hi (default 0.1–20 Hz, module docstring).
     """
 
-    omega_l: float = 0.33e-8
-    speed: float = 58.0
+    omega_l: float = param(0.33e-8, "m", "roughness factor of Omega_l/n^3 (medium-quality track)",
+                           source="tilt-pid-2017 Table 2", low=0.0, low_open=True)
+    speed: float = param(58.0, "m/s", "vehicle speed", source="tilt-pid-2017 Table 2", low=0.0, low_open=True)
     band_hz: tuple[float, float] = (0.1, 20.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "omega_l", check_positive("omega_l", self.omega_l, "m"))
-        object.__setattr__(self, "speed", check_positive("speed", self.speed, "m/s"))
+        validate_fields(self)
         band = self.band_hz
         if not isinstance(band, tuple | list | np.ndarray) or len(band) != 2:
             raise ParameterTypeError("band_hz", band, "a pair (f_lo, f_hi) in Hz")

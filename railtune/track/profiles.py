@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune.errors import check_positive
+from railtune.params import param, validate_fields
 
 __all__ = ["GradientProfile"]
 
@@ -29,14 +29,14 @@ class GradientProfile:
         Vehicle speed [m/s], > 0.
     """
 
-    gradient: float = 0.01
-    accel_limit: float = 0.5
-    speed: float = 55.0
+    gradient: float = param(0.01, "-", "change of vertical gradient (0.01 = 1 %)", source="fo-skyhook-2018 §3.2",
+                            low=0.0, low_open=True)
+    accel_limit: float = param(0.5, "m/s^2", "vertical acceleration limit of the transition",
+                               source="fo-skyhook-2018 §3.2", low=0.0, low_open=True)
+    speed: float = param(55.0, "m/s", "vehicle speed", source="fo-skyhook-2018 §3.2", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "gradient", check_positive("gradient", self.gradient))
-        object.__setattr__(self, "accel_limit", check_positive("accel_limit", self.accel_limit, "m/s^2"))
-        object.__setattr__(self, "speed", check_positive("speed", self.speed, "m/s"))
+        validate_fields(self)
 
     @property
     def final_velocity(self) -> float:

@@ -1,0 +1,187 @@
+"""Stochastic ride quality of the tilt vehicle: exact spectral values and single-run realisations.
+
+* :func:`spectral_ride_quality` — σ² = ∫_band S_y0(f) |W(j2πf) H(j2πf)|² df of a SISO path (y0 → passenger
+  acceleration), composite Gauss–Legendre in ln f with an error estimate;
+* :func:`nontilting_ride_quality` — the non-tilting reference of the degradation (cached);
+* :func:`ride_quality_realisations` — the paper's convention: one seeded 1200 m realisation per run, tilting
+  and non-tilting on the same track, exact FOH responses.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from railtune.comfort.ride_quality import G, to_pct_g
+from railtune.comfort.weighting import weighting_filter
+from railtune.errors import ParameterError, check_int
+from railtune.lti import StateSpace, connect, foh_matrices
+from railtune.models.tilt import TiltEndView
+from railtune.track.curve import CurveProfile
+from railtune.track.lateral import LateralIrregularity
+
+__all__ = ["spectral_ride_quality", "nontilting_ride_quality", "RealisationRideQuality", "ride_quality_realisations",
+           "consistent_inputs"]
+
+
+def consistent_inputs(vehicle: TiltEndView, curve: CurveProfile | None,
+                      irregularity: LateralIrregularity | None) -> tuple[CurveProfile, LateralIrregularity]:
+    """The curve and irregularity (the paper's at the vehicle speed when ``None``), checked against the
+    vehicle's speed and g."""
+    curve = _default_curve(vehicle.speed, vehicle.g) if curve is None else curve
+    irregularity = _default_irregularity(vehicle.speed) if irregularity is None else irregularity
+    if not isinstance(curve, CurveProfile):
+        raise ParameterError("curve", type(curve).__name__, "a CurveProfile")
+    if not isinstance(irregularity, LateralIrregularity):
+        raise ParameterError("irregularity", type(irregularity).__name__, "a LateralIrregularity")
+    if curve.speed != vehicle.speed:
+        raise ParameterError("curve.speed", curve.speed, f"the vehicle speed {vehicle.speed:g} m/s")
+    if irregularity.speed != vehicle.speed:
+        raise ParameterError("irregularity.speed", irregularity.speed, f"the vehicle speed {vehicle.speed:g} m/s")
+    if curve.g != vehicle.g:
+        raise ParameterError("curve.g", curve.g, f"the vehicle's g = {vehicle.g:g} m/s^2")
+    return curve, irregularity
+
+
+@functools.lru_cache(maxsize=16)
+def _default_curve(speed: float, g: float) -> CurveProfile:
+    return CurveProfile(speed=speed, g=g)
+
+
+@functools.lru_cache(maxsize=16)
+def _default_irregularity(speed: float) -> LateralIrregularity:
+    return LateralIrregularity(speed=speed)
+
+
+def _gl_panels(lo: float, hi: float, panels_per_decade: int, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes f [Hz] and weights (in ln f) of composite Gauss–Legendre on [ln lo, ln hi]."""
+    npan = max(1, int(np.ceil(np.log10(hi / lo) * panels_per_decade)))
+    edges = np.linspace(np.log(lo), np.log(hi), npan + 1)
+    x, w = np.polynomial.legendre.leggauss(order)
+    half = 0.5 * np.diff(edges)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    u = (mid[:, None] + half[:, None] * x[None, :]).ravel()
+    wt = (half[:, None] * w[None, :]).ravel()
+    return np.exp(u), wt
+
+
+def spectral_ride_quality(path: StateSpace, irregularity: LateralIrregularity,
+                          weighting: str | StateSpace = "sperling", panels_per_decade: int = 8,
+                          order: int = 12) -> tuple[float, float]:
+    """(RQ [%g], error estimate [%g]) of the weighted output of the SISO ``path`` (y0 → acceleration).
+
+    σ² = ∫_{f_lo}^{f_hi} S_y0(f) |W(j2πf) H(j2πf)|² df with S_y0 = Ω_l v²/f³ over ``irregularity.band_hz``,
+    integrated in ln f by composite ``order``-point Gauss–Legendre with ``panels_per_decade`` panels; the
+    value returned uses twice as many panels and the error estimate is the difference from the coarser
+    rule (conservative for the finer one). ``weighting``: a name of
+    :func:`railtune.comfort.weighting.weighting_filter` or a SISO StateSpace.
+    """
+    if path.ninputs != 1 or path.noutputs != 1:
+        raise ParameterError("path", repr(path), "a SISO StateSpace (y0 → acceleration)")
+    W = weighting_filter(weighting) if isinstance(weighting, str) else weighting
+    if not isinstance(W, StateSpace) or W.ninputs != 1 or W.noutputs != 1:
+        raise ParameterError("weighting", repr(weighting), "a weighting name or a SISO StateSpace")
+    ppd = check_int("panels_per_decade", panels_per_decade, 1)
+    order = check_int("order", order, 2)
+    lo, hi = irregularity.band_hz
+    vals = []
+    for k in (1, 2):
+        f, wt = _gl_panels(lo, hi, k * ppd, order)
+        w = 2.0 * np.pi * f
+        H = path.freqresp(w)[:, 0, 0] * W.freqresp(w)[:, 0, 0]
+        vals.append(float(np.sum(wt * f * irregularity.displacement_psd(f) * np.abs(H) ** 2)))
+    coarse, fine = (np.sqrt(max(v, 0.0)) for v in vals)
+    return to_pct_g(fine), to_pct_g(abs(fine - coarse))
+
+
+@functools.lru_cache(maxsize=64)
+def nontilting_ride_quality(vehicle: TiltEndView, irregularity: LateralIrregularity,
+                            weighting: str | StateSpace) -> tuple[float, float]:
+    """(RQ [%g], error [%g]) of the non-tilting vehicle (δ_ti ≡ 0): the reference of the degradation."""
+    path = vehicle.state_space(tilting=False).select(inputs="y0", outputs="accel_passenger")
+    return spectral_ride_quality(path, irregularity, weighting)
+
+
+
+@dataclass(frozen=True)
+class RealisationRideQuality:
+    """Ride quality of single time runs, one per seed (the paper's Table 5 convention)."""
+
+    seeds: tuple[int, ...]
+    tilting_pct_g: np.ndarray
+    nontilting_pct_g: np.ndarray
+    degradation_pct: np.ndarray
+
+    @property
+    def mean_degradation_pct(self) -> float:
+        return float(np.mean(self.degradation_pct))
+
+    @property
+    def std_degradation_pct(self) -> float:
+        """Sample standard deviation over seeds (ddof = 1; 0 for a single seed)."""
+        return float(np.std(self.degradation_pct, ddof=1)) if len(self.seeds) > 1 else 0.0
+
+    @property
+    def mean_tilting_pct_g(self) -> float:
+        return float(np.mean(self.tilting_pct_g))
+
+    @property
+    def std_tilting_pct_g(self) -> float:
+        return float(np.std(self.tilting_pct_g, ddof=1)) if len(self.seeds) > 1 else 0.0
+
+
+def _simulate_many(sys: StateSpace, t: np.ndarray, U: np.ndarray) -> np.ndarray:
+    """Exact FOH responses of the SISO ``sys`` to many inputs U (len(t), runs) on a uniform grid, each run
+    starting in the equilibrium of its first input value; returns outputs (len(t), runs)."""
+    h = float(t[1] - t[0])
+    Phi, G1, G2 = foh_matrices(sys.A, sys.B, h)
+    b1, b2 = G1[:, 0], G2[:, 0]
+    X = -np.linalg.solve(sys.A, np.outer(sys.B[:, 0], U[0]))          # equilibrium on the initial offset
+    Y = np.empty_like(U)
+    c, d = sys.C[0], float(sys.D[0, 0])
+    Y[0] = c @ X + d * U[0]
+    for k in range(len(t) - 1):
+        X = Phi @ X + np.outer(b1, U[k]) + np.outer(b2, U[k + 1] - U[k])
+        Y[k + 1] = c @ X + d * U[k + 1]
+    return Y
+
+
+def ride_quality_realisations(controller: Any, vehicle: TiltEndView | None = None,
+                              irregularity: LateralIrregularity | None = None,
+                              weighting: str | StateSpace = "sperling", seeds=range(10), length_m: float = 1200.0,
+                              dt: float | None = None, amplitudes: str = "gaussian") -> RealisationRideQuality:
+    """Single-run ride quality, tilting vs non-tilting on the *same* realisation, for each seed.
+
+    Each seed gives one realisation of y0 over ``length_m`` (:meth:`LateralIrregularity.realisation`); the
+    weighted passenger acceleration of the closed loop and of the non-tilting vehicle is computed exactly
+    (first-order hold between samples) from the equilibrium on the initial track offset, and its r.m.s.
+    over the run [%g] gives the ride quality; degradation = 100 (RQ_tilt/RQ_nontilt − 1) per seed.
+    Raises :class:`ParameterError` for an unstable closed loop.
+    """
+    vehicle = TiltEndView() if vehicle is None else vehicle
+    irregularity = LateralIrregularity(speed=vehicle.speed) if irregularity is None else irregularity
+    consistent_inputs(vehicle, None, irregularity)
+    seeds = tuple(check_int("seed", s, 0) for s in seeds)
+    if not seeds:
+        raise ParameterError("seeds", seeds, "at least one seed")
+    W = weighting_filter(weighting) if isinstance(weighting, str) else weighting
+    W = StateSpace(W.A, W.B, W.C, W.D, ("_w_in",), ("a_w",), tuple(f"W.{s}" for s in W.states))
+    paths = []
+    for ctrl in (controller, None):
+        loop = vehicle.close(ctrl)
+        if not loop.is_stable():
+            raise ParameterError("controller", repr(controller), "a controller giving a stable closed loop")
+        p = loop.select(inputs="y0", outputs="accel_passenger")
+        paths.append(connect([p, W], inputs=["y0"], outputs=["a_w"], connections={"_w_in": "accel_passenger"}))
+    reals = [irregularity.realisation(s, length_m=length_m, dt=dt, amplitudes=amplitudes) for s in seeds]
+    t = reals[0].t
+    U = np.stack([r.y0 for r in reals], axis=1)
+    out = []
+    for sys in paths:
+        Y = _simulate_many(sys, t, U)
+        out.append(100.0 * np.sqrt(np.trapezoid(Y ** 2, t, axis=0) / (t[-1] - t[0])) / G)
+    rq_t, rq_n = out
+    return RealisationRideQuality(seeds, rq_t, rq_n, 100.0 * (rq_t / rq_n - 1.0))
