@@ -40,8 +40,9 @@ def test_tilt_design_objective_and_constraints_equal_assess(cf):
         got = pb.evaluate(np.array(x))
         assert got is not None
         ctrl = pb.controller(np.array(x))
-        m = assess_tilt(ctrl, pb.vehicle, CurveProfile(speed=pb.vehicle.speed), LateralIrregularity(speed=pb.vehicle.speed),
-                        pb.weighting, dt=pb.dt).as_dict()
+        v = pb.vehicle
+        m = assess_tilt(ctrl, v, CurveProfile(speed=v.speed), LateralIrregularity(speed=v.speed), pb.weighting,
+                        dt=pb.dt).as_dict()
         m["gain_margin"] = 10.0 ** (m["gain_margin_db"] / 20.0)
         for key in [pb.objective, *(c.metric for c in pb.constraints)]:
             assert got[key] == pytest.approx(m[key], rel=1e-9), (cf, key)
