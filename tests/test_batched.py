@@ -127,12 +127,20 @@ def test_h2_modal_matches_lyapunov_random():
 @given(seed=st.integers(0, 2 ** 32 - 1), n=st.integers(1, 10), wlo=st.floats(0.01, 1.0),
        spread=st.floats(1.0, 1e3), zmin=st.floats(0.005, 0.5))
 def test_h2_modal_formula_property(seed, n, wlo, spread, zmin):
-    """Σ_ij r_i r_j*/−(λ_i + λ_j*) (or its flagged fallback) equals trace(C P Cᵀ) for any stable system."""
+    """Σ_ij r_i r_j*/−(λ_i + λ_j*) (or its flagged fallback) equals trace(C P Cᵀ) for any stable system.
+
+    With spread = 1 the generator can draw repeated real poles (e.g. seed 56667700, n = 10: a double pole at −1
+    in a basis with ‖A‖ = 2e4, κ_F = 7.5e4). H2 is then itself ill-conditioned: rounding A's entries moves it by
+    ~ε κ_F² relative, and two exact methods (the balanced and the unbalanced Lyapunov solution) differ by 1.6e-8
+    while frequency-domain quadrature sides with neither to better than 3e-11. The kernel flags such points
+    (``fallback``); there the comparison allows that conditioning bound, elsewhere 1e-9."""
     rng = np.random.default_rng(seed)
     A = random_stable(rng, n, wlo=wlo, whi=wlo * spread, zeta=(zmin, 0.95))[None]
     B, C = rng.standard_normal((1, n)), rng.standard_normal((1, n))
     res = h2_squared_batch(A, B, C)
-    assert rel(res.h2sq[0], lyap_h2sq(A[0], B[0], C[0])) < RTOL
+    cond = float(modal_batch(A).cond[0])
+    tol = RTOL if not res.fallback[0] else max(RTOL, 10.0 * np.finfo(float).eps * cond ** 2)
+    assert rel(res.h2sq[0], lyap_h2sq(A[0], B[0], C[0])) < tol
 
 
 @settings(max_examples=40, deadline=None)

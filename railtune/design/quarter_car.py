@@ -20,8 +20,9 @@ from railtune.controllers.registry import QUARTER_CAR_FAMILIES, make_controller
 from railtune.controllers.skyhook import routh_hurwitz_wfc_max
 from railtune.design.multistart import Constraint, MultiStartResult, multistart_minimize
 from railtune.errors import ParameterError
-from railtune.metrics import METRIC_KEYS, assess_quarter_car
+from railtune.metrics import METRIC_KEYS
 from railtune.metrics.quarter_car import LOBES
+from railtune.metrics.quarter_car_evaluator import QuarterCarEvaluator
 from railtune.models import QuarterCar
 from railtune.track import GradientProfile, VerticalIrregularity
 
@@ -146,22 +147,22 @@ class QuarterCarProblem:
         except ParameterError:
             return None
         needed = frozenset({self.objective, *(c.metric for c in self._solver_constraints())} - {"rh_slack"})
-        m = assess_quarter_car(self.vehicle, ctrl, self.gradient, self.irregularity, self.band_hz, only=needed)
-        if not m.stable:
+        out = self.evaluator().evaluate(ctrl, needed)
+        if out is None:
             return None
-        out = {k: float(v) for k, v in m.as_dict().items() if k != "stable" and v is not None}
-        if m.deflection_lobes_mm is not None:
-            out[LOBES] = m.deflection_lobes_mm
         if self._uses_routh_hurwitz():
             full = {**QUARTER_CAR_FAMILIES[self.family].parameters, **p}
             out["rh_slack"] = (routh_hurwitz_wfc_max(full["c_t"], self.vehicle.m, self.vehicle.k_s, full["zeta"])
                                - full["w_fc"])
         return out
 
+    def evaluator(self) -> QuarterCarEvaluator:
+        """The quarter-car evaluator of this problem's vehicle and track (the one ``assess`` uses)."""
+        return QuarterCarEvaluator(self.vehicle, self.gradient, self.irregularity, self.band_hz)
+
     def assess(self, x: np.ndarray) -> dict:
         """All metrics at x (the ``assess --json`` dict), whatever the objective needs."""
-        return assess_quarter_car(self.vehicle, self.controller(x), self.gradient, self.irregularity,
-                                  self.band_hz).as_dict()
+        return self.evaluator().assess(self.controller(x)).as_dict()
 
     def _uses_routh_hurwitz(self) -> bool:
         """Eq. (4) applies to the integer self-zero skyhook when its cut-off is a design variable."""

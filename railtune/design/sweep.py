@@ -19,7 +19,8 @@ import numpy as np
 
 from railtune.controllers.registry import QUARTER_CAR_FAMILIES, make_controller
 from railtune.errors import ParameterError, ParameterTypeError, check_int, check_real
-from railtune.metrics import METRIC_KEYS, assess_quarter_car
+from railtune.metrics import METRIC_KEYS
+from railtune.metrics.quarter_car_evaluator import VEHICLE_PARAMETERS, QuarterCarEvaluator
 from railtune.models import QuarterCar
 from railtune.track import GradientProfile, VerticalIrregularity
 
@@ -29,7 +30,6 @@ if TYPE_CHECKING:
 __all__ = ["GridAxis", "parse_grid", "evaluate_grid", "evaluate_grid_columns", "columns_to_csv",
            "VEHICLE_PARAMETERS"]
 
-VEHICLE_PARAMETERS = ("m", "k_s", "c_s", "k_d")
 
 
 @dataclass(frozen=True)
@@ -69,44 +69,11 @@ def parse_grid(text: str) -> GridAxis:
 
 
 def _chunk_eval(job: tuple) -> dict[str, np.ndarray]:
-    """Evaluate one chunk of points (picklable, for process pools and Dask)."""
+    """Evaluate one chunk of points (picklable, for process pools and Dask): the quarter-car evaluator's
+    batched dispatch (:meth:`railtune.metrics.quarter_car_evaluator.QuarterCarEvaluator.assess_points`)."""
     family, fixed, cols, vehicle_fixed, gradient, irregularity, only = job
-    n = len(next(iter(cols.values()))) if cols else 1
-    veh = {k: np.asarray(cols.get(k, vehicle_fixed[k]), float) * np.ones(n) for k in VEHICLE_PARAMETERS}
-    ctrl = {k: v for k, v in cols.items() if k not in VEHICLE_PARAMETERS}
-    from railtune.metrics.batch_quarter_car import BATCH_FAMILIES, assess_quarter_car_batch
-
-    approx = {k: fixed[k] for k in ("approx", "approx_order", "band") if k in fixed}
-    numeric_fixed = {k: v for k, v in fixed.items() if k not in ("approx", "approx_order", "band")}
-    if family in BATCH_FAMILIES:
-        params = {**{k: np.full(n, float(v)) for k, v in numeric_fixed.items()}, **ctrl}
-        return assess_quarter_car_batch(veh, family, params, gradient, irregularity)
-    if approx.get("approx", "exact") != "exact":
-        from railtune.metrics.batch_fractional import assess_fractional_batch
-
-        params = {**{k: np.full(n, float(v)) for k, v in numeric_fixed.items()}, **ctrl}
-        return assess_fractional_batch(veh, family, params, approx, gradient, irregularity)
-    from railtune.metrics.batch_fractional_exact import FAMILIES as EXACT_FAMILIES
-
-    if family in EXACT_FAMILIES:
-        from railtune.metrics.batch_fractional_exact import assess_fractional_exact_batch
-
-        params = {**{k: np.full(n, float(v)) for k, v in numeric_fixed.items()}, **ctrl}
-        res = assess_fractional_exact_batch(veh, family, params, gradient, irregularity, only=only,
-                                            error_estimate=only is None)
-        # an unbounded deflection is reported as not applicable (null), as assess --json does
-        res["max_deflection_mm"] = np.where(np.isinf(res["max_deflection_mm"]), np.nan, res["max_deflection_mm"])
-        return res
-    out = {k: np.full(n, np.nan) for k in METRIC_KEYS if k != "stable"}
-    out["stable"] = np.zeros(n, bool)
-    for i in range(n):
-        vehicle = QuarterCar(**{k: float(veh[k][i]) for k in VEHICLE_PARAMETERS})
-        c = make_controller(family, {**fixed, **{k: float(v[i]) for k, v in ctrl.items()}})
-        m = assess_quarter_car(vehicle, c, gradient, irregularity, only=only).as_dict()
-        for k in out:
-            v = m[k]
-            out[k][i] = (bool(v) if k == "stable" else (np.nan if v is None else v))
-    return out
+    ev = QuarterCarEvaluator(QuarterCar(**vehicle_fixed), gradient, irregularity)
+    return ev.assess_points(family, cols, fixed, only=only)
 
 
 def evaluate_grid(family: str, axes: list[GridAxis], fixed: Mapping[str, object] | None = None,

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from railtune.comfort.ride_quality import G as GRAVITY
-from railtune.controllers.skyhook import self_zero_quarter_car_batch, skyhook_quarter_car_batch
+from railtune.controllers.registry import FAMILIES
 from railtune.errors import ParameterError, ParameterTypeError
 from railtune.lti.batched import (
     h2_squared_batch,
@@ -45,11 +45,10 @@ from railtune.models.quarter_car_batch import (
     ClosedLoopBatch,
     close_active_loop_batch,
     loop_from_controller,
-    passive_batch,
 )
 from railtune.track import GradientProfile, VerticalIrregularity
 
-__all__ = ["ClosedLoopBatch", "BatchFamily", "BATCH_FAMILIES", "register_batch_family",
+__all__ = ["ClosedLoopBatch", "BatchFamily", "BATCH_FAMILIES", "register_batch_family", "batch_family",
            "close_active_loop_batch", "loop_from_controller", "assess_quarter_car_batch", "batch_to_records"]
 
 
@@ -75,9 +74,22 @@ def register_batch_family(name: str, build: FamilyBuilder, parameters: Mapping[s
 
 
 # ------------------------------------------------------------------------------------------ the families
-register_batch_family("passive", passive_batch, {})
-register_batch_family("skyhook", skyhook_quarter_car_batch, {"c_t": 190e3})
-register_batch_family("self-zero-skyhook", self_zero_quarter_car_batch, {"c_t": 190e3, "w_fc": None, "zeta": 0.707})
+def batch_family(name: str) -> BatchFamily | None:
+    """The batch family ``name``: one registered with :func:`register_batch_family`, else the quarter-car
+    batched builder of the registry's family ``name`` when it has one and takes no settings (words, bands)."""
+    if name in BATCH_FAMILIES:
+        return BATCH_FAMILIES[name]
+    if name not in FAMILIES:
+        return None
+    fam = FAMILIES[name]
+    if "quarter-car" not in fam.batch or fam.settings:
+        return None
+    return BatchFamily(fam.name, fam.batch["quarter-car"], fam.parameters)
+
+
+# the registry's built-in batched families, as the first wave's dict (scripts read and extend it)
+for _name in ("passive", "skyhook", "self-zero-skyhook"):
+    BATCH_FAMILIES[_name] = batch_family(_name)
 
 
 # ---------------------------------------------------------------------------------------------- the API
@@ -124,10 +136,15 @@ def assess_quarter_car_batch(vehicle_params: Mapping[str, np.ndarray] | QuarterC
         a bool array ``stable``. Diagnostics: ``"_fallback_h2"``, ``"_fallback_peak"`` (bool arrays, points
         that used the exact per-point fallbacks).
     """
-    families = BATCH_FAMILIES if families is None else families
-    if family not in families:
+    if families is None:
+        fam = batch_family(family)
+        if fam is None:
+            raise ParameterError("controller", family, "one of " + ", ".join(
+                dict.fromkeys([*BATCH_FAMILIES, *(n for n in FAMILIES if batch_family(n) is not None)])))
+    elif family not in families:
         raise ParameterError("controller", family, "one of " + ", ".join(families))
-    fam = families[family]
+    else:
+        fam = families[family]
     params = dict(params or {})
     unknown = sorted(set(params) - set(fam.parameters))
     if unknown:

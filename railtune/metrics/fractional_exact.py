@@ -36,6 +36,7 @@ from railtune.controllers.fractional_skyhook import Approximation
 from railtune.errors import ParameterError
 from railtune.lti import peak_abs_output
 from railtune.lti.peaks import response_peak
+from railtune.metrics.quarter_car_metrics import UNSTABLE, QuarterCarMetrics
 from railtune.models import QuarterCar
 from railtune.track import GradientProfile, VerticalIrregularity
 
@@ -214,8 +215,6 @@ def assess_exact(vehicle: QuarterCar, controller, gradient: GradientProfile, irr
     second, coarser approximant) is then skipped too — for optimisers, which re-check the optimum fully.
     """
     want = only or frozenset({"ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak"})
-    from railtune.metrics.quarter_car import UNSTABLE, QuarterCarMetrics
-
     if controller.alpha >= 2.0:
         # χ = m s² + k_s + K s² must stay finite at s = 0 and ~ m s² at infinity for the argument principle
         raise ParameterError("n", controller.n, "n > 0.5 (integration order 1/n < 2) for exact evaluation")

@@ -9,65 +9,22 @@
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
-import numpy as np
-
 from railtune.comfort import ride_quality
 from railtune.errors import ParameterError
-from railtune.lti import StateSpace, default_omega, min_damping, peak_abs_output
+from railtune.lti import default_omega, min_damping, peak_abs_output
 from railtune.lti.peaks import response_peak
+from railtune.metrics.fractional_exact import assess_exact
+from railtune.metrics.quarter_car_metrics import (
+    LOBES,
+    METRIC_KEYS,
+    UNSTABLE,
+    QuarterCarMetrics,
+    closed_loop_is_stable,
+)
 from railtune.models import QuarterCar
 from railtune.track import GradientProfile, VerticalIrregularity
 
-__all__ = ["QuarterCarMetrics", "assess_quarter_car", "METRIC_KEYS", "LOBES"]
-
-#: Internal metric name: the lobes of |deflection| within 1 % of its peak, for smooth peak constraints.
-LOBES = "deflection_lobes_mm"
-
-#: Public JSON keys of ``railtune assess quarter-car --json`` (a contract).
-METRIC_KEYS = ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak", "stable")
-
-
-@dataclass(frozen=True)
-class QuarterCarMetrics:
-    """Metrics of one design point; ``None`` where a metric does not apply or the loop is unstable."""
-
-    ride_quality_pct_g: float | None
-    max_deflection_mm: float | None
-    min_damping_pct: float | None
-    sensitivity_peak: float | None
-    stable: bool
-    #: not part of the JSON contract: the deflection lobes within 1 % of the peak [mm] (for optimisers)
-    deflection_lobes_mm: tuple[float, ...] | None = None
-
-    def as_dict(self) -> dict[str, float | bool | None]:
-        out: dict[str, float | bool | None] = {}
-        for key in METRIC_KEYS:
-            v = getattr(self, key)
-            if isinstance(v, float) and not math.isfinite(v):
-                v = None
-            out[key] = v
-        return out
-
-
-#: Poles with real part above −STABILITY_MARGIN_RAD_S count as unstable [rad/s].
-STABILITY_MARGIN_RAD_S = 1e-9
-
-UNSTABLE = QuarterCarMetrics(None, None, None, None, False)
-
-
-def closed_loop_is_stable(loop: StateSpace) -> bool:
-    """All closed-loop poles with Re p < −1e-9 rad/s (a time constant under ~30 years).
-
-    A pole closer to the imaginary axis than that is numerically on it: e.g. an exact integrator cancelling
-    the plant's zero at the origin leaves a hidden mode at ~ −1e-12. It is reported as unstable rather than
-    crashing the deflection solve later. (Rational approximants keep their band-edge poles far above this.)
-    """
-    lam = loop.poles()
-    return bool(lam.size == 0 or np.all(lam.real < -STABILITY_MARGIN_RAD_S))
-
+__all__ = ["QuarterCarMetrics", "assess_quarter_car", "METRIC_KEYS", "LOBES", "UNSTABLE", "closed_loop_is_stable"]
 
 def assess_quarter_car(vehicle: QuarterCar, controller, gradient: GradientProfile | None = None,
                        irregularity: VerticalIrregularity | None = None,
@@ -86,8 +43,6 @@ def assess_quarter_car(vehicle: QuarterCar, controller, gradient: GradientProfil
     if controller is not None and controller != "passive" and not controller.is_rational:
         if band_hz is not None:
             raise ParameterError("rq_band", band_hz, "no band in exact fractional mode (the quadrature is unbounded)")
-        from railtune.metrics.fractional_exact import assess_exact
-
         return assess_exact(vehicle, controller, gradient, irregularity, only=only)[0]
     loop = vehicle.close(controller)
     if not closed_loop_is_stable(loop):

@@ -1,0 +1,123 @@
+"""The one evaluator of the quarter car: assess, design, sweeps, studies and robustness ask it.
+
+:class:`QuarterCarEvaluator` holds the scenario (vehicle, gradient, irregularity, ride-quality band) and gives
+
+* :meth:`~QuarterCarEvaluator.assess` — one design point, :class:`~railtune.metrics.QuarterCarMetrics`
+  (:func:`railtune.metrics.assess_quarter_car`: the closed loop by the vehicle, exact H2, exact time
+  response, modal damping, ‖S‖∞; exact fractional families by :mod:`railtune.metrics.fractional_exact`);
+* :meth:`~QuarterCarEvaluator.evaluate` — the metrics an optimiser asks for as a dict, ``None`` when the
+  loop is unstable (infeasible), with the deflection lobes for smooth peak constraints;
+* :meth:`~QuarterCarEvaluator.assess_points` — many design points at once, through the one batched dispatch
+  of the sweep, the study files' sweeps and any grid: the family's batched builder
+  (:mod:`railtune.metrics.batch_quarter_car`), the vectorised approximants of a fractional family
+  (:mod:`railtune.metrics.batch_fractional`), the vectorised exact evaluation
+  (:mod:`railtune.metrics.batch_fractional_exact`), else point by point. A ride-quality band is only
+  evaluated point by point (the batched kernels give the exact H2 norm).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from railtune.controllers.registry import family as family_of
+from railtune.controllers.registry import make_controller
+from railtune.metrics.batch_fractional import assess_fractional_batch
+from railtune.metrics.batch_fractional_exact import FAMILIES as EXACT_FAMILIES
+from railtune.metrics.batch_fractional_exact import assess_fractional_exact_batch
+from railtune.metrics.batch_quarter_car import assess_quarter_car_batch, batch_family
+from railtune.metrics.quarter_car import assess_quarter_car
+from railtune.metrics.quarter_car_metrics import LOBES, METRIC_KEYS
+from railtune.metrics.scenario import VerticalScenario
+from railtune.models.quarter_car import QUARTER_CAR_DEFAULTS, QuarterCar
+from railtune.track import GradientProfile, VerticalIrregularity
+
+__all__ = ["QuarterCarEvaluator", "VEHICLE_PARAMETERS", "batched_method"]
+
+#: Vehicle parameters a grid may vary (the quarter car's).
+VEHICLE_PARAMETERS = tuple(QUARTER_CAR_DEFAULTS)
+_SETTINGS = ("approx", "approx_order", "band")
+
+
+def batched_method(family: str, settings: Mapping[str, Any], band_hz: Any = None) -> str:
+    """How :meth:`QuarterCarEvaluator.assess_points` evaluates ``family`` with ``settings``: ``"batched"``,
+    ``"approximant-batched"``, ``"exact-batched"`` or ``"point-by-point"``."""
+    if band_hz is not None:
+        return "point-by-point"
+    if batch_family(family) is not None:
+        return "batched"
+    if settings.get("approx", "exact") != "exact":
+        return "approximant-batched"
+    if family in EXACT_FAMILIES:
+        return "exact-batched"
+    return "point-by-point"
+
+
+class QuarterCarEvaluator:
+    """Everything of a quarter-car design point but the controller (module docstring)."""
+
+    def __init__(self, vehicle: QuarterCar | None = None, gradient: GradientProfile | None = None,
+                 irregularity: VerticalIrregularity | None = None, band_hz: tuple[float, float] | None = None) -> None:
+        self.vehicle = vehicle or QuarterCar()
+        self.gradient = gradient or GradientProfile()
+        self.irregularity = irregularity or VerticalIrregularity()
+        self.band_hz = band_hz
+
+    @classmethod
+    def from_scenario(cls, vehicle: QuarterCar | None, scenario: VerticalScenario) -> QuarterCarEvaluator:
+        return cls(vehicle, scenario.gradient_profile(), scenario.irregularity(), scenario.rq_band)
+
+    # ------------------------------------------------------------------ one point
+    def assess(self, controller: Any, only: frozenset[str] | None = None):
+        """The metrics of one design point (``controller=None``: the passive vehicle)."""
+        return assess_quarter_car(self.vehicle, controller, self.gradient, self.irregularity, self.band_hz, only=only)
+
+    def evaluate(self, controller: Any, only: frozenset[str] | None = None) -> dict[str, Any] | None:
+        """The metrics an optimiser needs (``only``), with the deflection lobes; ``None`` when unstable."""
+        m = self.assess(controller, only)
+        if not m.stable:
+            return None
+        out: dict[str, Any] = {k: float(v) for k, v in m.as_dict().items() if k != "stable" and v is not None}
+        if m.deflection_lobes_mm is not None:
+            out[LOBES] = m.deflection_lobes_mm
+        return out
+
+    # ------------------------------------------------------------------ many points
+    def assess_points(self, family: str, columns: Mapping[str, np.ndarray], fixed: Mapping[str, Any] | None = None,
+                      only: frozenset[str] | None = None) -> dict[str, np.ndarray]:
+        """The metrics (``METRIC_KEYS`` arrays, NaN where unstable or not applicable) of the points whose
+        varying parameters are the equal-length ``columns`` (controller or vehicle parameters) and whose
+        other controller parameters and settings are ``fixed``."""
+        fixed = dict(fixed or {})
+        n = len(next(iter(columns.values()))) if columns else 1
+        base = {k: getattr(self.vehicle, k) for k in VEHICLE_PARAMETERS}
+        veh = {k: np.asarray(columns.get(k, base[k]), float) * np.ones(n) for k in VEHICLE_PARAMETERS}
+        ctrl = {k: np.asarray(v, float) for k, v in columns.items() if k not in VEHICLE_PARAMETERS}
+        settings = {k: fixed[k] for k in _SETTINGS if k in fixed}
+        numeric = {k: v for k, v in fixed.items() if k not in _SETTINGS}
+        method = batched_method(family, settings, self.band_hz)
+        params = {**{k: np.full(n, float(v)) for k, v in numeric.items()}, **ctrl}
+        if method == "batched":
+            return assess_quarter_car_batch(veh, family, params, self.gradient, self.irregularity)
+        if method == "approximant-batched":
+            return assess_fractional_batch(veh, family, params, settings, self.gradient, self.irregularity)
+        if method == "exact-batched":
+            res = assess_fractional_exact_batch(veh, family, params, self.gradient, self.irregularity, only=only,
+                                                error_estimate=only is None)
+            # an unbounded deflection is reported as not applicable (null), as assess --json does
+            res["max_deflection_mm"] = np.where(np.isinf(res["max_deflection_mm"]), np.nan, res["max_deflection_mm"])
+            return res
+        out = {k: np.full(n, np.nan) for k in METRIC_KEYS if k != "stable"}
+        out["stable"] = np.zeros(n, bool)
+        fam = family_of(family)
+        for i in range(n):
+            point = QuarterCarEvaluator(QuarterCar(**{k: float(veh[k][i]) for k in VEHICLE_PARAMETERS}),
+                                        self.gradient, self.irregularity, self.band_hz)
+            c = make_controller(fam.name, {**fixed, **{k: float(v[i]) for k, v in ctrl.items()}})
+            m = point.assess(c, only).as_dict()
+            for k in out:
+                v = m[k]
+                out[k][i] = (bool(v) if k == "stable" else (np.nan if v is None else v))
+        return out

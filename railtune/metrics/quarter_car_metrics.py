@@ -1,0 +1,64 @@
+"""The result of a quarter-car design point: the four metrics of fo-skyhook-2018 Tables 2–3 and ``stable``.
+
+* ride quality [%g]: r.m.s. body acceleration for the A_r/n² track (single-sided spectrum), exact H2;
+* max suspension deflection [mm]: max_t |z_r − z_m| for the gradient input, exact time response;
+* min closed-loop damping [%]: smallest modal damping ratio of the closed loop;
+* ‖S‖∞: peak of the sensitivity to plant variations S = 1/(1 + K G), G = s²/(m s² + k_s) (eq. (2));
+  not defined for the passive vehicle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from railtune.lti import StateSpace
+
+__all__ = ["QuarterCarMetrics", "METRIC_KEYS", "LOBES", "UNSTABLE", "STABILITY_MARGIN_RAD_S", "closed_loop_is_stable"]
+
+#: Internal metric name: the lobes of |deflection| within 1 % of its peak, for smooth peak constraints.
+LOBES = "deflection_lobes_mm"
+
+#: Public JSON keys of ``railtune assess quarter-car --json`` (a contract).
+METRIC_KEYS = ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak", "stable")
+
+
+@dataclass(frozen=True)
+class QuarterCarMetrics:
+    """Metrics of one design point; ``None`` where a metric does not apply or the loop is unstable."""
+
+    ride_quality_pct_g: float | None
+    max_deflection_mm: float | None
+    min_damping_pct: float | None
+    sensitivity_peak: float | None
+    stable: bool
+    #: not part of the JSON contract: the deflection lobes within 1 % of the peak [mm] (for optimisers)
+    deflection_lobes_mm: tuple[float, ...] | None = None
+
+    def as_dict(self) -> dict[str, float | bool | None]:
+        out: dict[str, float | bool | None] = {}
+        for key in METRIC_KEYS:
+            v = getattr(self, key)
+            if isinstance(v, float) and not math.isfinite(v):
+                v = None
+            out[key] = v
+        return out
+
+
+#: Poles with real part above −STABILITY_MARGIN_RAD_S count as unstable [rad/s].
+STABILITY_MARGIN_RAD_S = 1e-9
+
+UNSTABLE = QuarterCarMetrics(None, None, None, None, False)
+
+
+def closed_loop_is_stable(loop: StateSpace) -> bool:
+    """All closed-loop poles with Re p < −1e-9 rad/s (a time constant under ~30 years).
+
+    A pole closer to the imaginary axis than that is numerically on it: e.g. an exact integrator cancelling
+    the plant's zero at the origin leaves a hidden mode at ~ −1e-12. It is reported as unstable rather than
+    crashing the deflection solve later. (Rational approximants keep their band-edge poles far above this.)
+    """
+    lam = loop.poles()
+    return bool(lam.size == 0 or np.all(lam.real < -STABILITY_MARGIN_RAD_S))
