@@ -120,9 +120,13 @@ class Param:
         if self.kind == "text":
             return self.doc or "a string"
         if self.kind == "int":
-            lo = "" if self.low is None else f">= {int(self.low)}"
-            hi = "" if self.high is None else f"<= {int(self.high)}"
-            return "an integer " + " and ".join(x for x in (lo, hi) if x) if (lo or hi) else "an integer"
+            if self.low is not None and self.high is not None:
+                return f"an integer in [{int(self.low)}, {int(self.high)}]"
+            if self.low is not None:
+                return f"an integer >= {int(self.low)}"
+            if self.high is not None:
+                return f"an integer <= {int(self.high)}"
+            return "an integer"
         if self.low is not None and self.high is not None:
             lo = "(" if self.low_open else "["
             hi = ")" if self.high_open else "]"

@@ -30,7 +30,7 @@ from typing import Generic, TypeVar
 from railtune.errors import ParameterError, RailtuneError
 
 __all__ = ["Registry", "PluginRecord", "ENTRY_POINT_GROUP", "DISABLE_ENV", "load_plugins", "plugin_records",
-           "plugins_disabled", "BUILTIN"]
+           "plugins_disabled", "BUILTIN", "choices_text"]
 
 ENTRY_POINT_GROUP = "railtune.plugins"
 DISABLE_ENV = "RAILTUNE_DISABLE_PLUGIN_AUTOLOAD"
@@ -73,6 +73,15 @@ def _providing(record: PluginRecord) -> Iterator[None]:
     finally:
         _state.provider = prev
         _state.record = prev_rec
+
+
+def choices_text(names: list[str]) -> str:
+    """"A", "A or B", "one of A, B, C": the valid names in an error message."""
+    if len(names) == 1:
+        return names[0]
+    if len(names) == 2:
+        return f"{names[0]} or {names[1]}"
+    return "one of " + ", ".join(names)
 
 
 def plugins_disabled() -> bool:
@@ -187,7 +196,7 @@ class Registry(Generic[T]):
         from railtune.params import suggest
 
         hint = suggest(str(name), self.names())
-        raise ParameterError(self.error_name, name, "one of " + ", ".join(self.names()), hint)
+        raise ParameterError(self.error_name, name, choices_text(self.names()), hint)
 
     def get(self, name: str) -> T:
         return self._items[self.canonical(name)]

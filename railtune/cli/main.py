@@ -6,6 +6,9 @@
     railtune reproduce fo-skyhook-2018|tilt-pid-2017|all --out results
     railtune run STUDY.toml --out DIR [--quick]
     railtune compare-scorecards OLD NEW [--rtol 1e-6]
+    railtune describe [KIND] [--controller FAMILY]     # vehicles, scenarios, families, their parameters
+    railtune plugins                                   # installed plugins (entry points railtune.plugins)
+    railtune --no-plugins ...                          # do not load plugins (also RAILTUNE_DISABLE_PLUGIN_AUTOLOAD=1)
 
 Bad input exits with status 2 and one line naming the parameter, its value and the valid range.
 """
@@ -56,16 +59,19 @@ def parse_assignments(items: Sequence[str]) -> dict[str, float | str]:
 
 def _build_parser() -> _Parser:
     p = _Parser(prog="railtune", description="Design, tune and assess active railway suspension controllers.")
+    p.add_argument("--no-plugins", action="store_true",
+                   help="do not load plugins from installed packages (entry points railtune.plugins)")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     a = sub.add_parser("assess", help="evaluate one design point")
-    a.add_argument("model", help="quarter-car or tilt")
-    a.add_argument("--controller", required=True)
+    a.add_argument("model", help="a vehicle kind: quarter-car, tilt or a plugin's (railtune describe lists them)")
+    a.add_argument("--controller", required=True,
+                   help="a controller family of the vehicle (railtune describe KIND lists them)")
     # action="extend": repeated flags (--set a=1 --set b=2) accumulate instead of the last one winning
     a.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE",
                    help="model, track and controller parameters (the flag may be repeated)")
     a.add_argument("--json", action="store_true", help="print one JSON object")
     w = sub.add_parser("sweep", help="evaluate a grid of design points (CSV + figure)")
-    w.add_argument("model", help="quarter-car")
+    w.add_argument("model", help="a vehicle kind of the vertical evaluation: quarter-car or a plugin's")
     w.add_argument("--controller", required=True)
     w.add_argument("--grid", nargs="+", action="extend", default=[], metavar="NAME=START:STOP:COUNT")
     w.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE")
@@ -87,6 +93,10 @@ def _build_parser() -> _Parser:
     c.add_argument("old", help="results folder (or folder of scorecard CSVs) to compare against")
     c.add_argument("new", help="results folder (or folder of scorecard CSVs) to check")
     c.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance on 'ours' (default 1e-6)")
+    d = sub.add_parser("describe", help="list vehicles, scenarios and controller families with their parameters")
+    d.add_argument("model", nargs="?", default=None, help="a vehicle kind (default: list them all)")
+    d.add_argument("--controller", default=None, help="also the parameters of this family")
+    sub.add_parser("plugins", help="list the plugins loaded from installed packages")
     return p
 
 
@@ -116,14 +126,9 @@ def _json_value(v):
 
 
 def _assess(args: argparse.Namespace) -> int:
-    if args.model == "tilt":
-        from railtune.cli.assess_tilt import assess_tilt_command
+    from railtune.cli.assess import assess_command
 
-        result = assess_tilt_command(args.controller, parse_assignments(args.set))
-    else:
-        from railtune.cli.assess import assess_command
-
-        result = assess_command(args.model, args.controller, parse_assignments(args.set))
+    result = assess_command(args.model, args.controller, parse_assignments(args.set))
     if args.json:
         print(json.dumps({k: _json_value(v) for k, v in result.items()}))
     else:
@@ -147,6 +152,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _build_parser()
     try:
         args = parser.parse_args(argv)
+        if args.no_plugins:
+            from railtune.registry import DISABLE_ENV
+
+            os.environ[DISABLE_ENV] = "1"
+        if args.command == "describe":
+            from railtune.cli.describe import describe_text
+
+            sys.stdout.write(describe_text(args.model, args.controller))
+            return 0
+        if args.command == "plugins":
+            from railtune.cli.describe import plugins_text
+
+            sys.stdout.write(plugins_text())
+            return 0
         if args.command == "assess":
             return _assess(args)
         if args.command == "run":

@@ -7,10 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from railtune.cli.assess import check_quarter_car_params, scenario_from_params
 from railtune.design.sweep import columns_to_csv, evaluate_grid_columns, parse_grid
 from railtune.errors import ParameterError
 from railtune.metrics import METRIC_KEYS
+from railtune.models.registry import vehicle_class
+from railtune.spec import assessment, family_for
 
 __all__ = ["sweep_command"]
 
@@ -28,28 +29,39 @@ def _progress_bar(done: int, total: int) -> None:
 
 def sweep_command(model: str, controller: str, grids: list[str], params: dict, out: str,
                   dask: str | None = None, workers: int | None = None) -> list[Path]:
-    """Evaluate the grid, write ``out/sweep.csv`` (and a contour/surface figure), return written paths."""
+    """Evaluate the grid, write ``out/sweep.csv`` (and a contour/surface figure), return written paths.
+
+    ``model``: a vehicle kind of the vertical evaluation (the quarter car, or a plugin's); the grid varies
+    the family's numeric parameters and the vehicle's; everything else comes from ``--set`` through the spec
+    layer (:func:`railtune.spec.assessment`), which checks the whole design point before any work."""
     from railtune.parallel import get_executor
     from railtune.report import atomic_output_dir
 
-    if model != "quarter-car":
-        raise ParameterError("model", model, "quarter-car")
     if not grids:
         raise ParameterError("--grid", None, "at least one NAME=START:STOP:COUNT")
     axes = [parse_grid(g) for g in grids]
-    family = check_quarter_car_params(controller, params)
     if "rq_band" in params:
         raise ParameterError("rq_band", params["rq_band"], "no band in sweeps (exact H2 only)")
-    vehicle, gradient, irregularity, _ = scenario_from_params(params)
-    fixed = {k: v for k, v in params.items() if k in family.parameters}
-    n_points = int(np.prod([a.count for a in axes]))
+    fam = family_for(model, controller)
+    grid_names = [*(p.name for p in vehicle_class(model).parameters()), *fam.numeric]
+    for ax in axes:
+        if ax.name not in grid_names:
+            raise ParameterError("--grid", ax.name, f"a numeric parameter of {model}/{controller}: "
+                                 + ", ".join(grid_names))
+    a = assessment(model, controller, {**params, **{ax.name: float(ax.values[0]) for ax in axes}}, source="cli")
+    if a.evaluation.name != "vertical":
+        raise ParameterError("model", model, "a vehicle of the vertical evaluation for a sweep (quarter-car)")
+    swept = {ax.name for ax in axes}
+    fixed = {k: v for k, v in a.controller_params.items() if k not in swept}
+    scenario = a.scenario
+    n_points = int(np.prod([ax.count for ax in axes]))
     with get_executor(dask, workers if workers else (1 if n_points <= 20000 else None)) as ex:
-        columns = evaluate_grid_columns(controller, axes, fixed, vehicle, gradient, irregularity, map_fn=ex.map,
-                                        progress=_progress_bar)
+        columns = evaluate_grid_columns(controller, axes, fixed, a.vehicle, scenario.gradient_profile(),
+                                        scenario.irregularity(), map_fn=ex.map, progress=_progress_bar)
     final = Path(out)
     written = []
     with atomic_output_dir(final) as tmp:
-        cols = [a.name for a in axes] + list(METRIC_KEYS)
+        cols = [ax.name for ax in axes] + list(METRIC_KEYS)
         (tmp / "sweep.csv").write_text(columns_to_csv({k: columns[k] for k in cols}, "%.10g"))
         if len(axes) in (2, 3):
             _figure(columns, axes, tmp / "sweep.png")

@@ -58,6 +58,9 @@ class Family:
     needs_vehicle: bool = False
     #: names of parameters that are settings (words, bands, orders) rather than design numbers
     settings: tuple[str, ...] = ()
+    #: evaluations (``Vehicle.evaluation``) whose vehicles the family fits when they offer its measured signal:
+    #: a skyhook family fits any vertical vehicle that measures the body's acceleration or velocity
+    evaluations: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         params = []
@@ -99,7 +102,18 @@ class Family:
         raise ParameterError(name, None, f"a parameter of {self.name} (" + ", ".join(self.parameters) + ")")
 
     def fits(self, vehicle_kind: str) -> bool:
+        """Declared for vehicles of ``vehicle_kind``."""
         return vehicle_kind in self.vehicles
+
+    def fits_vehicle(self, vehicle: Any) -> bool:
+        """Usable on ``vehicle`` (a Vehicle class or instance): declared for its kind, or for its evaluation when
+        it measures the family's signal (:attr:`evaluations`)."""
+        if self.fits(getattr(vehicle, "kind", "")):
+            return True
+        if getattr(vehicle, "evaluation", None) not in self.evaluations:
+            return False
+        names = tuple(s.name for s in getattr(vehicle, "measurements", ()))
+        return self.measured is None or self.measured in names
 
     def table(self) -> str:
         """The Markdown parameter table of the family (documentation)."""

@@ -47,20 +47,21 @@ def _builtin_families() -> None:
             return fr.exact_response_batch(name, params, s)
 
         return Family(name, description, ("quarter-car",), (*parameters_of(cls), *approx), build,
-                      defaults=defaults, measured="zm_ddot", batch={"quarter-car": batch},
+                      defaults=defaults, measured="zm_ddot", batch={"quarter-car": batch}, evaluations=("vertical",),
                       exact_response=exact, reference=reference, settings=settings)
 
     register_family(Family("passive", "passive damper c_s in series with k_d (Fig. 1(a))", ("quarter-car",), (),
-                           lambda p, vehicle=None: None, batch={"quarter-car": passive_batch}))
+                           lambda p, vehicle=None: None, batch={"quarter-car": passive_batch},
+                           evaluations=("vertical",)))
     register_family(Family("skyhook", "pure skyhook f = −c_t ż_m (pCsky)", ("quarter-car",),
                            parameters_of(skyhook.PureSkyhook), lambda p, vehicle=None: skyhook.PureSkyhook(**p),
                            measured="zm_dot", batch={"quarter-car": skyhook.skyhook_quarter_car_batch},
-                           reference={"c_t": 190e3}))
+                           reference={"c_t": 190e3}, evaluations=("vertical",)))
     register_family(Family("self-zero-skyhook", "practical skyhook, self-zero integrator with 2nd-order HPF (iCsky)",
                            ("quarter-car",), parameters_of(skyhook.SelfZeroSkyhook),
                            lambda p, vehicle=None: skyhook.SelfZeroSkyhook(**p), defaults={"c_t": 190e3},
                            measured="zm_ddot", batch={"quarter-car": skyhook.self_zero_quarter_car_batch},
-                           reference={"c_t": 79.61e3, "w_fc": 1.59, "zeta": 0.707}))
+                           reference={"c_t": 79.61e3, "w_fc": 1.59, "zeta": 0.707}, evaluations=("vertical",)))
     register_family(fractional("fo-skyhook", fr.FractionalSkyhook,
                                "fractional skyhook k_t s^(-1/n) on body acceleration (tpCsky)",
                                {"k_t": 42286.7, "n": 1.14}, {"k_t": 42286.7, "n": 1.14}))
@@ -128,8 +129,12 @@ def family(name: str) -> Family:
 
 
 def families_for(vehicle_kind: str) -> list[str]:
-    """Names of the families that fit vehicles of ``vehicle_kind``, in declaration order."""
-    return [n for n, f in FAMILIES.items() if f.fits(vehicle_kind)]
+    """Names of the families that fit vehicles of ``vehicle_kind`` (declared for it, or for its evaluation and
+    its measurements), in declaration order."""
+    from railtune.models.registry import VEHICLES
+
+    cls = VEHICLES.get(vehicle_kind) if vehicle_kind in VEHICLES else None
+    return [n for n, f in FAMILIES.items() if f.fits(vehicle_kind) or (cls is not None and f.fits_vehicle(cls))]
 
 
 def make_controller(name: str, params: Mapping[str, Any] | None = None,

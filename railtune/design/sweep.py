@@ -17,11 +17,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from railtune.controllers.registry import QUARTER_CAR_FAMILIES, make_controller
+from railtune.controllers.registry import FAMILIES, families_for, make_controller
 from railtune.errors import ParameterError, ParameterTypeError, check_int, check_real
 from railtune.metrics import METRIC_KEYS
-from railtune.metrics.quarter_car_evaluator import VEHICLE_PARAMETERS, QuarterCarEvaluator
+from railtune.metrics.quarter_car_evaluator import VEHICLE_PARAMETERS, VerticalEvaluator
 from railtune.models import QuarterCar
+from railtune.models.registry import VEHICLES
 from railtune.track import GradientProfile, VerticalIrregularity
 
 if TYPE_CHECKING:
@@ -71,8 +72,8 @@ def parse_grid(text: str) -> GridAxis:
 def _chunk_eval(job: tuple) -> dict[str, np.ndarray]:
     """Evaluate one chunk of points (picklable, for process pools and Dask): the quarter-car evaluator's
     batched dispatch (:meth:`railtune.metrics.quarter_car_evaluator.QuarterCarEvaluator.assess_points`)."""
-    family, fixed, cols, vehicle_fixed, gradient, irregularity, only = job
-    ev = QuarterCarEvaluator(QuarterCar(**vehicle_fixed), gradient, irregularity)
+    family, fixed, cols, vehicle, gradient, irregularity, only = job
+    ev = VerticalEvaluator(vehicle, gradient, irregularity)
     return ev.assess_points(family, cols, fixed, only=only)
 
 
@@ -99,27 +100,30 @@ def evaluate_grid_columns(family: str, axes: list[GridAxis], fixed: Mapping[str,
                           chunk: int = 2000, progress: Callable[[int, int], None] | None = None,
                           only: frozenset[str] | None = None) -> dict[str, np.ndarray]:
     """:func:`evaluate_grid` as ordered columns: the grid parameters, then ``METRIC_KEYS`` (float arrays,
-    NaN where unstable or not applicable; ``stable`` bool)."""
-    if family not in QUARTER_CAR_FAMILIES:
-        raise ParameterError("--controller", family, "one of " + ", ".join(QUARTER_CAR_FAMILIES))
-    fam = QUARTER_CAR_FAMILIES[family]
+    NaN where unstable or not applicable; ``stable`` bool). ``vehicle``: the quarter car (default) or any
+    vertical vehicle; the grid may vary its parameters and the family's numeric ones."""
+    vehicle = vehicle or QuarterCar()
+    fits = families_for(vehicle.kind) if vehicle.kind in VEHICLES else []
+    if family not in fits and not (family in FAMILIES and FAMILIES[family].fits_vehicle(vehicle)):
+        raise ParameterError("--controller", family, "one of " + ", ".join(fits))
+    fam = FAMILIES[family]
+    vehicle_names = [p.name for p in vehicle.parameters()]
     names = [a.name for a in axes]
     if len(set(names)) != len(names):
         raise ParameterError("--grid", names, "each parameter at most once")
     for a in axes:
-        if a.name not in fam.parameters and a.name not in VEHICLE_PARAMETERS:
-            raise ParameterError("--grid", a.name, f"a numeric parameter of quarter-car/{family}: "
-                                 + ", ".join([*VEHICLE_PARAMETERS, *(k for k in fam.parameters
-                                                                     if k not in ("approx", "band"))]))
+        if a.name not in fam.numeric and a.name not in vehicle_names:
+            raise ParameterError("--grid", a.name, f"a numeric parameter of {vehicle.kind}/{family}: "
+                                 + ", ".join([*vehicle_names, *fam.numeric]))
     fixed = dict(fixed or {})
-    vehicle = vehicle or QuarterCar()
     gradient = gradient or GradientProfile()
     irregularity = irregularity or VerticalIrregularity()
     # validate the fixed part once through the single-point builder (clear errors before any work)
-    probe = {**fixed, **{a.name: float(a.values[0]) for a in axes if a.name not in VEHICLE_PARAMETERS}}
+    probe = {**fixed, **{a.name: float(a.values[0]) for a in axes if a.name not in vehicle_names}}
     make_controller(family, probe)
+    vehicle.replace(**{a.name: float(a.values[0]) for a in axes if a.name in vehicle_names})
     points = np.array(list(itertools.product(*(a.values for a in axes))), float).reshape(-1, len(axes))
-    vehicle_fixed = {k: getattr(vehicle, k) for k in VEHICLE_PARAMETERS}
+    vehicle_fixed = vehicle
     jobs = []
     chunk = max(1, min(chunk, max(25, -(-len(points) // 8))))
     for s in range(0, len(points), chunk):

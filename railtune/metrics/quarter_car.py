@@ -9,6 +9,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from railtune.comfort import ride_quality
 from railtune.errors import ParameterError
 from railtune.lti import default_omega, min_damping, peak_abs_output
@@ -22,15 +24,20 @@ from railtune.metrics.quarter_car_metrics import (
     closed_loop_is_stable,
 )
 from railtune.models import QuarterCar
+from railtune.models.base import Vehicle, controller_response
 from railtune.track import GradientProfile, VerticalIrregularity
 
 __all__ = ["QuarterCarMetrics", "assess_quarter_car", "METRIC_KEYS", "LOBES", "UNSTABLE", "closed_loop_is_stable"]
 
-def assess_quarter_car(vehicle: QuarterCar, controller, gradient: GradientProfile | None = None,
+def assess_quarter_car(vehicle: Vehicle, controller, gradient: GradientProfile | None = None,
                        irregularity: VerticalIrregularity | None = None,
                        band_hz: tuple[float, float] | None = None,
                        only: frozenset[str] | None = None) -> QuarterCarMetrics:
     """Evaluate one design point: closed loop → the four metrics (``controller=None`` is passive).
+
+    ``vehicle``: the quarter car or any vertical vehicle (a :class:`~railtune.models.base.Vehicle` with the
+    disturbance ``zr_dot`` and the outputs ``zm_ddot`` and ``deflection``); exact fractional evaluation is the
+    quarter car's (its characteristic equation is written out), other vehicles take a rational approximant.
 
     ``only`` (a set of metric keys) skips the other metrics (left ``None``) — optimisers ask only for
     their objective and constraints.
@@ -40,7 +47,10 @@ def assess_quarter_car(vehicle: QuarterCar, controller, gradient: GradientProfil
     if isinstance(controller, str) and controller != "passive":
         raise ParameterError("controller", controller, "a controller object, None or 'passive' (build one with "
                              "railtune.controllers.registry.make_controller)")
-    if controller is not None and controller != "passive" and not controller.is_rational:
+    if controller is not None and controller != "passive" and not getattr(controller, "is_rational", True):
+        if not isinstance(vehicle, QuarterCar):
+            raise ParameterError("approx", "exact", f"a rational approximation on the {vehicle.kind} vehicle (exact "
+                                 "fractional evaluation is written out for the quarter car)")
         if band_hz is not None:
             raise ParameterError("rq_band", band_hz, "no band in exact fractional mode (the quadrature is unbounded)")
         return assess_exact(vehicle, controller, gradient, irregularity, only=only)[0]
@@ -61,6 +71,23 @@ def assess_quarter_car(vehicle: QuarterCar, controller, gradient: GradientProfil
         zeta = 100.0 * min_damping(loop.poles())
     if "sensitivity_peak" in want and controller is not None and controller != "passive":
         w = default_omega(loop.poles())
-        # |S| → 1 as ω → 0 and ω → ∞ (the loop K G rolls off at both ends for every skyhook family)
-        ms = response_peak(vehicle.sensitivity(controller), w, limits=(1.0, 1.0))[0]
+        if isinstance(vehicle, QuarterCar):
+            # |S| → 1 as ω → 0 and ω → ∞ (the loop K G rolls off at both ends for every skyhook family)
+            ms = response_peak(vehicle.sensitivity(controller), w, limits=(1.0, 1.0))[0]
+        else:
+            ms = _sensitivity_peak(vehicle, controller, w)
     return QuarterCarMetrics(rq, defl, zeta, ms, True, lobes)
+
+
+def _sensitivity_peak(vehicle: Vehicle, controller, w: np.ndarray) -> float:
+    """‖S‖∞ of any vertical vehicle: S = 1/(1 + K G), G its loop plant actuator → measured signal (the limits
+    ω → 0, ∞ taken six decades beyond the grid)."""
+    G = vehicle.loop_plant(vehicle.measured_signal(controller))
+    K = controller_response(controller, vehicle.legacy_sign_convention)
+
+    def S(x: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            return 1.0 / (1.0 + K(x) * G.response(x))
+
+    ends = S(np.array([w[0] * 1e-6, w[-1] * 1e6]))
+    return response_peak(S, w, limits=(complex(ends[0]), complex(ends[1])))[0]

@@ -1,6 +1,8 @@
-"""The one evaluator of the quarter car: assess, design, sweeps, studies and robustness ask it.
+"""The one evaluator of vertical vehicles (the quarter car, a user's): assess, design, sweeps, studies and
+robustness ask it.
 
-:class:`QuarterCarEvaluator` holds the scenario (vehicle, gradient, irregularity, ride-quality band) and gives
+:class:`VerticalEvaluator` (``QuarterCarEvaluator``, its first name) holds the scenario (vehicle, gradient,
+irregularity, ride-quality band) and gives
 
 * :meth:`~QuarterCarEvaluator.assess` — one design point, :class:`~railtune.metrics.QuarterCarMetrics`
   (:func:`railtune.metrics.assess_quarter_car`: the closed loop by the vehicle, exact H2, exact time
@@ -12,7 +14,8 @@
   (:mod:`railtune.metrics.batch_quarter_car`), the vectorised approximants of a fractional family
   (:mod:`railtune.metrics.batch_fractional`), the vectorised exact evaluation
   (:mod:`railtune.metrics.batch_fractional_exact`), else point by point. A ride-quality band is only
-  evaluated point by point (the batched kernels give the exact H2 norm).
+  evaluated point by point (the batched kernels give the exact H2 norm), and so is any vehicle other than the
+  quarter car (the batched kernels are written for its two states).
 """
 
 from __future__ import annotations
@@ -31,10 +34,11 @@ from railtune.metrics.batch_quarter_car import assess_quarter_car_batch, batch_f
 from railtune.metrics.quarter_car import assess_quarter_car
 from railtune.metrics.quarter_car_metrics import LOBES, METRIC_KEYS
 from railtune.metrics.scenario import VerticalScenario
+from railtune.models.base import Vehicle
 from railtune.models.quarter_car import QUARTER_CAR_DEFAULTS, QuarterCar
 from railtune.track import GradientProfile, VerticalIrregularity
 
-__all__ = ["QuarterCarEvaluator", "VEHICLE_PARAMETERS", "batched_method"]
+__all__ = ["VerticalEvaluator", "QuarterCarEvaluator", "VEHICLE_PARAMETERS", "batched_method"]
 
 #: Vehicle parameters a grid may vary (the quarter car's).
 VEHICLE_PARAMETERS = tuple(QUARTER_CAR_DEFAULTS)
@@ -55,10 +59,10 @@ def batched_method(family: str, settings: Mapping[str, Any], band_hz: Any = None
     return "point-by-point"
 
 
-class QuarterCarEvaluator:
-    """Everything of a quarter-car design point but the controller (module docstring)."""
+class VerticalEvaluator:
+    """Everything of a vertical vehicle's design point but the controller (module docstring)."""
 
-    def __init__(self, vehicle: QuarterCar | None = None, gradient: GradientProfile | None = None,
+    def __init__(self, vehicle: Vehicle | None = None, gradient: GradientProfile | None = None,
                  irregularity: VerticalIrregularity | None = None, band_hz: tuple[float, float] | None = None) -> None:
         self.vehicle = vehicle or QuarterCar()
         self.gradient = gradient or GradientProfile()
@@ -66,7 +70,7 @@ class QuarterCarEvaluator:
         self.band_hz = band_hz
 
     @classmethod
-    def from_scenario(cls, vehicle: QuarterCar | None, scenario: VerticalScenario) -> QuarterCarEvaluator:
+    def from_scenario(cls, vehicle: Vehicle | None, scenario: VerticalScenario) -> VerticalEvaluator:
         return cls(vehicle, scenario.gradient_profile(), scenario.irregularity(), scenario.rq_band)
 
     # ------------------------------------------------------------------ one point
@@ -92,12 +96,16 @@ class QuarterCarEvaluator:
         other controller parameters and settings are ``fixed``."""
         fixed = dict(fixed or {})
         n = len(next(iter(columns.values()))) if columns else 1
-        base = {k: getattr(self.vehicle, k) for k in VEHICLE_PARAMETERS}
-        veh = {k: np.asarray(columns.get(k, base[k]), float) * np.ones(n) for k in VEHICLE_PARAMETERS}
-        ctrl = {k: np.asarray(v, float) for k, v in columns.items() if k not in VEHICLE_PARAMETERS}
+        names = tuple(p.name for p in self.vehicle.parameters())
+        base = self.vehicle.values()
+        veh = {k: np.asarray(columns.get(k, base[k]), float) * np.ones(n) for k in names if k in columns}
+        ctrl = {k: np.asarray(v, float) for k, v in columns.items() if k not in names}
         settings = {k: fixed[k] for k in _SETTINGS if k in fixed}
         numeric = {k: v for k, v in fixed.items() if k not in _SETTINGS}
-        method = batched_method(family, settings, self.band_hz)
+        method = batched_method(family, settings, self.band_hz) if isinstance(self.vehicle, QuarterCar) \
+            else "point-by-point"
+        if method != "point-by-point":
+            veh = {k: np.asarray(columns.get(k, base[k]), float) * np.ones(n) for k in VEHICLE_PARAMETERS}
         params = {**{k: np.full(n, float(v)) for k, v in numeric.items()}, **ctrl}
         if method == "batched":
             return assess_quarter_car_batch(veh, family, params, self.gradient, self.irregularity)
@@ -113,11 +121,15 @@ class QuarterCarEvaluator:
         out["stable"] = np.zeros(n, bool)
         fam = family_of(family)
         for i in range(n):
-            point = QuarterCarEvaluator(QuarterCar(**{k: float(veh[k][i]) for k in VEHICLE_PARAMETERS}),
-                                        self.gradient, self.irregularity, self.band_hz)
+            vehicle = self.vehicle.replace(**{k: float(v[i]) for k, v in veh.items()}) if veh else self.vehicle
+            point = VerticalEvaluator(vehicle, self.gradient, self.irregularity, self.band_hz)
             c = make_controller(fam.name, {**fixed, **{k: float(v[i]) for k, v in ctrl.items()}})
             m = point.assess(c, only).as_dict()
             for k in out:
                 v = m[k]
                 out[k][i] = (bool(v) if k == "stable" else (np.nan if v is None else v))
         return out
+
+
+#: The first wave's name.
+QuarterCarEvaluator = VerticalEvaluator

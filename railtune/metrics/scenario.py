@@ -119,6 +119,7 @@ class TiltScenario:
         object.__setattr__(self, "rq_band", "0.1:20")
         validate_fields(self)
         object.__setattr__(self, "rq_band", parse_hz_band(band))
+        self.curve()                   # the curve's own cross-checks (corner rounding against the segments)
 
     @classmethod
     def parameters(cls) -> tuple:

@@ -53,6 +53,10 @@ class Vehicle:
 
     #: Registry name (``railtune assess KIND``, ``[study] kind``).
     kind: ClassVar[str] = ""
+    #: The evaluation (scenario, metrics, evaluator) the vehicle is assessed with: ``"vertical"`` (ride quality
+    #: on the A_r/n² track, deflection on a gradient, damping, ‖S‖∞: needs the disturbance ``zr_dot`` and the
+    #: outputs ``zm_ddot``, ``deflection``) or ``"tilt"``; see :mod:`railtune.metrics.registry`.
+    evaluation: ClassVar[str] = "vertical"
     #: One line for listings and reports.
     title: ClassVar[str] = ""
     actuators: ClassVar[tuple[Signal, ...]] = ()
@@ -81,6 +85,17 @@ class Vehicle:
         """A validated copy with some parameters changed (unknown names raise :class:`ParameterError`)."""
         check_known(type(self).__name__, changes, self.parameters())
         return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def options(cls) -> tuple[Param, ...]:
+        """Modifications of a built vehicle the front ends offer (e.g. the tilt vehicle's plant cases),
+        applied by :meth:`with_options`; none by default."""
+        return ()
+
+    def with_options(self, **options: Any) -> Vehicle:
+        """This vehicle with the :meth:`options` applied (unknown names raise)."""
+        check_known(type(self).__name__, options, self.options())
+        return self
 
     def values(self) -> dict[str, Any]:
         """The parameter values by name (plain Python data, e.g. for a manifest)."""

@@ -27,15 +27,15 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from railtune._scipy_lazy import eigvals
 from railtune.errors import ParameterError, check_choice, check_positive
 from railtune.lti.freqresp import default_omega
 from railtune.lti.loop import ControllerResponse, loop_metrics
+from railtune.lti.minimal import minimal_zpk
 from railtune.lti.plant import SisoPlant, as_siso_plant
 from railtune.lti.statespace import StateSpace
 from railtune.lti.zpk import SortedZpk
 from railtune.models.base import Signal, Vehicle, controller_realisation, controller_response
-from railtune.params import param
+from railtune.params import Param, param
 
 __all__ = [
     "TiltEndView", "TILT_STATES", "TILT_INPUTS", "TILT_OUTPUTS", "TABLE7_PERTURBATIONS",
@@ -142,9 +142,11 @@ class TiltEndView(Vehicle):
     actuator_c0: float = _p(483.6, "1/s^2", SEED, "eq. (A6) position coefficient", "positive")
     wheelset_c1: float = _p(12.57, "1/s", SEED, "eq. (A7) velocity coefficient", "positive")
     wheelset_c0: float = _p(987.0, "1/s^2", SEED, "eq. (A7) position coefficient", "positive")
-    include_theta0_ddot: bool = param(False, "-", "keep the theta0_ddot terms", source=ASSUMED, kind="bool")
+    include_theta0_ddot: bool = param(False, "-", "keep the theta0_ddot terms", source=ASSUMED, kind="bool",
+                                      aliases=("theta0_ddot",))
 
     kind: ClassVar[str] = "tilt"
+    evaluation: ClassVar[str] = "tilt"
     title: ClassVar[str] = "ARB tilt-across-secondary vehicle, end view (13 states)"
     actuators: ClassVar[tuple[Signal, ...]] = (Signal("delta_ti", "rad", "tilt command to the ARB actuator"),)
     measurements: ClassVar[tuple[Signal, ...]] = (
@@ -163,6 +165,34 @@ class TiltEndView(Vehicle):
     default_measurement: ClassVar[str] = "y_ecd"
 
     # ------------------------------------------------------------------ parameter variants
+    @classmethod
+    def options(cls) -> tuple[Param, ...]:
+        """The plant case of Table 7 (``plant_case``, alias ``plant``) or the perturbation factors of
+        :meth:`perturbed` — one or the other."""
+        src = "tilt-pid-2017 Table 7 (the reading of tilt-vehicle-parameters.md)"
+        return (Param("plant_case", None, "-", "plant case of Table 7 (P0 nominal)", src, kind="choice",
+                      choices=("P0", *TABLE7_PERTURBATIONS), aliases=("plant",)),
+                *(Param(f, 1.0, "-", doc, src, low=0.0, low_open=True) for f, doc in (
+                    ("body_mass_factor", "factor on m_v and i_vr"),
+                    ("secondary_stiffness_factor", "factor on k_az, k_sz, k_rz and k_vr"),
+                    ("secondary_damping_factor", "factor on c_rz"))))
+
+    def with_options(self, **options: Any) -> TiltEndView:
+        """This vehicle in a plant case (``plant_case="P3"``) or with perturbation factors (not both)."""
+        opts = {("plant_case" if k == "plant" else k): v for k, v in options.items()}
+        super().with_options(**opts)
+        given = "plant" if "plant" in options else "plant_case"
+        case = opts.pop("plant_case", None)
+        if case is not None:
+            if opts:
+                raise ParameterError(given, case, "either plant=P0..P4 or the perturbation factors, not both")
+            p = self.options()[0]
+            factors = {k: v for k, v in TABLE7_PERTURBATIONS.get(p.check(case, given), {}).items()
+                       if k != "wording"}
+        else:
+            factors = opts
+        return self.perturbed(**factors) if factors else self
+
     def with_speed(self, speed: float) -> TiltEndView:
         """The same vehicle at another forward speed [m/s]."""
         return dataclasses.replace(self, speed=speed)
@@ -420,56 +450,3 @@ def tilt_loop_metrics(controller: Any, plant: PlantLike | None = None,
     out = loop_metrics(K, G, w, w_delta_zpk(), Kr, k_resp=controller_response(controller, "K"))
     out.pop("gain_margin")
     return out
-
-
-# ---------------------------------------------------------------------- minimal SISO zpk
-def _reachable_basis(A: np.ndarray, B: np.ndarray, tol: float) -> np.ndarray:
-    """Orthonormal basis of the controllable subspace of (A, B) by the staircase (block Arnoldi)."""
-    n = A.shape[0]
-    basis = np.zeros((n, 0))
-    new = B
-    while basis.shape[1] < n:
-        new = new - basis @ (basis.T @ new)
-        new = new - basis @ (basis.T @ new)            # re-orthogonalise
-        if new.size == 0:
-            break
-        U, s, _ = np.linalg.svd(new, full_matrices=False)
-        r = int(np.sum(s > tol))
-        if r == 0:
-            break
-        basis = np.hstack([basis, U[:, :r]])
-        new = A @ U[:, :r]
-    return basis
-
-
-def minimal_zpk(sys: StateSpace, input: str | None = None, output: str | None = None,
-                tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, float]:
-    """(zeros, poles, gain) of one SISO channel after removing uncontrollable and unobservable modes.
-
-    Uncontrollable and unobservable modes are removed with orthogonal staircase projections (relative
-    rank tolerance ``tol``), then the transmission zeros are the finite generalised eigenvalues of the
-    Rosenbrock pencil [[A, B], [C, D]] − s [[I, 0], [0, 0]], and the gain is read off the response at
-    test points away from every pole and zero: gain = G(s₀) Π(s₀ − p) / Π(s₀ − z).
-    """
-    chan = sys.select(inputs=input if input is not None else [sys.inputs[0]],
-                      outputs=output if output is not None else [sys.outputs[0]])
-    if chan.ninputs != 1 or chan.noutputs != 1:
-        raise ParameterError("input/output", (input, output), "one input and one output")
-    A, B, C, D = chan.A, chan.B, chan.C, chan.D
-    scale = max(np.linalg.norm(A, 2), 1.0)
-    Qc = _reachable_basis(A, B / max(np.linalg.norm(B), 1e-300), tol * scale)
-    A, B, C = Qc.T @ A @ Qc, Qc.T @ B, C @ Qc
-    Qo = _reachable_basis(A.T, C.T / max(np.linalg.norm(C), 1e-300), tol * scale)
-    A, B, C = Qo.T @ A @ Qo, Qo.T @ B, C @ Qo
-    n = A.shape[0]
-    poles = np.linalg.eigvals(A) if n else np.zeros(0, complex)
-    M = np.block([[A, B], [C, D]])
-    N = np.zeros_like(M)
-    N[:n, :n] = np.eye(n)
-    z = eigvals(M, N) if n else np.zeros(0, complex)
-    zeros = z[np.isfinite(z) & (np.abs(z) < 1e8 * scale)]
-    mag = np.abs(np.concatenate([poles, zeros, [1.0]])).max()
-    s0 = mag * np.array([1.5j + 0.3, 2.5j + 1.0, 4.0j])
-    G = np.array([(C @ np.linalg.solve(s * np.eye(n) - A, B))[0, 0] + D[0, 0] for s in s0])
-    ratio = G * np.prod(s0[:, None] - poles[None, :], axis=1) / np.prod(s0[:, None] - zeros[None, :], axis=1)
-    return zeros, poles, float(np.median(ratio.real))

@@ -1,0 +1,93 @@
+"""``railtune describe [KIND] [--controller FAMILY]`` and ``railtune plugins``: what the registries hold.
+
+Everything printed comes from the declarations (:mod:`railtune.params` fields of the vehicles, scenarios and
+controller families; the registries of :mod:`railtune.registry`): the same names, units, defaults and
+ranges the ``--set`` checks, the study files and the docs use.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from railtune.params import REQUIRED, Param
+
+__all__ = ["describe_text", "plugins_text"]
+
+
+def _default(p: Param) -> str:
+    if p.default is REQUIRED:
+        return "(required)"
+    if p.default is None:
+        return "-"
+    if isinstance(p.default, float):
+        return f"{p.default:g}"
+    return str(p.default)
+
+
+def _table(title: str, params: Sequence[Param]) -> list[str]:
+    if not params:
+        return []
+    rows = [(p.name + "".join(f" | {a}" for a in p.aliases), _default(p), p.unit, p.range_text(), p.doc)
+            for p in params]
+    widths = [max(len(r[i]) for r in rows) for i in range(4)]
+    out = [title]
+    for r in rows:
+        out.append("  " + "  ".join(r[i].ljust(widths[i]) for i in range(4)) + "  " + r[4])
+    return out + [""]
+
+
+def describe_text(kind: str | None = None, family: str | None = None) -> str:
+    """The text of ``railtune describe`` (module docstring)."""
+    from railtune.controllers.registry import FAMILIES, families_for
+    from railtune.metrics.registry import evaluation_of
+    from railtune.models.registry import VEHICLES, vehicle_class
+    from railtune.params import parameters_of
+    from railtune.spec import family_for
+
+    if kind is None:
+        lines = ["vehicle kinds (railtune assess KIND --controller FAMILY --set NAME=VALUE ...):"]
+        for name, cls in VEHICLES.items():
+            lines.append(f"  {name:<12} {cls.title}  [evaluation {cls.evaluation}; provider {VEHICLES.provider(name)}]")
+            lines.append(f"  {'':<12} families: " + ", ".join(families_for(name)))
+        lines.append("")
+        lines.append("controller families:")
+        for name, fam in FAMILIES.items():
+            lines.append(f"  {name:<22} {fam.description}")
+        return "\n".join(lines) + "\n"
+    cls = vehicle_class(kind)
+    ev = evaluation_of(cls)
+    scen = parameters_of(ev.scenario)
+    names = {p.name for p in scen}
+    lines = [f"{kind}: {cls.title}", ""]
+    lines += _table(f"scenario ({ev.name} evaluation):", scen)
+    lines += _table("vehicle parameters:", [p for p in cls.parameters() if p.name not in names])
+    lines += _table("vehicle options:", cls.options())
+    lines.append("metrics: " + ", ".join(f"{m.key} [{m.unit}]" for m in ev.metrics))
+    lines.append("")
+    if family is None:
+        lines.append("controller families: " + ", ".join(families_for(kind)))
+    else:
+        fam = family_for(kind, family)
+        lines += _table(f"controller {fam.name}: {fam.description}", fam.params)
+        if fam.alternatives:
+            lines.append("  alternatives: " + ", ".join(f"{a} for {t}" for a, t in fam.alternatives.items()))
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def plugins_text() -> str:
+    """The text of ``railtune plugins``: every entry point of the ``railtune.plugins`` group."""
+    from railtune.registry import DISABLE_ENV, ENTRY_POINT_GROUP, plugin_records, plugins_disabled
+
+    if plugins_disabled():
+        return f"plugin autoloading is off ({DISABLE_ENV} is set, or --no-plugins)\n"
+    recs = plugin_records()
+    if not recs:
+        return f"no plugins installed (entry-point group {ENTRY_POINT_GROUP!r})\n"
+    lines = []
+    for r in recs:
+        lines.append(f"{r.name} = {r.value}  ({r.distribution} {r.version})")
+        if r.error:
+            lines.append(f"  failed to load: {r.error}")
+        for item in r.registered:
+            lines.append(f"  registered {item}")
+    return "\n".join(lines) + "\n"

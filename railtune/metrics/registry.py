@@ -1,0 +1,117 @@
+"""Evaluations by name: what a vehicle is assessed on (scenario), which numbers come out (metric keys, units)
+and which evaluator computes them.
+
+A vehicle names its evaluation (:attr:`railtune.models.base.Vehicle.evaluation`):
+
+* ``"vertical"`` — :class:`~railtune.metrics.scenario.VerticalScenario` (gradient, A_r/n² track, speed,
+  ride-quality band) and :class:`~railtune.metrics.quarter_car_evaluator.VerticalEvaluator`: ride quality,
+  max deflection, min damping, ‖S‖∞ (:data:`railtune.metrics.METRIC_KEYS`);
+* ``"tilt"`` — :class:`~railtune.metrics.scenario.TiltScenario` (curve, lateral irregularity, metric
+  settings) and :class:`~railtune.metrics.tilt_evaluator.TiltEvaluator`: the Table 5–6 metrics
+  (:data:`railtune.metrics.TILT_METRIC_KEYS`).
+
+A new kind of evaluation (its own physics and metrics) is one module and one :func:`register_evaluation`.
+Every metric's unit and meaning is here too (:data:`METRICS`): the docs, the CLI help and the design goals
+read them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from railtune.metrics.quarter_car_evaluator import VerticalEvaluator
+from railtune.metrics.quarter_car_metrics import METRIC_KEYS
+from railtune.metrics.scenario import TiltScenario, VerticalScenario
+from railtune.metrics.tilt_evaluator import TILT_METRIC_KEYS, TiltEvaluator
+from railtune.registry import Registry
+
+__all__ = ["Evaluation", "Metric", "EVALUATIONS", "METRICS", "register_evaluation", "evaluation_of", "evaluator_for"]
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A metric's key, unit and meaning; ``better`` is ``"lower"`` or ``"higher"``."""
+
+    key: str
+    unit: str
+    doc: str
+    better: str = "lower"
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """How vehicles of an evaluation kind are assessed (module docstring)."""
+
+    name: str
+    scenario: type
+    make: Callable[[Any, Any], Any]
+    metric_keys: tuple[str, ...]
+    metrics: tuple[Metric, ...]
+    description: str = ""
+
+
+def _vertical(vehicle: Any, scenario: VerticalScenario) -> VerticalEvaluator:
+    return VerticalEvaluator.from_scenario(vehicle, scenario)
+
+
+def _tilt(vehicle: Any, scenario: TiltScenario) -> TiltEvaluator:
+    from railtune.metrics.tilt_evaluator import evaluator
+
+    return evaluator(vehicle, scenario.curve(vehicle.g), scenario.irregularity(), scenario.weighting, "auto",
+                     scenario.dt, scenario.compensation, scenario.pct_transition)
+
+
+METRICS: dict[str, tuple[Metric, ...]] = {
+    "vertical": (
+        Metric("ride_quality_pct_g", "%g", "r.m.s. body acceleration on the A_r/n^2 track (exact H2)"),
+        Metric("max_deflection_mm", "mm", "largest suspension deflection on the gradient (exact response)"),
+        Metric("min_damping_pct", "%", "smallest modal damping ratio of the closed loop", "higher"),
+        Metric("sensitivity_peak", "-", "||S||inf of the loop S = 1/(1 + K G)"),
+    ),
+    "tilt": (
+        Metric("gain_margin_db", "dB", "gain margin of L = K G (loop plant)", "higher"),
+        Metric("phase_margin_deg", "deg", "phase margin of L = K G", "higher"),
+        Metric("bandwidth_rad_s", "rad/s", "omega_B: |S| first reaches 1/sqrt 2", "higher"),
+        Metric("sensitivity_peak", "-", "||S||inf"),
+        Metric("robust_stability_peak", "-", "||W_delta T||inf (<= 1: robustly stable, eq. (15))"),
+        Metric("peak_lateral_accel_pct_g", "%g", "largest passenger lateral acceleration on the curve"),
+        Metric("rms_lateral_deviation_pct_g", "%g", "r.m.s. of the passenger acceleration minus the ideal"),
+        Metric("peak_roll_rate_rad_s", "rad/s", "largest absolute body roll rate (roll gyro)"),
+        Metric("rms_roll_deviation_rad_s", "rad/s", "r.m.s. of the roll rate minus the ideal"),
+        Metric("peak_jerk_pct_g_s", "%g/s", "P_CT jerk (EN 12299)"),
+        Metric("pct_standing", "%", "P_CT standing passengers (EN 12299)"),
+        Metric("pct_seated", "%", "P_CT seated passengers (EN 12299)"),
+        Metric("ride_quality_pct_g", "%g", "weighted r.m.s. passenger acceleration on the lateral irregularity"),
+        Metric("ride_quality_degradation_pct", "%", "ride quality against the non-tilting vehicle"),
+        Metric("itae", "rad s^2", "integral of t |e| over the run, e = -y_ecd (eq. (11))"),
+        Metric("iae", "rad s", "integral of |e| over the run (eq. (12))"),
+    ),
+}
+
+
+def _builtin_evaluations() -> None:
+    register_evaluation(Evaluation("vertical", VerticalScenario, _vertical, METRIC_KEYS, METRICS["vertical"],
+                                   "vertical secondary suspension: fo-skyhook-2018 Tables 2-3"))
+    register_evaluation(Evaluation("tilt", TiltScenario, _tilt, TILT_METRIC_KEYS, METRICS["tilt"],
+                                   "tilt end view: tilt-pid-2017 Tables 5-6"))
+
+
+#: Evaluations by name.
+EVALUATIONS: Registry[Evaluation] = Registry("evaluation", _builtin_evaluations)
+
+
+def register_evaluation(ev: Evaluation, replace: bool = False) -> Evaluation:
+    return EVALUATIONS.register(ev.name, ev, replace=replace)
+
+
+def evaluation_of(vehicle: Any) -> Evaluation:
+    """The evaluation of a vehicle (instance or class)."""
+    return EVALUATIONS.get(getattr(vehicle, "evaluation", "vertical"))
+
+
+def evaluator_for(vehicle: Any, scenario: Any = None) -> Any:
+    """The evaluator of ``vehicle`` on ``scenario`` (default: the evaluation's default scenario)."""
+    ev = evaluation_of(vehicle)
+    return ev.make(vehicle, ev.scenario() if scenario is None else scenario)

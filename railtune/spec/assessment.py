@@ -1,0 +1,178 @@
+"""User input → validated vehicle, scenario and controller: the one spec layer of the CLI, the study files
+and the Python API.
+
+    from railtune.spec import assessment
+
+    a = assessment("tilt", "pid", {"kp": 0.19, "ti": 0.21, "td": 0.10, "speed": 58, "plant": "P1"})
+    a.assess().as_dict()                 # what `railtune assess tilt --controller pid --set ...` prints
+
+A flat set of named values (``--set NAME=VALUE``) is split by name between
+
+* the scenario of the vehicle's evaluation (:mod:`railtune.metrics.registry`: speed, track, metric
+  settings) — ``speed`` is the scenario's, and a vehicle with a speed parameter takes it from there;
+* the vehicle's parameters (:meth:`railtune.models.base.Vehicle.parameters`) and options
+  (:meth:`~railtune.models.base.Vehicle.options`, e.g. the tilt vehicle's plant case);
+* the controller family's parameters (:mod:`railtune.controllers.registry`),
+
+with the documented aliases (:data:`railtune.spec.names.ALIASES`). Every value is checked by the object it
+builds (the parameter declarations), so a range rule is written once and holds for Python callers too.
+Values from the command line (numbers or words) are first converted to what each parameter takes
+(:func:`coerce`); study files and Python give typed values.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from railtune.controllers.family import Family
+from railtune.controllers.registry import FAMILIES
+from railtune.errors import ParameterError, ParameterTypeError
+from railtune.metrics.registry import Evaluation, evaluation_of
+from railtune.models.base import Vehicle
+from railtune.models.registry import vehicle_class
+from railtune.params import Param, parameters_of, suggest
+from railtune.registry import choices_text
+
+__all__ = ["Assessment", "assessment", "family_for", "coerce", "split", "build_vehicle", "ParamTable"]
+
+
+def family_for(kind: str, name: str, flag: str = "--controller") -> Family:
+    """The family ``name`` if it fits vehicles of ``kind`` (else an error listing those that do)."""
+    cls = vehicle_class(kind)
+    fitting = [n for n, f in FAMILIES.items() if f.fits(cls.kind) or f.fits_vehicle(cls)]
+    if name not in fitting and name not in FAMILIES:
+        raise ParameterError(flag, name, choices_text(fitting), suggest(name, fitting))
+    fam = FAMILIES[name]
+    if fam.name not in fitting:
+        raise ParameterError(flag, name, f"a controller family of the {kind} vehicle: " + ", ".join(fitting))
+    return fam
+
+
+def coerce(p: Param, value: Any, name: str) -> Any:
+    """A command-line value (a float or a word) as parameter ``p`` takes it; ``name`` as the user wrote it."""
+    if p.kind in ("real", "int"):
+        if isinstance(value, str):
+            raise ParameterTypeError(name, value, "a number")
+        return value
+    if p.kind == "choice":
+        if not isinstance(value, str):
+            raise ParameterTypeError(name, value, "a word (" + ", ".join(p.choices) + ")")
+        return value
+    if p.kind == "text":
+        return value                   # its owner parses it (a band "LO:HI") and says what it expects
+    if p.kind == "bool":
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.strip().lower() in ("true", "yes", "false", "no"):
+            return value.strip().lower() in ("true", "yes")
+        if value in (0, 1):
+            return bool(value)
+        raise ParameterError(name, value, "0 (false) or 1 (true)")
+    return value
+
+
+@dataclass(frozen=True)
+class ParamTable:
+    """The parameters a front end offers for one (vehicle kind, family), by owner."""
+
+    kind: str
+    family: Family
+    vehicle: tuple[Param, ...]
+    options: tuple[Param, ...]
+    scenario: tuple[Param, ...]
+    controller: tuple[Param, ...]
+
+    @classmethod
+    def of(cls, kind: str, family: Family) -> ParamTable:
+        vcls = vehicle_class(kind)
+        ev = evaluation_of(vcls)
+        scen = parameters_of(ev.scenario)
+        scen_names = {p.name for p in scen}
+        veh = tuple(p for p in vcls.parameters() if p.name not in scen_names)
+        extra = tuple(Param(a, None, "-", f"alternative to {t}") for a, t in family.alternatives.items())
+        return cls(kind, family, veh, vcls.options(), scen, (*family.params, *extra))
+
+    def owners(self) -> dict[str, tuple[str, Param]]:
+        """Every accepted name (and alias) → (owner, canonical parameter)."""
+        out: dict[str, tuple[str, Param]] = {}
+        for owner, params in (("scenario", self.scenario), ("vehicle", self.vehicle), ("options", self.options),
+                              ("controller", self.controller)):
+            for p in params:
+                for n in (p.name, *p.aliases):
+                    out.setdefault(n, (owner, p))
+        return out
+
+
+def split(table: ParamTable, params: Mapping[str, Any], source: str = "cli"
+          ) -> dict[str, dict[str, Any]]:
+    """``params`` by owner (``scenario``, ``vehicle``, ``options``, ``controller``), canonical names, values
+    converted (``source="cli"``) or as given; unknown names raise naming the valid ones."""
+    owners = table.owners()
+    out: dict[str, dict[str, Any]] = {"scenario": {}, "vehicle": {}, "options": {}, "controller": {}}
+    for name, value in params.items():
+        if name not in owners:
+            valid = sorted({p.name for _, p in owners.values()})
+            raise ParameterError("--set", name, f"a parameter name for {table.kind}/{table.family.name}: "
+                                 + ", ".join(valid), suggest(name, valid))
+        owner, p = owners[name]
+        v = coerce(p, value, name) if source == "cli" else value
+        key = p.name if owner != "options" else name
+        if owner == "controller" and name in table.family.alternatives:
+            key = name
+        out[owner][key] = v
+    return out
+
+
+def build_vehicle(kind: str, vehicle_params: Mapping[str, Any], options: Mapping[str, Any],
+                  scenario: Any) -> Vehicle:
+    """The vehicle of ``kind`` from its parameters, the scenario's speed (when it has one) and its options."""
+    cls = vehicle_class(kind)
+    kw = dict(vehicle_params)
+    names = {p.name for p in cls.parameters()}
+    if "speed" in names and hasattr(scenario, "speed"):
+        kw["speed"] = scenario.speed
+    return cls(**kw).with_options(**options)
+
+
+@dataclass(frozen=True)
+class Assessment:
+    """A validated design point: vehicle, scenario, controller family and controller."""
+
+    kind: str
+    family: Family
+    vehicle: Vehicle
+    scenario: Any
+    controller: Any
+    controller_params: dict[str, Any]
+
+    @property
+    def evaluation(self) -> Evaluation:
+        return evaluation_of(self.vehicle)
+
+    def evaluator(self) -> Any:
+        return self.evaluation.make(self.vehicle, self.scenario)
+
+    def assess(self) -> Any:
+        """The metrics of the design point (an object with ``as_dict()``: the JSON of ``railtune assess``)."""
+        return self.evaluator().assess(self.controller)
+
+    def replace(self, **controller_params: Any) -> Assessment:
+        """The same vehicle and scenario with other controller parameters."""
+        values = {**self.controller_params, **controller_params}
+        return dataclasses.replace(self, controller=self.family.make(values, self.vehicle), controller_params=values)
+
+
+def assessment(kind: str, family: str, params: Mapping[str, Any] | None = None, source: str = "python",
+               flag: str = "--controller") -> Assessment:
+    """The design point ``family`` on a ``kind`` vehicle with the flat named values ``params`` (module
+    docstring); ``source="cli"`` converts command-line values first."""
+    fam = family_for(kind, family, flag)
+    table = ParamTable.of(kind, fam)
+    parts = split(table, dict(params or {}), source)
+    scenario = evaluation_of(vehicle_class(kind)).scenario(**parts["scenario"])
+    vehicle = build_vehicle(kind, parts["vehicle"], parts["options"], scenario)
+    controller = fam.make(parts["controller"], vehicle)
+    return Assessment(kind, fam, vehicle, scenario, controller, dict(parts["controller"]))
