@@ -33,9 +33,7 @@ RANK = {pkg: i for i, layer in enumerate(LAYERS) for pkg in layer}
 
 #: Cycles that exist today and are being removed (issue 12). A new cycle fails; a removed one must leave
 #: this list (so it cannot come back unnoticed).
-KNOWN_CYCLES: list[list[str]] = [
-    ["railtune.studies.toml_quarter_car", "railtune.studies.toml_study", "railtune.studies.toml_tilt"],
-]
+KNOWN_CYCLES: list[list[str]] = []
 
 #: Modules allowed above the size limit only with a reason in their docstring ("Size: ...").
 MAX_LINES = 500

@@ -11,8 +11,8 @@ import pytest
 
 import railtune
 from railtune.errors import ParameterError
+from railtune.studies.files import StudyFileError, StudySyntaxError, load_study, parse_study, run_study
 from railtune.studies.registry import reproduce
-from railtune.studies.toml_study import StudyFileError, StudySyntaxError, load_study, parse_study, run_study
 
 ROOT = Path(__file__).resolve().parents[1]
 HEAVY = ROOT / "examples" / "studies" / "heavy-vehicle-fo-skyhook.toml"
@@ -202,8 +202,8 @@ row = "CF8"
 def test_tilt_file_sets_table5_scenario():
     """``theta0_ddot`` and ``corner_rounding_m`` reach the vehicle and the curve; θ̈0 on sharp corners is
     refused (impulsive) with the path of the key."""
+    from railtune.studies.files.tilt_run import tilt_scenario
     from railtune.studies.tilt_pid_2017 import TABLE5_CORNER_ROUNDING_M
-    from railtune.studies.toml_tilt import tilt_scenario
 
     rounding = f"corner_rounding_m = {TABLE5_CORNER_ROUNDING_M}"
     cfg = parse_study(TILT_TABLE5_SCENARIO.format(dd="true", rounding=rounding))

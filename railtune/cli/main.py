@@ -112,7 +112,7 @@ def _compare(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from railtune.studies.toml_study import run_study_file
+    from railtune.studies.files import run_study_file
 
     for path in run_study_file(args.study_file, args.out, quick=args.quick):
         print(f"wrote {path}")

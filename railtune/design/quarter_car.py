@@ -1,4 +1,5 @@
-"""Quarter-car skyhook design problems (fo-skyhook-2018 eqs. (5) and (19)).
+"""Vertical-vehicle design problems (fo-skyhook-2018 eqs. (5) and (19)): the quarter car by default, any
+registered vertical vehicle (``vehicle=``) with a family that fits it.
 
 A problem is data: controller family, fixed parameters, design variables with bounds (each a controller
 parameter, optionally scaled — the paper tunes c_t = c̄_t·ω_ig with c̄_t = 190 kN s/m so all variables
@@ -16,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from railtune.controllers.registry import QUARTER_CAR_FAMILIES, make_controller
+from railtune.controllers.registry import FAMILIES, families_for, make_controller
 from railtune.controllers.skyhook import routh_hurwitz_wfc_max
 from railtune.design.multistart import Constraint, MultiStartResult, multistart_minimize
 from railtune.errors import ParameterError
@@ -24,6 +25,7 @@ from railtune.metrics import METRIC_KEYS
 from railtune.metrics.quarter_car import LOBES
 from railtune.metrics.quarter_car_evaluator import QuarterCarEvaluator
 from railtune.models import QuarterCar
+from railtune.models.base import Vehicle
 from railtune.track import GradientProfile, VerticalIrregularity
 
 __all__ = ["Variable", "QuarterCarProblem", "DEFLECTION_LIMIT_60MM"]
@@ -73,7 +75,7 @@ class QuarterCarProblem:
     fixed: Mapping[str, float] = field(default_factory=dict)
     objective: str = "ride_quality_pct_g"
     constraints: tuple[Constraint, ...] = (DEFLECTION_LIMIT_60MM,)
-    vehicle: QuarterCar = field(default_factory=QuarterCar)
+    vehicle: Vehicle = field(default_factory=QuarterCar)
     gradient: GradientProfile = field(default_factory=GradientProfile)
     irregularity: VerticalIrregularity = field(default_factory=VerticalIrregularity)
     band_hz: tuple[float, float] | None = None
@@ -81,8 +83,10 @@ class QuarterCarProblem:
     tilted_gain: float | None = None
 
     def __post_init__(self) -> None:
-        if self.family not in QUARTER_CAR_FAMILIES:
-            raise ParameterError("controller", self.family, "one of " + ", ".join(QUARTER_CAR_FAMILIES))
+        fitting = families_for(self.vehicle.kind)
+        if self.family not in FAMILIES or not FAMILIES[self.family].fits_vehicle(self.vehicle):
+            raise ParameterError("controller", self.family, "one of " + ", ".join(fitting)
+                                 + f" (the families for a {self.vehicle.kind} vehicle)")
         public = sorted(set(METRIC_KEYS) - {"stable"})
         for name in [self.objective] + [c.metric for c in self.constraints]:
             if name not in public and name not in ("rh_slack", LOBES):
@@ -151,7 +155,7 @@ class QuarterCarProblem:
         if out is None:
             return None
         if self._uses_routh_hurwitz():
-            full = {**QUARTER_CAR_FAMILIES[self.family].parameters, **p}
+            full = {**FAMILIES[self.family].parameters, **p}
             out["rh_slack"] = (routh_hurwitz_wfc_max(full["c_t"], self.vehicle.m, self.vehicle.k_s, full["zeta"])
                                - full["w_fc"])
         return out
@@ -167,7 +171,7 @@ class QuarterCarProblem:
     def _uses_routh_hurwitz(self) -> bool:
         """Eq. (4) applies to the integer self-zero skyhook when its cut-off is a design variable."""
         return (self.routh_hurwitz and self.family == "self-zero-skyhook"
-                and "w_fc" in {v.target for v in self.variables})
+                and isinstance(self.vehicle, QuarterCar) and "w_fc" in {v.target for v in self.variables})
 
     def _solver_constraints(self) -> tuple[Constraint, ...]:
         """Constraints as the local solver sees them: a max-deflection bound becomes a bound on each of the

@@ -7,51 +7,70 @@ controllers designed on the nominal plant are evaluated on every perturbed plant
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
-from railtune.errors import check_choice, check_in_range, check_int
+from railtune.errors import ParameterError, check_choice, check_in_range, check_int
 from railtune.metrics import assess_quarter_car
 from railtune.models import QuarterCar
+from railtune.models.base import Vehicle
 from railtune.track import GradientProfile, VerticalIrregularity
 
-__all__ = ["perturbed_quarter_cars", "plant_monte_carlo", "monte_carlo_rows", "count_within"]
+__all__ = ["perturbed_vehicles", "perturbed_quarter_cars", "plant_monte_carlo", "monte_carlo_rows", "count_within"]
 
 
-def perturbed_quarter_cars(nominal: QuarterCar, n: int = 100, spread: float = 0.2, seed: int = 0,
-                           sampling: str = "random") -> list[QuarterCar]:
-    """The nominal vehicle followed by ``n`` perturbations of (m, k_s) within ±``spread``.
+def perturbed_vehicles(nominal: Vehicle, names: Sequence[str] = ("m", "k_s"), n: int = 100, spread: float = 0.2,
+                       seed: int = 0, sampling: str = "random") -> list[Vehicle]:
+    """The nominal vehicle followed by ``n`` perturbations of the two parameters ``names`` within ±``spread``.
 
     ``sampling="random"``: independent uniform factors in [1 − spread, 1 + spread] from a seeded generator;
-    ``"grid"``: a √n × √n grid of equally spaced factors (n must be a square). The passive damper is
-    irrelevant (the active schemes drop it).
+    ``"grid"``: a √n × √n grid of equally spaced factors (n must be a square).
     """
     n = check_int("n", n, 1)
     spread = check_in_range("spread", spread, 0.0, 1.0, high_open=True)
     check_choice("sampling", sampling, ("random", "grid"))
+    names = tuple(names)
+    valid = [p.name for p in nominal.parameters()]
+    if len(names) != 2 or len(set(names)) != 2 or any(k not in valid for k in names):
+        raise ParameterError("parameters", list(names), "two distinct parameters of the vehicle: " + ", ".join(valid))
     if sampling == "random":
         f = np.random.default_rng(seed).uniform(1 - spread, 1 + spread, size=(n, 2))
     else:
         side = int(round(np.sqrt(n)))
         if side * side != n:
-            from railtune.errors import ParameterError
-
             raise ParameterError("n", n, "a perfect square for sampling='grid'")
         g = np.linspace(1 - spread, 1 + spread, side)
         f = np.array([(a, b) for a in g for b in g])
-    return [nominal] + [nominal.replace(m=nominal.m * a, k_s=nominal.k_s * b) for a, b in f]
+    a_name, b_name = names
+    a0, b0 = getattr(nominal, a_name), getattr(nominal, b_name)
+    return [nominal] + [nominal.replace(**{a_name: a0 * a, b_name: b0 * b}) for a, b in f]
+
+
+def perturbed_quarter_cars(nominal: QuarterCar, n: int = 100, spread: float = 0.2, seed: int = 0,
+                           sampling: str = "random") -> list[QuarterCar]:
+    """The nominal vehicle followed by ``n`` perturbations of (m, k_s) within ±``spread`` (fo-skyhook-2018 §7;
+    :func:`perturbed_vehicles`). The passive damper is irrelevant (the active schemes drop it)."""
+    return perturbed_vehicles(nominal, ("m", "k_s"), n, spread, seed, sampling)  # type: ignore[return-value]
 
 
 def _evaluate(job: tuple) -> dict:
-    scheme, index, vehicle, controller, gradient, irregularity = job
+    scheme, index, vehicle, controller, gradient, irregularity, columns = job
     m = assess_quarter_car(vehicle, controller, gradient, irregularity).as_dict()
-    return {"scheme": scheme, "plant": index, "m": vehicle.m, "k_s": vehicle.k_s, **m}
+    return {"scheme": scheme, "plant": index, **{k: getattr(vehicle, k) for k in columns}, **m}
+
+
+def _columns(vehicles: list, columns: Sequence[str] | None) -> tuple[str, ...]:
+    """The vehicle parameters recorded per row: ``columns``, else the quarter car's (m, k_s)."""
+    if columns is not None:
+        return tuple(columns)
+    return tuple(k for k in ("m", "k_s") if vehicles and hasattr(vehicles[0], k))
 
 
 def monte_carlo_rows(name: str, controller, vehicles: list[QuarterCar], gradient: GradientProfile | None = None,
-                     irregularity: VerticalIrregularity | None = None, map_fn: Callable | None = None) -> list[dict]:
+                     irregularity: VerticalIrregularity | None = None, map_fn: Callable | None = None,
+                     columns: Sequence[str] | None = None) -> list[dict]:
     """One controller on every vehicle: the rows of :func:`plant_monte_carlo` for scheme ``name``.
 
     Schemes can so be evaluated as soon as each design exists; ``pd.DataFrame`` of the concatenated rows
@@ -59,17 +78,21 @@ def monte_carlo_rows(name: str, controller, vehicles: list[QuarterCar], gradient
     """
     gradient = gradient or GradientProfile()
     irregularity = irregularity or VerticalIrregularity()
-    jobs = [(name, i, v, controller, gradient, irregularity) for i, v in enumerate(vehicles)]
+    cols = _columns(vehicles, columns)
+    jobs = [(name, i, v, controller, gradient, irregularity, cols) for i, v in enumerate(vehicles)]
     return list((map_fn or map)(_evaluate, jobs))
 
 
 def plant_monte_carlo(controllers: Mapping[str, object], vehicles: list[QuarterCar],
                       gradient: GradientProfile | None = None, irregularity: VerticalIrregularity | None = None,
-                      map_fn: Callable | None = None) -> pd.DataFrame:
-    """Every controller on every vehicle: one row per (scheme, plant) with the four metrics and ``stable``."""
+                      map_fn: Callable | None = None, columns: Sequence[str] | None = None) -> pd.DataFrame:
+    """Every controller on every vehicle: one row per (scheme, plant) with the vehicle parameters ``columns``
+    (default the quarter car's m, k_s), the four metrics and ``stable``. Any vertical vehicle works."""
     gradient = gradient or GradientProfile()
     irregularity = irregularity or VerticalIrregularity()
-    jobs = [(name, i, v, c, gradient, irregularity) for name, c in controllers.items() for i, v in enumerate(vehicles)]
+    cols = _columns(vehicles, columns)
+    jobs = [(name, i, v, c, gradient, irregularity, cols) for name, c in controllers.items()
+            for i, v in enumerate(vehicles)]
     rows = list((map_fn or map)(_evaluate, jobs))
     return pd.DataFrame(rows)
 

@@ -2,8 +2,9 @@
 
 A :class:`Checker` walks the parsed TOML (nested dicts/lists) and records a :class:`Problem` for every
 key that is unknown, missing, of the wrong type or out of range, instead of stopping at the first. The
-study schema (:mod:`railtune.studies.toml_schema`) is written with its helpers; :class:`StudyFileError`
-carries the whole list.
+schemas of the study kinds (:mod:`railtune.studies.files.vertical`, :mod:`railtune.studies.files.tilt`) are
+written with its helpers; :meth:`Checker.param` checks a key by the parameter declaration of the object it
+builds, so a study file and the Python API accept the same values. :class:`StudyFileError` carries the list.
 """
 
 from __future__ import annotations
@@ -15,8 +16,9 @@ from dataclasses import dataclass
 from numbers import Real
 from typing import Any
 
-from railtune.errors import ParameterError
-from railtune.studies.toml_lines import line_of
+from railtune.errors import ParameterError, ParameterTypeError
+from railtune.params import Param
+from railtune.studies.files.lines import line_of
 
 __all__ = ["Problem", "StudyFileError", "StudySyntaxError", "Checker", "MISSING"]
 
@@ -205,6 +207,25 @@ class Checker:
             elif item not in out:
                 out.append(item)
         return out
+
+    def param(self, path: str, table: Mapping[str, Any], key: str, p: Param, default: Any = None) -> Any:
+        """The value of ``key`` checked by its declaration ``p`` (:class:`railtune.params.Param`): range, type
+        and choices as the object it builds checks them, recorded as a problem instead of raised. Absent:
+        ``default`` (a required parameter without one is a problem)."""
+        value = table.get(key, MISSING)
+        if value is MISSING:
+            if p.required and default is None:
+                self.add(path, MISSING, p.range_text())
+            return default
+        if p.kind == "text":
+            return value                                 # its owner parses it (bands: :meth:`band`)
+        try:
+            return p.check(value, key)
+        except (ParameterError, ParameterTypeError) as exc:
+            close = _suggest(str(value), list(p.choices)) if p.kind == "choice" else []
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            self.add(path, value, f"{exc.valid}{hint}")
+            return None
 
     def band(self, path: str, table: Mapping[str, Any], key: str, unit: str) -> tuple[float, float] | None:
         """``[LO, HI]`` or ``"LO:HI"`` with 0 < LO < HI; ``None`` when absent or bad."""

@@ -1,0 +1,119 @@
+"""What the study kinds share: the quick limits, the CSV writer, and the schema of the sections every kind has
+([design] constraints and variables, [outputs]) and of the sections made of declared parameters.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from railtune.params import Param
+from railtune.studies.files.checks import MISSING, Checker
+
+__all__ = ["QUICK_LIMITS", "write_frame", "params_section", "constraints", "variables", "outputs", "describe"]
+
+#: Caps applied by ``quick=True`` (tests, smoke runs): starts, robustness plants, points per sweep axis.
+QUICK_LIMITS = {"n_starts": 1, "plants": 9, "sweep_count": 3}
+
+
+def write_frame(frame: pd.DataFrame, path: Path) -> Path:
+    """A DataFrame as CSV with fixed formatting (10 significant digits, ``\\n`` line ends): byte-stable."""
+    text = frame.to_csv(index=False, float_format="%.10g", lineterminator="\n")
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def params_section(ck: Checker, path: str, table: Mapping[str, Any], params: Iterable[Param],
+                   extra: Sequence[str] = (), what: str | None = None) -> dict[str, Any]:
+    """The keys of a section made of declared parameters: unknown keys, types and ranges checked (each by its
+    declaration), aliases mapped to their canonical names; absent keys are left out (their defaults apply
+    when the object is built). ``extra``: keys the caller reads itself."""
+    params = list(params)
+    names = [n for p in params for n in (p.name, *p.aliases)]
+    ck.keys(path, table, [*names, *extra], what=what or f"[{path}]")
+    out: dict[str, Any] = {}
+    for p in params:
+        for key in (p.name, *p.aliases):
+            if key in table:
+                if p.kind == "text" and p.unit in ("Hz", "rad/s"):
+                    v = ck.band(f"{path}.{key}", table, key, p.unit)
+                    v = None if v is None else list(v)
+                else:
+                    v = ck.param(f"{path}.{key}", table, key, p)
+                if v is not None:
+                    out[p.name] = v
+    return out
+
+
+def constraints(ck: Checker, path: str, table: Mapping[str, Any], metrics: list[str]) -> list[dict[str, Any]]:
+    """``[[design.constraints]]``: metric and upper and/or lower bound each."""
+    raw = table.get("constraints", [])
+    if not isinstance(raw, list):
+        ck.add(path, raw, "an array of tables [[design.constraints]] with metric and upper and/or lower")
+        return []
+    out = []
+    for i, c in enumerate(raw):
+        p = f"{path}[{i}]"
+        if not isinstance(c, Mapping):
+            ck.add(p, c, "a table with metric and upper and/or lower")
+            continue
+        ck.keys(p, c, ("metric", "upper", "lower"), what="a constraint")
+        metric = ck.choice(f"{p}.metric", c, "metric", metrics)
+        upper = ck.number(f"{p}.upper", c, "upper", None)
+        lower = ck.number(f"{p}.lower", c, "lower", None)
+        if "upper" not in c and "lower" not in c:
+            ck.add(f"{p}.upper", MISSING, "an upper and/or a lower bound")
+        elif upper is not None and lower is not None and lower > upper:
+            ck.add(f"{p}.lower", lower, f"a bound <= upper = {upper:g}")
+        out.append({"metric": metric, "upper": upper, "lower": lower})
+    return out
+
+
+def variables(ck: Checker, path: str, table: Mapping[str, Any], allowed: list[str],
+              positive: bool = False) -> list[dict[str, Any]]:
+    """``[design.variables.NAME]`` with low, high (and scale) for NAME among ``allowed``."""
+    raw = table.get("variables", MISSING)
+    if raw is MISSING or not isinstance(raw, Mapping) or not raw:
+        ck.add(path, None if raw is MISSING else raw, "a table of design variables [design.variables.NAME] "
+               "with low and high (NAME one of " + ", ".join(allowed) + ")")
+        return []
+    out = []
+    for name, spec in raw.items():
+        p = f"{path}.{name}"
+        if name not in allowed:
+            ck.keys(path, {name: spec}, allowed, what="a design variable (a controller parameter)")
+            continue
+        if not isinstance(spec, Mapping):
+            ck.add(p, spec, "a table {low = ..., high = ...}")
+            continue
+        ck.keys(p, spec, ("low", "high", "scale"), what="a design variable")
+        low = ck.number(f"{p}.low", spec, "low", low=0.0 if positive else None, low_open=positive)
+        high = ck.number(f"{p}.high", spec, "high")
+        scale = ck.number(f"{p}.scale", spec, "scale", 1.0, low=0.0, low_open=True)
+        if isinstance(low, float) and isinstance(high, float) and not high > low:
+            ck.add(f"{p}.high", high, f"a bound > low = {low:g}")
+        out.append({"name": name, "low": low, "high": high, "scale": scale})
+    return out
+
+
+def outputs(data: Mapping[str, Any], ck: Checker, tables: tuple[str, ...], figures: tuple[str, ...]) -> dict:
+    """``[outputs]``: which tables and figures to write (default all)."""
+    o = ck.table("outputs", data, "outputs")
+    ck.keys("outputs", o, ("tables", "figures"))
+    return {"tables": ck.string_list("outputs.tables", o, "tables", tables, tables),
+            "figures": ck.string_list("outputs.figures", o, "figures", figures, figures)}
+
+
+def describe(params: Mapping[str, Any]) -> str:
+    """``k=v, ...`` of controller parameters for tables and reports."""
+    def show(v: Any) -> str:
+        if isinstance(v, float):
+            return f"{v:.6g}"
+        if isinstance(v, list | tuple):
+            return ":".join(f"{float(x):g}" for x in v)
+        return str(v)
+
+    return ", ".join(f"{k}={show(v)}" for k, v in params.items())
