@@ -1,9 +1,9 @@
 """Your own controller: a band-limited skyhook K(s) = c_t w_h/(s + w_h) on the body velocity, plugged into
 the quarter car next to the pure skyhook, and handed to python-control.
 
-A controller is any object with ``state_space()`` (input: the measured signal ``zm_dot`` or ``zm_ddot``;
-output ``f_a``; the minus sign of the feedback inside), ``freqresp(w)`` (K(jw), positive convention) and
-``is_rational = True``.
+A controller is any object with ``state_space()`` realising K(s) itself (input: the measured signal ``zm_dot``
+or ``zm_ddot``; output ``f_a``; the vehicle applies the feedback's sign, f_a = -K y), ``sign_convention = "K"``,
+``freqresp(w)`` (K(jw), the same positive convention) and ``is_rational = True``.
 
     python examples/own_controller.py --out results/examples [--quick]
 
@@ -33,10 +33,11 @@ class BandLimitedSkyhook:
     w_h: float
     is_rational = True
     measured = "zm_dot"
+    sign_convention = "K"      # state_space() realises K; the vehicle applies f_a = −K ż_m
 
     def state_space(self) -> StateSpace:
-        # x' = −w_h x + w_h ż_m,  f_a = −c_t x
-        return StateSpace([[-self.w_h]], [[self.w_h]], [[-self.c_t]], [[0.0]], ("zm_dot",), ("f_a",), ("K.x",))
+        # K(s) = c_t w_h/(s + w_h):  x' = −w_h x + w_h ż_m,  output c_t x
+        return StateSpace([[-self.w_h]], [[self.w_h]], [[self.c_t]], [[0.0]], ("zm_dot",), ("f_a",), ("K.x",))
 
     def freqresp(self, omega: np.ndarray) -> np.ndarray:
         s = 1j * np.asarray(omega, float)
