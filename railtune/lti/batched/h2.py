@@ -1,0 +1,75 @@
+"""‖G‖₂² of a stack of strictly proper stable SISO systems: the modal residue sum, Lyapunov fallback."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from railtune.lti.batched.modal import ModalBatch, _as_stack, _take, modal_batch, residues_batch
+from railtune.lti.norms import h2_squared_lyapunov
+
+__all__ = ["H2Batch", "h2_squared_batch", "H2_REL_TOL"]
+
+#: Target relative accuracy of the modal H2 value; points whose error estimate
+#: ε·min(2κ_F², 50 κ_F ρ) exceeds it use the Lyapunov fallback (ρ: cancellation ratio, see h2_squared_batch).
+#: Calibrated on random near-defective systems: the actual error stayed ≤ 1.3 ε κ_F² and ≤ 31 ε κ_F ρ.
+#: 1e-9 is the batched-vs-single-point agreement the kernels promise; on 20 tifCsky closed loops (balanced
+#: κ_F ≈ 1e3–5e4, estimate up to 1e-9) the modal value was within 3e-11 of a 50-digit residue sum, as
+#: accurate as the balanced Lyapunov solution (within 2e-11), so the fallback is kept for worse cases only.
+H2_REL_TOL = 1e-9
+
+_EPS = np.finfo(float).eps
+
+
+@dataclass(frozen=True)
+class H2Batch:
+    """‖G‖₂² per point (NaN where unstable) and which points used the Lyapunov fallback."""
+
+    h2sq: np.ndarray
+    fallback: np.ndarray
+    cancellation: np.ndarray
+
+
+def h2_squared_batch(A, B, C, modal: ModalBatch | None = None, rel_tol: float = H2_REL_TOL) -> H2Batch:
+    """‖G‖₂² = (1/2π)∫|G(jω)|² dω of strictly proper stable SISO systems (D is not an argument: the H2
+    norm of a system with feedthrough is infinite, callers pass strictly proper outputs).
+
+    Modal formula: with residues r_i and poles λ_i (distinct),
+
+        ‖G‖₂² = Σ_ij r_i r_j* / −(λ_i + λ_j*)  (= C P Cᵀ with A P + P Aᵀ + B Bᵀ = 0).
+
+    Near-repeated poles make the residues large and of opposite signs, so the sum cancels. Per point the
+    error is estimated as ε·min(2κ_F², 50 κ_F ρ), κ_F the eigenvector condition number and
+    ρ = Σ_ij |r_i r_j/(λ_i + λ_j*)| / ‖G‖₂² the cancellation ratio; where it exceeds ``rel_tol`` (or the
+    modal form is not ok) the Gramian is solved on the balanced realisation
+    (:func:`railtune.lti.norms.h2_squared_lyapunov`; ``fallback`` mask). Unstable points → NaN.
+    """
+    A, B, C, _ = _as_stack(A, B, C)
+    modal = modal_batch(A) if modal is None else modal
+    N = A.shape[0]
+    h2sq = np.full(N, np.nan)
+    canc = np.full(N, np.nan)
+    use = modal.stable & modal.ok
+    if np.any(use):
+        idx = np.nonzero(use)[0]
+        lam = modal.lam[idx]
+        r = residues_batch(_take(modal, idx), B[idx], C[idx])
+        den = -(lam[:, :, None] + lam[:, None, :].conj())
+        terms = r[:, :, None] * r[:, None, :].conj() / den
+        val = terms.sum(axis=(1, 2)).real
+        mag = np.abs(terms).sum(axis=(1, 2))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rho = np.where(val > 0, mag / val, np.inf)
+        rho = np.where(mag == 0.0, 1.0, rho)
+        kap = modal.cond[idx]
+        est = _EPS * np.minimum(2.0 * kap * kap, 50.0 * kap * rho)
+        good = (est <= rel_tol) & np.isfinite(val)
+        h2sq[idx[good]] = np.maximum(val[good], 0.0)
+        canc[idx] = rho
+        use = use.copy()
+        use[idx[~good]] = False
+    fb = modal.stable & ~use
+    for i in np.nonzero(fb)[0]:
+        h2sq[i] = max(h2_squared_lyapunov(A[i], B[i], C[i]), 0.0)
+    return H2Batch(h2sq, fb, canc)

@@ -1,0 +1,167 @@
+"""The modal form of a stack of SISO systems: batched balanced eigendecomposition, residues, damping.
+
+With A = V diag(λ) V⁻¹ (V with unit-norm columns), b̃ = V⁻¹B, c̃ = C V, a SISO system is fully described by
+its poles λ_i and residues r_i = c̃_i b̃_i: G(s) = Σ_i r_i / (s − λ_i) + D. :func:`modal_batch` checks per
+point that the form may be used (the conditioning assumption of :mod:`railtune.lti.batched`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from railtune.errors import ParameterError
+from railtune.lti.timeresp import EIGVEC_COND_LIMIT
+
+__all__ = ["ModalBatch", "modal_batch", "residues_batch", "balance_batch", "min_damping_batch",
+           "METHOD_MODAL", "METHOD_FALLBACK", "METHOD_UNSTABLE"]
+
+#: Method codes of the per-point results.
+METHOD_MODAL, METHOD_FALLBACK, METHOD_UNSTABLE = 0, 1, -1
+
+
+# ----------------------------------------------------------------------------------------------- modal form
+@dataclass(frozen=True)
+class ModalBatch:
+    """A stack of eigendecompositions A = V diag(λ) V⁻¹ and their per-point validity.
+
+    Attributes
+    ----------
+    lam : (N, n) complex
+        Poles λ_i [rad/s].
+    V, Vinv : (N, n, n) complex
+        Right eigenvectors (unit columns) and their inverse (rows: scaled left eigenvectors).
+    cond : (N,) float
+        κ_F = ‖V‖_F ‖V⁻¹‖_F (inf where the inverse failed or is not finite).
+    stable : (N,) bool
+        All Re λ_i < 0 (strictly).
+    ok : (N,) bool
+        κ_F ≤ the limit, finite, and no pole at the origin (|λ| > 1e-13 max(1, max|λ|)): the modal
+        formulas may be used.
+    """
+
+    lam: np.ndarray
+    V: np.ndarray
+    Vinv: np.ndarray
+    cond: np.ndarray
+    stable: np.ndarray
+    ok: np.ndarray
+
+
+def _as_stack(A, B, C, D=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Validate/convert a SISO stack: A (N, n, n), B (N, n), C (N, n), D (N,)."""
+    A = np.asarray(A, float)
+    if A.ndim != 3 or A.shape[1] != A.shape[2]:
+        raise ParameterError("A", f"array of shape {A.shape}", "a stack of square matrices (N, n, n)")
+    N, n = A.shape[0], A.shape[1]
+    B = np.asarray(B, float).reshape(N, n) if np.size(B) == N * n else None
+    C = np.asarray(C, float).reshape(N, n) if np.size(C) == N * n else None
+    if B is None or C is None:
+        raise ParameterError("B/C", "arrays of the wrong size", f"B and C of shape (N, n) = ({N}, {n})")
+    D = np.zeros(N) if D is None else np.broadcast_to(np.asarray(D, float).reshape(-1), (N,)).copy()
+    return A, B, C, D
+
+
+def modal_batch(A: np.ndarray, cond_limit: float = EIGVEC_COND_LIMIT) -> ModalBatch:
+    """Batched eigendecomposition of A (N, n, n) with the per-point conditioning check (see ModalBatch)."""
+    A = np.asarray(A, float)
+    if A.ndim != 3 or A.shape[1] != A.shape[2]:
+        raise ParameterError("A", f"array of shape {A.shape}", "a stack of square matrices (N, n, n)")
+    N, n = A.shape[0], A.shape[1]
+    finite = np.all(np.isfinite(A), axis=(1, 2))
+    if not np.all(finite):
+        A = np.where(finite[:, None, None], A, 0.0)
+    # eigenvectors of the balanced matrix Â = T⁻¹AT (T diagonal, powers of two: exact): V = T V̂ exactly,
+    # V⁻¹ = V̂⁻¹T⁻¹, so residues are those of the balanced system, and κ is that of V̂ (much smaller for
+    # cascades spanning many decades)
+    A, t = balance_batch(A)
+    lam, V = np.linalg.eig(A)
+    lam = lam.astype(complex, copy=False)
+    V = V.astype(complex, copy=False)
+    try:
+        Vinv = np.linalg.inv(V)
+        bad_inv = np.zeros(N, bool)
+    except np.linalg.LinAlgError:
+        Vinv = np.empty_like(V)
+        bad_inv = np.zeros(N, bool)
+        for i in range(N):
+            try:
+                Vinv[i] = np.linalg.inv(V[i])
+            except np.linalg.LinAlgError:
+                Vinv[i] = np.nan
+                bad_inv[i] = True
+    with np.errstate(over="ignore", invalid="ignore"):
+        cond = np.sqrt(float(n)) * np.sqrt(np.sum(Vinv.real ** 2 + Vinv.imag ** 2, axis=(1, 2)))
+    cond = np.where(np.isfinite(cond) & ~bad_inv & finite, cond, np.inf)
+    amax = np.max(np.abs(lam), axis=1) if n else np.zeros(N)
+    # a pole at the origin (to rounding): the modal ramp formulas divide by λ. Wide-band approximants have
+    # genuine poles ten decades below their fastest; the kernels check their own cancellation.
+    nonzero = np.min(np.abs(lam), axis=1) > 1e-13 * np.maximum(1.0, amax) if n else np.zeros(N, bool)
+    stable = np.all(lam.real < 0.0, axis=1) & finite
+    ok = (cond <= cond_limit) & nonzero & finite
+    V = V * t[:, :, None]
+    Vinv = Vinv / t[:, None, :]
+    return ModalBatch(lam, V, Vinv, cond, stable, ok)
+
+
+def balance_batch(A: np.ndarray, max_sweeps: int = 30) -> tuple[np.ndarray, np.ndarray]:
+    """Diagonal balancing of a stack A (N, n, n): Â = T⁻¹AT, T = diag(t) with t powers of two.
+
+    The scaling iteration of LAPACK ``xGEBAL`` (job 'S', Parlett & Reinsch 1969) vectorised over the
+    stack: for each index i, with c and r the 2-norms of column i and row i without the diagonal, scale
+    by the power of two f nearest √(r/c) when that reduces c + r by at least 5 %; sweep until no index
+    changes. Returns (Â, t); powers of two make the similarity exact in floating point.
+    """
+    A = np.array(A, float, copy=True)
+    N, n = A.shape[0], A.shape[1]
+    t = np.ones((N, n))
+    if n < 2:
+        return A, t
+    # a diagonal similarity leaves the diagonal unchanged: balance the off-diagonal part, restore it after
+    diag = np.einsum("nii->ni", A).copy()
+    np.einsum("nii->ni", A)[...] = 0.0
+    for _ in range(max_sweeps):
+        changed = False
+        for i in range(n):
+            col = np.sqrt(np.einsum("nj,nj->n", A[:, :, i], A[:, :, i]))
+            row = np.sqrt(np.einsum("nj,nj->n", A[:, i, :], A[:, i, :]))
+            live = (col > 0) & (row > 0) & np.isfinite(col) & np.isfinite(row)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                e = np.where(live, np.round(0.5 * np.log2(np.where(live, row / col, 1.0))), 0.0)
+            f = np.exp2(e)
+            gain = live & (e != 0) & (col * f + row / f < 0.95 * (col + row))
+            if not np.any(gain):
+                continue
+            changed = True
+            f = np.where(gain, f, 1.0)
+            A[:, :, i] *= f[:, None]         # column i × f, row i ÷ f: Â = T⁻¹AT with t_i × f
+            A[:, i, :] /= f[:, None]
+            t[:, i] *= f
+        if not changed:
+            break
+    np.einsum("nii->ni", A)[...] = diag
+    return A, t
+
+
+def residues_batch(modal: ModalBatch, B: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """Residues r_i = (C V)_i (V⁻¹ B)_i (N, n) of G(s) = Σ r_i/(s − λ_i) + D."""
+    Bt = np.einsum("nij,nj->ni", modal.Vinv, np.asarray(B, float))
+    Ct = np.einsum("nj,nji->ni", np.asarray(C, float), modal.V)
+    return Ct * Bt
+
+
+def _take(modal: ModalBatch, mask: np.ndarray) -> ModalBatch:
+    return ModalBatch(modal.lam[mask], modal.V[mask], modal.Vinv[mask], modal.cond[mask], modal.stable[mask],
+                      modal.ok[mask])
+
+
+# ----------------------------------------------------------------------------------------------- damping
+def min_damping_batch(lam: np.ndarray) -> np.ndarray:
+    """min_i ζ_i, ζ = −Re λ/|λ| (poles with |λ| ≤ 1e-12 left out; 1.0 when none), per row of ``lam``."""
+    lam = np.asarray(lam, complex)
+    mag = np.abs(lam)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(mag > 1e-12, -lam.real / np.where(mag > 0, mag, 1.0), np.inf)
+    zmin = z.min(axis=-1) if lam.shape[-1] else np.full(lam.shape[:-1], np.inf)
+    return np.where(np.isfinite(zmin), zmin, 1.0)

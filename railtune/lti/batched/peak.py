@@ -1,0 +1,450 @@
+"""Exact response of a stack of SISO systems to a piecewise-linear input, and max_t |y(t)| (the peak search).
+
+:func:`pwl_response_modal_batch` superposes modal ramp responses segment by segment;
+:func:`peak_abs_output_batch` searches the maximum with the rigorous modal decay bound for the horizon and a
+vectorised safeguarded Newton refinement, falling back to :func:`railtune.lti.timeresp.peak_abs_output`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from railtune.errors import ParameterError, check_int
+from railtune.lti.batched.modal import (
+    METHOD_FALLBACK,
+    METHOD_MODAL,
+    METHOD_UNSTABLE,
+    ModalBatch,
+    _as_stack,
+    _take,
+    modal_batch,
+    residues_batch,
+)
+from railtune.lti.statespace import StateSpace
+from railtune.lti.timeresp import peak_abs_output
+
+__all__ = ["pwl_response_modal_batch", "PeakBatch", "peak_abs_output_batch", "PEAK_COND_LIMIT",
+           "PEAK_CANCEL_LIMIT"]
+
+#: κ_F above which the modal time response is not used for the peak (its error grew like ~0.1 ε κ_F on
+#: near-defective test systems: ≲ 1e-10 relative at this limit) → single-point ``peak_abs_output``.
+PEAK_COND_LIMIT = 1e6
+#: Largest ratio (Σ|g_i| + |α|)/peak of the modal time response (rounding error ≈ ε × ratio ≤ 2e-11);
+#: measured: ≤ 9 for 3rd-order approximant loops, ≤ 4e4 for the 40/50-pair exact-deflection approximants.
+PEAK_CANCEL_LIMIT = 1e5
+
+
+# ------------------------------------------------------------------------------------------ time response
+def _segments(t_knots, u_knots) -> tuple[np.ndarray, list[tuple[float, float, float, float]]]:
+    """Knots and the input segments (start τ, length L (inf for the last), u(τ), slope v) from t = 0."""
+    t_knots = np.asarray(t_knots, float).ravel()
+    u_knots = np.asarray(u_knots, float).ravel()
+    if t_knots.size < 1 or u_knots.size != t_knots.size:
+        raise ParameterError("u_knots", f"{u_knots.size} values", f"one value per knot ({t_knots.size}), SISO")
+    if not np.all(np.isfinite(t_knots)) or np.any(np.diff(t_knots) <= 0) or t_knots[0] < 0:
+        raise ParameterError("t_knots", t_knots, "finite, strictly increasing times >= 0 s")
+    if not np.all(np.isfinite(u_knots)):
+        raise ParameterError("u_knots", u_knots, "finite values")
+    segs: list[tuple[float, float, float, float]] = []
+    if t_knots[0] > 0:
+        segs.append((0.0, float(t_knots[0]), float(u_knots[0]), 0.0))
+    for j in range(len(t_knots) - 1):
+        L = float(t_knots[j + 1] - t_knots[j])
+        segs.append((float(t_knots[j]), L, float(u_knots[j]), float((u_knots[j + 1] - u_knots[j]) / L)))
+    segs.append((float(t_knots[-1]), np.inf, float(u_knots[-1]), 0.0))
+    return t_knots, segs
+
+
+def _segment_coefficients(q: np.ndarray, r: np.ndarray, lam: np.ndarray, D: np.ndarray, u: float, v: float
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """On a segment with input u + v x (x = t − τ) and modal output parts q_i = c̃_i z_i(τ):
+
+    y(τ + x) = Re Σ_i g_i e^{λ_i x} + α + β x,  g_i = q_i + r_i (u/λ_i + v/λ_i²),
+    α = −Re Σ_i r_i (u/λ_i + v/λ_i²) + D u,  β = −Re Σ_i r_i v/λ_i + D v.
+    """
+    p = r * (u / lam + v / lam ** 2)
+    g = q + p
+    alpha = -p.sum(axis=1).real + D * u
+    beta = -(r * (v / lam)).sum(axis=1).real + D * v
+    return g, alpha, beta
+
+
+def _propagate(g: np.ndarray, r: np.ndarray, lam: np.ndarray, u: float, v: float, L: float) -> np.ndarray:
+    """q(τ + L) = g e^{λL} − r (u/λ + v/λ²) − r v L/λ (modal output parts at the segment's end)."""
+    return g * np.exp(lam * L) - r * (u / lam + v / lam ** 2) - r * (v * L / lam)
+
+
+def pwl_response_modal_batch(lam: np.ndarray, r: np.ndarray, D: np.ndarray | None, t_knots, u_knots,
+                             t: np.ndarray) -> np.ndarray:
+    """y (N, T) at times ``t`` (T,) [s] from rest at t = 0 for the PWL input through the knots, held at
+    u_knots[0] before the first knot and at u_knots[-1] after the last (modal ramp superposition, exact for
+    distinct poles λ ≠ 0): on every segment y = Re Σ g_i e^{λ_i (t−τ)} + α + β (t−τ)."""
+    lam = np.asarray(lam, complex)
+    r = np.asarray(r, complex)
+    N = lam.shape[0]
+    D = np.zeros(N) if D is None else np.broadcast_to(np.asarray(D, float).reshape(-1), (N,))
+    t = np.asarray(t, float).ravel()
+    _, segs = _segments(t_knots, u_knots)
+    q = np.zeros_like(lam)
+    y = np.full((N, t.size), np.nan)
+    for tau, L, u, v in segs:
+        g, al, be = _segment_coefficients(q, r, lam, D, u, v)
+        sel = (t >= tau) & (t <= tau + L) if np.isfinite(L) else t >= tau
+        x = t[sel] - tau
+        if x.size:
+            y[:, sel] = (np.exp(lam[:, None, :] * x[None, :, None]) @ g[:, :, None])[..., 0].real \
+                + al[:, None] + be[:, None] * x[None, :]
+        if np.isfinite(L):
+            q = _propagate(g, r, lam, u, v, L)
+    return y
+
+
+@dataclass(frozen=True)
+class PeakBatch:
+    """max_t |y(t)| per point: value, time (inf: the final value is the supremum), final value y(∞),
+    search horizon [s] and method code (0 modal, 1 single-point fallback, −1 unstable: NaN)."""
+
+    peak: np.ndarray
+    time: np.ndarray
+    final_value: np.ndarray
+    horizon: np.ndarray
+    method: np.ndarray
+
+    @property
+    def fallback(self) -> np.ndarray:
+        return self.method == METHOD_FALLBACK
+
+
+def _powers(q: np.ndarray, T: int) -> np.ndarray:
+    """P[k] = q^k for k < T, by doubling (relative error ≲ k ε): q (M, n) → (T, M, n).
+
+    The (T, M, n) layout keeps every doubling step one contiguous multiply.
+    """
+    P = np.empty((T,) + q.shape, complex)
+    P[0] = 1.0
+    if T > 1:
+        P[1] = q
+    k, qk = 2, q * q
+    while k < T:
+        m = min(k, T - k)
+        np.multiply(P[:m], qk, out=P[k:k + m])
+        qk = qk * qk
+        k *= 2
+    return P
+
+
+def _sample_f_fp(P: np.ndarray, g: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """(M, T, 2): Re Σ_i g_i P_ki and Re Σ_i λ_i g_i P_ki (P (T, M, n) from :func:`_powers`).
+
+    One real batched matmul on the interleaved (re, im) view: Re(p g) = p_r g_r − p_i g_i.
+    """
+    M, n = g.shape
+    Pm = P.view(float).transpose(1, 0, 2)                               # (M, T, 2n), strided view
+    W = np.empty((M, 2 * n, 2))
+    h = lam * g
+    W[:, 0::2, 0], W[:, 1::2, 0] = g.real, -g.imag
+    W[:, 0::2, 1], W[:, 1::2, 1] = h.real, -h.imag
+    return Pm @ W
+
+
+def _step(lam: np.ndarray, g: np.ndarray, scale: np.ndarray, ppp: int, eps_sig: float) -> np.ndarray:
+    """Sampling step [s]: ``ppp`` samples per period 2π/|λ| of the fastest *significant* mode
+    (|g_i| ≥ eps_sig · scale); modes below that level cannot move the peak by more than 2 eps_sig·scale."""
+    sig = np.abs(g) >= eps_sig * scale[:, None]
+    fast = np.max(np.where(sig, np.abs(lam), 0.0), axis=1)
+    with np.errstate(divide="ignore"):
+        return np.where(fast > 0, 2.0 * np.pi / (ppp * np.where(fast > 0, fast, 1.0)), np.inf)
+
+
+def _horizon(g: np.ndarray, sigma: np.ndarray, target: np.ndarray, iters: int = 8) -> np.ndarray:
+    """An X ≥ 0 with B(X) = Σ_i |g_i| e^{σ_i X} ≤ target (σ < 0), close to the smallest such X.
+
+    φ(X) = ln B(X) − ln target is convex and decreasing, so Newton from X₀ = max_i (crossing of the
+    largest single term) (a lower bound of the root) stays on the left of the root; then, since
+    φ' ≤ max_i σ_i =: −σ_min, X = x_K + max(φ(x_K), 0)/σ_min satisfies φ(X) ≤ 0 rigorously.
+    """
+    ag = np.abs(g)
+    tgt = target[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        each = np.where(ag > tgt, np.log(ag / tgt) / -sigma, 0.0)
+    x = np.max(each, axis=1)
+    slow = np.min(-sigma, axis=1)
+    lt = np.log(target)
+    for _ in range(iters):
+        e = ag * np.exp(sigma * x[:, None])
+        Bx = e.sum(axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            phi = np.log(Bx) - lt
+            dphi = (e * sigma).sum(axis=1) / Bx
+            step = np.where((phi > 0) & (Bx > 0), -phi / dphi, 0.0)
+        x = x + np.where(np.isfinite(step), step, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        phi = np.log(np.sum(ag * np.exp(sigma * x[:, None]), axis=1)) - lt
+    phi = np.where(np.isfinite(phi), phi, 0.0)
+    return np.maximum(x + np.maximum(phi, 0.0) / slow * (1.0 + 1e-12), 0.0)
+
+
+class _Candidates:
+    """Brackets [a, b] (segment-local x) where y' changes sign, with an upper bound of |y| on them."""
+
+    def __init__(self) -> None:
+        self.pt: list[np.ndarray] = []
+        self.seg: list[np.ndarray] = []
+        self.a: list[np.ndarray] = []
+        self.b: list[np.ndarray] = []
+        self.ub: list[np.ndarray] = []
+        self.fa: list[np.ndarray] = []
+        self.fb: list[np.ndarray] = []
+
+    def add(self, pts: np.ndarray, seg: int, x: np.ndarray, f: np.ndarray, fp: np.ndarray, h: np.ndarray,
+            m2: np.ndarray) -> None:
+        change = (fp[:, :-1] * fp[:, 1:]) <= 0.0
+        ub = np.maximum(np.abs(f[:, :-1]), np.abs(f[:, 1:])) + (h * h / 8.0 * m2)[:, None]
+        i, k = np.nonzero(change)
+        if i.size:
+            self.pt.append(pts[i])
+            self.seg.append(np.full(i.size, seg))
+            self.a.append(x[i, k])
+            self.b.append(x[i, k + 1])
+            self.ub.append(ub[i, k])
+            self.fa.append(fp[i, k])
+            self.fb.append(fp[i, k + 1])
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        if not self.pt:
+            e = np.zeros(0)
+            return e.astype(int), e.astype(int), e, e, e, e, e
+        return tuple(np.concatenate(v) for v in (self.pt, self.seg, self.a, self.b, self.ub, self.fa, self.fb))
+
+
+def _refine(lam: np.ndarray, g: np.ndarray, al: np.ndarray, be: np.ndarray, a: np.ndarray, b: np.ndarray,
+            fa: np.ndarray, fb: np.ndarray, iters: int = 60) -> tuple[np.ndarray, np.ndarray]:
+    """Safeguarded Newton for f'(x) = 0 in [a, b] (f'(a) = fa, f'(b) = fb, fa·fb ≤ 0),
+    f = Re Σ g e^{λx} + α + βx.
+
+    Starts from the secant (regula falsi) point; Newton steps that leave the bracket are replaced by
+    bisection and the bracket shrinks every iteration; only unconverged candidates are iterated
+    (converged: Newton step ≤ 1e-8 (b − a)₀, so the root is exact to ~1e-16 (b − a)₀ after it).
+    Returns (x*, f(x*)) with f evaluated exactly (np.exp) at the root.
+    """
+    lg = lam * g
+    l2g = lam * lg
+    W = np.empty((g.shape[0], 2 * g.shape[1], 2))
+    W[:, 0::2, 0], W[:, 1::2, 0] = lg.real, -lg.imag
+    W[:, 0::2, 1], W[:, 1::2, 1] = l2g.real, -l2g.imag
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = a - fa * (b - a) / (fb - fa)
+    x = np.where(np.isfinite(x) & (x > a) & (x < b), x, 0.5 * (a + b))
+    tol = 1e-8 * (b - a)
+    fa = fa.copy()
+    a = a.copy()
+    b = b.copy()
+    live = np.arange(x.size)
+    for _ in range(iters):
+        xl, al_, bl = x[live], a[live], b[live]
+        e = np.exp(lam[live] * xl[:, None])
+        F = (e.view(float)[:, None, :] @ W[live])[:, 0, :]
+        fx = F[:, 0] + be[live]
+        fxx = F[:, 1]
+        same = np.sign(fx) == np.sign(fa[live])
+        al_ = np.where(same, xl, al_)
+        bl = np.where(same, bl, xl)
+        fa[live] = np.where(same, fx, fa[live])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xn = xl - fx / fxx
+        inside = np.isfinite(xn) & (xn >= al_) & (xn <= bl)
+        xn = np.where(inside, xn, 0.5 * (al_ + bl))
+        root = fx == 0.0
+        xn = np.where(root, xl, xn)                  # an exact root stays (the bracket closed onto it)
+        done = (inside & (np.abs(xn - xl) <= tol[live])) | root | (bl - al_ <= tol[live])
+        x[live], a[live], b[live] = xn, al_, bl
+        live = live[~done]
+        if live.size == 0:
+            break
+    f = np.einsum("ij,ij->i", np.exp(lam * x[:, None]), g).real + al + be * x
+    return x, f
+
+
+def peak_abs_output_batch(A, B, C, D, t_knots, u_knots, modal: ModalBatch | None = None,
+                          points_per_period: int = 10, chunk: int = 32, max_samples: int = 20_000,
+                          eps_significant: float = 1e-12, block: int = 512,
+                          cond_limit: float = PEAK_COND_LIMIT, fallback: bool = True) -> PeakBatch:
+    """max over t ≥ 0 of |y(t)| from rest, for the SISO PWL input through ``(t_knots, u_knots)`` held at its
+    last value after the last knot, for every system of the stack (NaN where unstable).
+
+    Method (modal points, all points at once):
+
+    1. Per input segment [τ, τ + L) with u = u_τ + v x: y(τ + x) = Re Σ g_i e^{λ_i x} + α + β x (exact; see
+       :func:`pwl_response_modal_batch`). y and y' are sampled at ``points_per_period`` (10) samples per period
+       2π/|λ| of the fastest significant mode (complex powers by doubling, no per-sample exp).
+    2. Last segment: decay bound |y(τ + x) − y(∞)| ≤ Σ_i |g_i| e^{Re λ_i x}. Sampling proceeds in chunks of
+       ``chunk`` samples, each with the step of the modes still significant at its start
+       (|g_i| e^{Re λ_i x₀} ≥ ``eps_significant``·scale), so stiff systems need few samples. The horizon X
+       is the smallest x at which the bound is ≤ max(best − |y(∞)|, 1e-13·best) (best: largest |y| so
+       far), so no later value can exceed the result (rigorous).
+    3. Every sample interval where y' changes sign and whose curvature bound
+       max(|y_k|, |y_{k+1}|) + h²/8 · Σ|g_i λ_i²| reaches the best sample is refined by safeguarded Newton
+       on y' = 0; the peak is the largest |y| among samples, refined extrema and |y(∞)|.
+
+    Assumptions: distinct poles (κ_F ≤ ``cond_limit``; the modal response error grows like ε κ_F) and y'
+    changing sign at most once per sample interval (resolution). Points that are not safely
+    diagonalisable, or that need more than ``max_samples`` samples on a segment, use
+    :func:`railtune.lti.timeresp.peak_abs_output` per point (method code 1) unless ``fallback=False``
+    (then NaN with code 1).
+    """
+    A, B, C, D = _as_stack(A, B, C, D)
+    ppp = check_int("points_per_period", points_per_period, 2)
+    chunk = check_int("chunk", chunk, 2)
+    t_knots, segs = _segments(t_knots, u_knots)
+    N = A.shape[0]
+    modal = modal_batch(A) if modal is None else modal
+    peak = np.full(N, np.nan)
+    tpk = np.full(N, np.nan)
+    yss = np.full(N, np.nan)
+    hor = np.full(N, np.nan)
+    method = np.full(N, METHOD_UNSTABLE, dtype=np.int8)
+    use = modal.stable & modal.ok & (modal.cond <= cond_limit)
+    idx_all = np.nonzero(use)[0]
+    too_long = np.zeros(N, bool)
+    for start in range(0, idx_all.size, block):
+        idx = idx_all[start:start + block]
+        r = residues_batch(_take(modal, idx), B[idx], C[idx])
+        res = _peak_modal(modal.lam[idx], r, D[idx], segs, ppp, chunk, max_samples, eps_significant)
+        p, tp, ys, X, long_, mass = res
+        peak[idx], tpk[idx], yss[idx], hor[idx] = p, tp, ys, X
+        # the samples are sums of terms of size `mass`: their rounding error relative to the peak is
+        # ≈ ε·mass/peak; beyond PEAK_CANCEL_LIMIT (slow modes with large, cancelling g_i) → per-point method
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cancel = ~(mass <= PEAK_CANCEL_LIMIT * p)
+        too_long[idx[cancel]] = True
+        method[idx] = METHOD_MODAL
+        too_long[idx[long_]] = True
+    fb = modal.stable & (~use | too_long)
+    for i in np.nonzero(fb)[0]:
+        method[i] = METHOD_FALLBACK
+        if not fallback:
+            peak[i] = tpk[i] = yss[i] = hor[i] = np.nan
+            continue
+        sys = StateSpace(A[i], B[i][:, None], C[i][None, :], np.array([[D[i]]]))
+        pr = peak_abs_output(sys, t_knots, np.asarray(u_knots, float).reshape(-1, 1), 0)
+        peak[i], tpk[i], yss[i], hor[i] = pr.peak, pr.time, pr.final_value, pr.horizon
+    return PeakBatch(peak, tpk, yss, hor, method)
+
+
+def _peak_modal(lam: np.ndarray, r: np.ndarray, D: np.ndarray, segs, ppp: int, chunk: int, max_samples: int,
+                eps_sig: float):
+    """The modal peak search of :func:`peak_abs_output_batch` on M points that are all stable and modal."""
+    M, n = lam.shape
+    pts = np.arange(M)
+    q = np.zeros((M, n), complex)
+    best = np.zeros(M)
+    best_t = np.zeros(M)
+    cands = _Candidates()
+    coefs: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    too_long = np.zeros(M, bool)
+    mass = np.zeros(M)          # largest Σ|g_i| + |α| of a segment: the size of what the samples sum
+    sigma = lam.real
+
+    def take_best(f: np.ndarray, t: np.ndarray, rows: np.ndarray) -> None:
+        k = np.argmax(np.abs(f), axis=1)
+        v = np.abs(f[np.arange(len(rows)), k])
+        better = v > best[rows]
+        best[rows[better]] = v[better]
+        best_t[rows[better]] = t[better, k[better]] if t.ndim == 2 else t[k[better]]
+
+    # finite segments: common sample times for all points
+    for j, (tau, L, u, v) in enumerate(segs[:-1]):
+        g, al, be = _segment_coefficients(q, r, lam, D, u, v)
+        coefs.append((g, al, be))
+        mass = np.maximum(mass, np.abs(g).sum(axis=1) + np.abs(al))
+        scale = np.abs(g).sum(axis=1) + np.abs(al) + np.abs(be) * L + 1e-300
+        h = _step(lam, g, scale, ppp, eps_sig)
+        need = np.ceil(L / h)
+        too_long |= need > max_samples
+        need = np.clip(np.where(too_long, 0, need), 2, max_samples)
+        m2 = np.abs(lam * lam * g).sum(axis=1)
+        # points sampled in groups of similar need (geometric levels of 1.5), each with its own uniform grid:
+        # a few stiff points no longer set the sample count of the whole block
+        level = np.ceil(np.log(need) / np.log(1.5))
+        for lv in np.unique(level):
+            rows = pts[level == lv]
+            T = int(np.max(need[rows])) + 1
+            x = np.linspace(0.0, L, T)
+            P = _powers(np.exp(lam[rows] * (L / (T - 1))), T)
+            P[-1] = np.exp(lam[rows] * L)
+            F = _sample_f_fp(P, g[rows], lam[rows])
+            f = F[..., 0] + al[rows, None] + be[rows, None] * x[None, :]
+            fp = F[..., 1] + be[rows, None]
+            take_best(f, x + tau, rows)
+            cands.add(rows, j, np.broadcast_to(x, (rows.size, T)), f, fp, np.full(rows.size, L / (T - 1)), m2[rows])
+        q = _propagate(g, r, lam, *segs[j][2:], L)
+    # last segment: chunks until the decay-bound horizon
+    jl = len(segs) - 1
+    tau, _, u, _ = segs[-1]
+    g, al, be = _segment_coefficients(q, r, lam, D, u, 0.0)
+    coefs.append((g, al, be))
+    mass = np.maximum(mass, np.abs(g).sum(axis=1) + np.abs(al))
+    y_ss = al
+    y_tau = np.abs(g.sum(axis=1).real + al)
+    upd = y_tau > best
+    best[upd], best_t[upd] = y_tau[upd], tau
+    scale = np.abs(g).sum(axis=1) + np.abs(al) + 1e-300
+    h = _step(lam, g, scale, ppp, eps_sig)
+
+    def target_of(rows: np.ndarray) -> np.ndarray:
+        b = best[rows]
+        return np.maximum(np.maximum(b - np.abs(y_ss[rows]), 1e-13 * b), 1e-300)
+
+    X = _horizon(g, sigma, target_of(pts))
+    best_at_X = best.copy()             # the horizon only moves (earlier) when the best value grows
+    h = np.where(np.isfinite(h), h, np.maximum(X, 1e-300) / chunk)
+    s0 = np.zeros(M)
+    n_done = np.zeros(M)
+    active = pts[X > 0]
+    while active.size:
+        ga = g[active] * np.exp(lam[active] * s0[active, None])
+        # the step follows the modes still significant at the chunk start (fast modes die out first)
+        ha = _step(lam[active], ga, scale[active], ppp, eps_sig)
+        ha = np.where(np.isfinite(ha), ha, h[active])
+        P = _powers(np.exp(lam[active] * ha[:, None]), chunk + 1)
+        xs = s0[active, None] + ha[:, None] * np.arange(chunk + 1)[None, :]
+        F = _sample_f_fp(P, ga, lam[active])
+        f = F[..., 0] + al[active, None]
+        fp = F[..., 1]
+        take_best(f, xs + tau, active)
+        m2 = np.abs(lam[active] ** 2 * ga).sum(axis=1)
+        cands.add(active, jl, xs, f, fp, ha, m2)
+        s0[active] += chunk * ha
+        n_done[active] += chunk
+        grew = active[best[active] > best_at_X[active]]
+        if grew.size:
+            X[grew] = np.minimum(X[grew], _horizon(g[grew], sigma[grew], target_of(grew)))
+            best_at_X[grew] = best[grew]
+        long_ = n_done[active] > max_samples
+        too_long[active[long_]] = True
+        active = active[(s0[active] < X[active]) & ~long_]
+    # refinement of the candidate brackets that may hold the maximum
+    cp, cs, ca, cb, cub, cfa, cfb = cands.arrays()
+    keep = cub >= best[cp] * (1.0 - 1e-12)
+    cp, cs, ca, cb, cfa, cfb = cp[keep], cs[keep], ca[keep], cb[keep], cfa[keep], cfb[keep]
+    if cp.size:
+        G = np.empty((cp.size, n), complex)
+        AL = np.empty(cp.size)
+        BE = np.empty(cp.size)
+        for j, (gj, alj, bej) in enumerate(coefs):
+            sel = cs == j
+            G[sel], AL[sel], BE[sel] = gj[cp[sel]], alj[cp[sel]], bej[cp[sel]]
+        xr, fr = _refine(lam[cp], G, AL, BE, ca, cb, cfa, cfb)
+        starts = np.array([s[0] for s in segs])
+        order = np.argsort(-np.abs(fr), kind="stable")
+        first = np.unique(cp[order], return_index=True)[1]
+        sel = order[first]
+        v = np.abs(fr[sel])
+        better = v > best[cp[sel]]
+        best[cp[sel][better]] = v[better]
+        best_t[cp[sel][better]] = xr[sel][better] + starts[cs[sel][better]]
+    lim = np.abs(y_ss) > best
+    best[lim], best_t[lim] = np.abs(y_ss[lim]), np.inf
+    return best, best_t, y_ss, X + tau, too_long, mass
