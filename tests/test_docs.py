@@ -82,9 +82,10 @@ for b in blocks:
         code = compile("\n" * (b["line"] - 1) + b["code"], b["file"], "exec")
         exec(code, namespace)
         report[b["line"]] = {"status": "passed", "seconds": time.perf_counter() - t0}
-    except BaseException:
+    except BaseException as exc:
         failed = b["line"]
-        report[b["line"]] = {"status": "failed", "traceback": traceback.format_exc()}
+        tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__.tb_next))  # from the block on
+        report[b["line"]] = {"status": "failed", "traceback": tb}
     sys.stdout.flush()
     sys.stderr.flush()
 with open(sys.argv[1], "w", encoding="utf-8") as f:
@@ -120,11 +121,13 @@ def test_doc_block_runs(block: Block, tmp_path_factory: pytest.TempPathFactory) 
     result = run["blocks"][str(block.line)]
     rel = block.path.relative_to(ROOT).as_posix()
     if result["status"] == "not run":
-        first = run["blocks"][str(result["after"])]
-        pytest.fail(f"{block.name} not run: the block at {rel}:{result['after']} failed\n{first['traceback']}")
+        first = run["blocks"][str(result["after"])]["traceback"].strip().splitlines()[-1]
+        pytest.fail(f"{block.name} not run: the block at {rel}:{result['after']} failed first ({first})",
+                    pytrace=False)
     if result["status"] == "failed":
-        pytest.fail(f"{block.name} failed\n{result['traceback']}\n--- stderr of the file's run ---\n"
-                    f"{run['stderr'][-3000:]}")
+        stderr = run["stderr"].strip()
+        pytest.fail(f"{block.name} failed\n{result['traceback']}"
+                    + (f"\n--- stderr of the file's run ---\n{stderr[-3000:]}" if stderr else ""), pytrace=False)
 
 
 def test_the_docs_have_python_blocks() -> None:
