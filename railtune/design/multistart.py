@@ -12,14 +12,16 @@ a large penalty objective and violated constraints so the local solver steps bac
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from railtune.errors import ParameterError, check_choice, check_int
 
-__all__ = ["Constraint", "LocalOptimum", "MultiStartResult", "multistart_minimize", "draw_starts"]
+__all__ = ["Constraint", "LocalOptimum", "MultiStartResult", "multistart_minimize", "draw_starts", "feasible",
+           "Transform", "EvaluationCache", "LocalSolve", "run_starts"]
 
 Evaluate = Callable[[np.ndarray], "dict[str, float] | None"]
 
@@ -37,6 +39,14 @@ class Constraint:
     def __post_init__(self) -> None:
         if self.upper is None and self.lower is None:
             raise ParameterError(f"constraint[{self.metric}]", None, "an upper and/or lower bound")
+
+    @property
+    def label(self) -> str:
+        """``metric>=lower,metric<=upper``: the constraint's name in tables."""
+        parts = [f"{self.metric}>={self.lower:g}"] if self.lower is not None else []
+        if self.upper is not None:
+            parts.append(f"{self.metric}<={self.upper:g}")
+        return ",".join(parts)
 
     def slack(self, value: float) -> float:
         """≥ 0 when satisfied (the smaller of the two slacks; for a sequence of values, of all of them)."""
@@ -125,24 +135,167 @@ def _evaluable_starts(evaluate: Evaluate, bounds: Sequence[tuple[float, float]],
     return np.array(good + rest, float)
 
 
-class _Cached:
-    """Evaluate once per x for the objective and all constraints."""
+def feasible(constraints: Sequence[Constraint], metrics: Mapping[str, Any] | None, rtol: float = 1e-6) -> bool:
+    """Every constraint satisfied to ``rtol`` relative to the metric's magnitude (at least 1); ``None``
+    (an unevaluable point) is infeasible. The one feasibility rule of every design problem."""
+    if metrics is None:
+        return False
+    return all(c.slack(metrics[c.metric]) >= -rtol * max(1.0, float(np.max(np.abs(np.atleast_1d(
+        np.asarray(metrics[c.metric], float)))))) for c in constraints)
 
-    def __init__(self, evaluate: Evaluate) -> None:
-        self.evaluate = evaluate
+
+class Transform:
+    """The design variables x in [lo, hi] as unit-box coordinates z in [0, 1]: linear, or logarithmic
+    (``log_scale``, positive bounds). ``clip`` keeps x inside the box for any z (finite differences at a
+    bound then evaluate the bound itself)."""
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, log_scale: bool = False, clip: bool = False) -> None:
+        self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
+        self.log, self.clip = bool(log_scale), bool(clip)
+
+    def x(self, z: np.ndarray) -> np.ndarray:
+        z = np.clip(np.asarray(z, float), 0.0, 1.0) if self.clip else np.asarray(z, float)
+        if self.log:
+            return np.exp(np.log(self.lo) + z * (np.log(self.hi) - np.log(self.lo)))
+        return self.lo + z * (self.hi - self.lo)
+
+    def z(self, x: np.ndarray) -> np.ndarray:
+        x = np.clip(np.asarray(x, float), self.lo, self.hi)
+        if self.log:
+            return (np.log(x) - np.log(self.lo)) / (np.log(self.hi) - np.log(self.lo))
+        return (x - self.lo) / (self.hi - self.lo)
+
+
+class EvaluationCache:
+    """One evaluation per distinct x, shared by the objective and the constraints; a point with a non-finite
+    metric counts as unevaluable. With an ``objective``, keeps the best feasible point seen (``best``)."""
+
+    def __init__(self, evaluate: Evaluate, objective: str = "", constraints: Sequence[Constraint] = ()) -> None:
+        self.evaluate, self.objective, self.constraints = evaluate, objective, tuple(constraints)
         self.x: np.ndarray | None = None
-        self.value: dict[str, float] | None = None
+        self.value: dict[str, Any] | None = None
         self.count = 0
+        self.best: tuple[np.ndarray, dict[str, Any]] | None = None
 
-    def __call__(self, x: np.ndarray) -> dict[str, float] | None:
+    def __call__(self, x: np.ndarray) -> dict[str, Any] | None:
         if self.x is None or not np.array_equal(x, self.x):
             self.x = np.array(x, float)
             self.count += 1
             v = self.evaluate(self.x)
-            if v is not None and not all(np.all(np.isfinite(np.asarray(val, float))) for val in v.values()):
+            if v is not None and not all(np.all(np.isfinite(np.asarray(val, float)))
+                                                              for val in v.values()):
                 v = None
             self.value = v
+            if self.objective and feasible(self.constraints, v) and (
+                    self.best is None or v[self.objective] < self.best[1][self.objective]):
+                self.best = (self.x.copy(), v)
         return self.value
+
+
+@dataclass(frozen=True)
+class LocalSolve:
+    """One local constrained solve from a start x0 (picklable: it travels to worker processes).
+
+    SciPy SLSQP (or trust-constr) in the unit-box coordinates of :class:`Transform`, one evaluation per
+    distinct point (:class:`EvaluationCache`); an unevaluable point gets the objective ``penalty`` and
+    violated constraints so the solver steps back. Options a problem chooses:
+
+    - ``normalise``: the objective divided by its value at the start and each constraint by its bound
+      (objectives differ by orders of magnitude: ITAE ~1e-2, P_CT ~60);
+    - ``eps``: the finite-difference step (``None``: SciPy's default);
+    - ``fallback``: continue derivative-free (COBYLA) when SLSQP ends infeasible — it stalls where a
+      constraint is a max over frequency peaks that swap (e.g. ‖S‖∞ with two near-equal peaks);
+    - ``keep_best``: when the solver ends infeasible but passed through feasible points, keep the best;
+    - ``slack_keys``: the slacks of the result keyed by ``"metric"`` or by ``"bounds"`` (``gain_margin>=1.45``).
+
+    A vector-valued metric (``Constraint.components`` > 1, e.g. the deflection lobes) enters the solver as
+    that many constraints.
+    """
+
+    evaluate: Evaluate
+    objective: str
+    constraints: tuple[Constraint, ...]
+    transform: Transform
+    method: str = "SLSQP"
+    tol: float = 1e-10
+    maxiter: int = 200
+    eps: float | None = None
+    penalty: float = 1e6
+    normalise: bool = False
+    fallback: bool = False
+    keep_best: bool = False
+    slack_keys: str = "metric"
+
+    def _slacks(self, v: Mapping[str, Any]) -> dict[str, float]:
+        if self.slack_keys == "bounds":
+            return {c.label: c.slack(v[c.metric]) for c in self.constraints}
+        return {c.metric: c.slack(v[c.metric]) for c in self.constraints}
+
+    def __call__(self, x0: np.ndarray) -> LocalOptimum:
+        from scipy.optimize import Bounds, NonlinearConstraint, minimize
+
+        tr, cons_ = self.transform, self.constraints
+        cache = EvaluationCache(self.evaluate, self.objective if self.keep_best else "", cons_)
+        scale, cscale = 1.0, [1.0] * len(cons_)
+        if self.normalise:
+            v0 = cache(np.asarray(x0, float))
+            scale = abs(float(v0[self.objective])) if v0 is not None and v0[self.objective] != 0 else 1.0
+            cscale = [max(abs(c.lower if c.lower is not None else c.upper), 1.0) for c in cons_]
+        size = sum(c.components for c in cons_)
+
+        def f(z: np.ndarray) -> float:
+            v = cache(tr.x(z))
+            return self.penalty if v is None else float(v[self.objective]) / scale
+
+        def g(z: np.ndarray) -> np.ndarray:
+            v = cache(tr.x(z))
+            if v is None:
+                return -np.ones(size)
+            return np.concatenate([c.slacks(v[c.metric], c.components) / s for c, s in zip(cons_, cscale)])
+
+        z0 = tr.z(x0)
+        zb = Bounds(np.zeros_like(z0), np.ones_like(z0))
+        if self.method == "SLSQP":
+            cons = [{"type": "ineq", "fun": g}] if cons_ else []
+            options = {"ftol": self.tol, "maxiter": self.maxiter} | ({"eps": self.eps} if self.eps else {})
+            res = minimize(f, z0, method="SLSQP", bounds=zb, constraints=cons, options=options)
+        else:
+            cons = [NonlinearConstraint(g, 0.0, np.inf)] if cons_ else []
+            options = {"gtol": self.tol, "xtol": self.tol, "maxiter": self.maxiter * 5} | (
+                {"finite_diff_rel_step": self.eps} if self.eps else {})
+            res = minimize(f, z0, method="trust-constr", bounds=zb, constraints=cons, options=options)
+        z_end = np.clip(res.x, 0.0, 1.0)
+        v = cache(tr.x(z_end))
+        if self.fallback and cons_ and not feasible(cons_, v):
+            res2 = minimize(f, z_end, method="COBYLA", bounds=zb, constraints=[{"type": "ineq", "fun": g}],
+                            options={"rhobeg": 0.02, "maxiter": 4 * self.maxiter, "tol": 1e-7})
+            z2 = np.clip(res2.x, 0.0, 1.0)
+            v2 = cache(tr.x(z2))
+            if feasible(cons_, v2):
+                res = res2
+                res.message = f"SLSQP ended infeasible; COBYLA: {res2.message}"
+                z_end, v = z2, v2
+        x = tr.x(z_end)
+        v = cache(x)
+        if self.keep_best and cache.best is not None and not feasible(cons_, v):
+            x, v = cache.best
+            res.message = f"{res.message} (ended infeasible; best feasible iterate kept)"
+        nit = int(getattr(res, "nit", 0))
+        if v is None:
+            return LocalOptimum(np.asarray(x0, float), x, float("inf"), None, {}, False, bool(res.success),
+                                str(res.message), nit, cache.count)
+        return LocalOptimum(np.asarray(x0, float), x, float(v[self.objective]), dict(v), self._slacks(v),
+                            feasible(cons_, v), bool(res.success), str(res.message), nit, cache.count)
+
+
+def run_starts(solve: Callable[[np.ndarray], LocalOptimum], starts: np.ndarray, seed: int, method: str,
+               names: Sequence[str] = (), map_fn: Callable | None = None) -> MultiStartResult:
+    """The one multi-start driver: ``solve`` from every start (``map_fn``: an executor's map; default serial),
+    every local optimum kept, the best feasible one chosen."""
+    optima = tuple((map_fn or map)(solve, list(starts)))
+    good = [o for o in optima if o.feasible]
+    best = min(good, key=lambda o: o.objective) if good else None
+    return MultiStartResult(best, optima, seed, method, tuple(names))
 
 
 def multistart_minimize(evaluate: Evaluate, objective: str, constraints: Sequence[Constraint],
@@ -161,11 +314,12 @@ def multistart_minimize(evaluate: Evaluate, objective: str, constraints: Sequenc
     constraints : sequence of Constraint
         Bounds on other metrics.
     bounds : sequence of (low, high)
-        Box bounds of the design variables.
+        Box bounds of the design variables (linearly scaled to the unit box).
     starts : array (k, n), optional
-        Explicit starting points; otherwise ``n_starts`` seeded uniform draws in the box.
+        Explicit starting points; otherwise ``n_starts`` seeded uniform draws in the box at which
+        ``evaluate`` succeeds.
     method : {"SLSQP", "trust-constr"}
-        SciPy local solver.
+        SciPy local solver (:class:`LocalSolve`).
     map_fn : callable, optional
         ``map``-like function used to run the local solves (e.g. an executor's map); default serial.
     """
@@ -180,64 +334,6 @@ def multistart_minimize(evaluate: Evaluate, objective: str, constraints: Sequenc
     starts = np.atleast_2d(np.asarray(starts, float))
     if starts.shape[1] != len(bounds):
         raise ParameterError("starts", starts.shape, f"points with {len(bounds)} coordinates")
-    solve = _LocalSolve(evaluate, objective, tuple(constraints), lo, hi, method, penalty, tol, maxiter)
-    runner = map_fn or map
-    optima = tuple(runner(solve, list(starts)))
-    feasible = [o for o in optima if o.feasible]
-    best = min(feasible, key=lambda o: o.objective) if feasible else None
-    return MultiStartResult(best, optima, seed, method, tuple(names))
-
-
-@dataclass(frozen=True)
-class _LocalSolve:
-    evaluate: Evaluate
-    objective: str
-    constraints: tuple[Constraint, ...]
-    lo: np.ndarray
-    hi: np.ndarray
-    method: str
-    penalty: float
-    tol: float
-    maxiter: int
-
-    def __call__(self, x0: np.ndarray) -> LocalOptimum:
-        from scipy.optimize import Bounds, NonlinearConstraint, minimize
-
-        cache = _Cached(self.evaluate)
-        scale = self.hi - self.lo
-
-        def unscale(z: np.ndarray) -> np.ndarray:
-            return self.lo + z * scale
-
-        def f(z: np.ndarray) -> float:
-            v = cache(unscale(z))
-            return self.penalty if v is None else float(v[self.objective])
-
-        size = sum(c.components for c in self.constraints)
-
-        def g(z: np.ndarray) -> np.ndarray:
-            v = cache(unscale(z))
-            if v is None:
-                return -np.ones(size)
-            return np.concatenate([c.slacks(v[c.metric], c.components) for c in self.constraints])
-
-        z0 = np.clip((np.asarray(x0, float) - self.lo) / scale, 0.0, 1.0)
-        zb = Bounds(np.zeros_like(z0), np.ones_like(z0))
-        if self.method == "SLSQP":
-            cons = [{"type": "ineq", "fun": g}] if self.constraints else []
-            res = minimize(f, z0, method="SLSQP", bounds=zb, constraints=cons,
-                           options={"ftol": self.tol, "maxiter": self.maxiter})
-        else:
-            cons = [NonlinearConstraint(g, 0.0, np.inf)] if self.constraints else []
-            res = minimize(f, z0, method="trust-constr", bounds=zb, constraints=cons,
-                           options={"gtol": self.tol, "xtol": self.tol, "maxiter": self.maxiter * 5})
-        x = unscale(np.clip(res.x, 0.0, 1.0))
-        v = cache(x)
-        if v is None:
-            return LocalOptimum(np.asarray(x0, float), x, float("inf"), None, {}, False, bool(res.success),
-                                str(res.message), int(getattr(res, "nit", 0)), cache.count)
-        slacks = {c.metric: c.slack(v[c.metric]) for c in self.constraints}
-        feasible = all(s >= -1e-6 * max(1.0, float(np.max(np.abs(np.atleast_1d(v[k])))))
-                       for k, s in slacks.items())
-        return LocalOptimum(np.asarray(x0, float), x, float(v[self.objective]), dict(v), slacks, feasible,
-                            bool(res.success), str(res.message), int(getattr(res, "nit", 0)), cache.count)
+    solve = LocalSolve(evaluate, objective, tuple(constraints), Transform(lo, hi), method, tol, maxiter,
+                       penalty=penalty)
+    return run_starts(solve, starts, seed, method, names, map_fn)

@@ -17,10 +17,11 @@ loop plant) returns ``None``: the candidate is infeasible, never an error. ``ita
 Solving (:meth:`TiltDesignProblem.solve`): the paper's multi-start (§4.1) — starts uniform in
 [0.01 x0, 2 x0] around the Ziegler–Nichols original gains x0 of the loop plant's ultimate gain (k_u, T_u)
 (drawn with a seeded generator; unstable draws are skipped, as a start from an unstable point is
-wasted), a local constrained solver from each (:mod:`railtune.design.tilt_solve`: SciPy SLSQP in place of
-MATLAB ``fmincon``), in variables scaled to the unit box (logarithmically by default), the best feasible
-optimum kept. Optionally a global ``differential_evolution`` stage whose best point is then polished by the
-local solver.
+wasted), a local constrained solver from each (:class:`railtune.design.multistart.LocalSolve`, the one
+local solve of every design problem: SciPy SLSQP in place of MATLAB ``fmincon``), in variables scaled to the
+unit box (logarithmically by default), objective and constraints normalised, continued by COBYLA when SLSQP
+ends infeasible and keeping the best feasible iterate, the best feasible optimum kept. Optionally a global
+``differential_evolution`` stage whose best point is then polished by the local solver.
 
 Constraint convention: the ride-quality-degradation constraint rqd ≤ 7.5 % is evaluated on the exact
 spectral ride quality, which is 1.5–2× the paper's single-realisation degradations
@@ -43,9 +44,9 @@ from scipy.optimize import NonlinearConstraint, differential_evolution
 from railtune.controllers.pid import PID, ziegler_nichols
 from railtune.controllers.registry import families_for, family
 from railtune.controllers.ultimate import ultimate_gain
-from railtune.design.multistart import Constraint, LocalOptimum, MultiStartResult
+from railtune.design import multistart as ms_
+from railtune.design.multistart import Constraint, LocalOptimum, LocalSolve, MultiStartResult, Transform
 from railtune.design.quarter_car import Variable
-from railtune.design.tilt_solve import EvaluationCache, LocalSolve, Transform, constraint_name, take_stable
 from railtune.errors import ParameterError, ParameterTypeError, check_choice, check_int, check_positive
 from railtune.lti.plant import SisoPlant, as_siso_plant
 from railtune.metrics.tilt_evaluator import DESIGN_METRICS, GROUP_OF, GROUPS, TiltEvaluator, itae_iae
@@ -322,13 +323,26 @@ class TiltDesignProblem:
 
     def slacks(self, metrics: Mapping[str, float]) -> dict[str, float]:
         """Constraint slacks (≥ 0 satisfied), keyed ``metric>=bound`` / ``metric<=bound``."""
-        return {constraint_name(c): c.slack(float(metrics[c.metric])) for c in self.constraints}
+        return {c.label: c.slack(float(metrics[c.metric])) for c in self.constraints}
 
     def feasible(self, metrics: Mapping[str, float] | None, rtol: float = 1e-6) -> bool:
-        if metrics is None:
-            return False
-        return all(c.slack(float(metrics[c.metric])) >= -rtol * max(1.0, abs(float(metrics[c.metric])))
-                   for c in self.constraints)
+        """Every constraint met (:func:`railtune.design.multistart.feasible`)."""
+        return ms_.feasible(self.constraints, metrics, rtol)
+
+    def transform(self) -> Transform:
+        """The unit-box coordinates of the solver (logarithmic when ``log_scale``), clipped to the box."""
+        return Transform(np.array([v.low for v in self.variables]), np.array([v.high for v in self.variables]),
+                         self.log_scale, clip=True)
+
+    def _take_stable(self, pool: np.ndarray, n: int) -> list[np.ndarray]:
+        """The first ``n`` points of ``pool`` with a stable closed loop (no metric groups evaluated)."""
+        out = []
+        for x in pool:
+            if self._evaluate(x, ()) is not None:
+                out.append(x)
+                if len(out) == n:
+                    break
+        return out
 
     # ------------------------------------------------------------------ solving
     def starts(self, n_starts: int, seed: int, max_draws: int = 50) -> np.ndarray:
@@ -337,7 +351,7 @@ class TiltDesignProblem:
         lo = np.array([v.low for v in self.variables])
         hi = np.array([v.high for v in self.variables])
         pool = np.clip(draw_tilt_starts(self.reference_x(), n_starts * max_draws, seed), lo, hi)
-        good = [x for x in take_stable(self, pool, n_starts)]
+        good = self._take_stable(pool, n_starts)
         if len(good) < n_starts:
             good += [x for x in pool[:n_starts - len(good)]]
         return np.array(good)
@@ -368,17 +382,15 @@ class TiltDesignProblem:
         if global_method is not None:
             glob = self._global(seed, quick)
             starts = np.vstack([starts, glob["x"][None, :]])
-        solve = LocalSolve(self, method, tol, maxiter, eps)
-        optima = tuple((map_fn or map)(solve, list(starts)))
-        feasible = [o for o in optima if o.feasible]
-        best = min(feasible, key=lambda o: o.objective) if feasible else None
-        ms = MultiStartResult(best, optima, seed, method, self.names)
-        nfev = sum(o.nfev for o in optima) + (glob["nfev"] if glob else 0)
+        solve = LocalSolve(self.evaluate, self.objective, tuple(self.constraints), self.transform(), method, tol,
+                           maxiter, eps, normalise=True, fallback=True, keep_best=True, slack_keys="bounds")
+        ms = ms_.run_starts(solve, starts, seed, method, self.names, map_fn)
+        nfev = sum(o.nfev for o in ms.optima) + (glob["nfev"] if glob else 0)
         return TiltDesignResult(self, ms, time.perf_counter() - t0, nfev, glob)
 
     def _global(self, seed: int, quick: bool) -> dict[str, Any]:
-        tr = Transform(self)
-        cache = EvaluationCache(self)
+        tr = self.transform()
+        cache = ms_.EvaluationCache(self.evaluate)
 
         def f(z: np.ndarray) -> float:
             v = cache(tr.x(z))
