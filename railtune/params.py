@@ -97,6 +97,8 @@ class Param:
             raise ParameterError("kind", self.kind, "one of " + ", ".join(KINDS))
         if self.kind == "choice" and not self.choices:
             raise ParameterError(f"{self.name}.choices", self.choices, "at least one choice")
+        if self.low is not None and self.high is not None and not self.low <= self.high:
+            raise ParameterError(f"{self.name}.high", self.high, f"a bound >= low = {self.low:g}")
 
     @property
     def required(self) -> bool:

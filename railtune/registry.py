@@ -75,6 +75,18 @@ def _providing(record: PluginRecord) -> Iterator[None]:
         _state.record = prev_rec
 
 
+@contextlib.contextmanager
+def _builtin_provider() -> Iterator[None]:
+    """Declarations made here are railtune's own, even when a plugin's lookup triggered them."""
+    prev = getattr(_state, "provider", BUILTIN)
+    prev_rec = getattr(_state, "record", None)
+    _state.provider, _state.record = BUILTIN, None
+    try:
+        yield
+    finally:
+        _state.provider, _state.record = prev, prev_rec
+
+
 def choices_text(names: list[str]) -> str:
     """"A", "A or B", "one of A, B, C": the valid names in an error message."""
     if len(names) == 1:
@@ -151,14 +163,22 @@ class Registry(Generic[T]):
         self._builtins = builtins
         self._ready = builtins is None
 
-    def _ensure(self) -> None:
+    def _ensure(self, plugins: bool = True) -> None:
         if not self._ready:
             with _lock:
                 if not self._ready:
                     self._ready = True
                     if self._builtins is not None:
-                        self._builtins()
-        load_plugins()
+                        with _builtin_provider():
+                            self._builtins()
+        if plugins:
+            load_plugins()
+
+    def builtin(self, name: str) -> T | None:
+        """The built-in declaration ``name`` without loading plugins (``None`` when absent) — for lookups at
+        import time, which must not import plugin code while railtune itself is being imported."""
+        self._ensure(plugins=False)
+        return self._items.get(self._aliases.get(name, name))
 
     def register(self, name: str, item: T, aliases: tuple[str, ...] = (), replace: bool = False) -> T:
         """Add ``item`` under ``name`` (and ``aliases``); a taken name raises unless ``replace``."""

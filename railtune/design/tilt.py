@@ -42,7 +42,7 @@ import numpy as np
 from scipy.optimize import NonlinearConstraint, differential_evolution
 
 from railtune.controllers.pid import PID, ziegler_nichols
-from railtune.controllers.registry import families_for, family
+from railtune.controllers.registry import FAMILIES, families_for, family
 from railtune.controllers.ultimate import ultimate_gain
 from railtune.design import multistart as ms_
 from railtune.design.multistart import Constraint, LocalOptimum, LocalSolve, MultiStartResult, Transform
@@ -188,13 +188,14 @@ class TiltDesignProblem:
             for bound in (c.lower, c.upper):
                 if bound is not None and not math.isfinite(bound):
                     raise ParameterError(f"constraint[{c.metric}]", bound, "finite bounds")
-        tilt_families = families_for("tilt")
-        if self.controller_family not in tilt_families:
-            raise ParameterError("controller_family", self.controller_family, "one of " + ", ".join(tilt_families))
-        fam = family(self.controller_family)
-        if not fam.fits("tilt"):
-            raise ParameterError("controller_family", self.controller_family,
-                                 "a tilt family: " + ", ".join(families_for("tilt")))
+        # a built-in family is found without loading plugins (CF_PROBLEMS is built while railtune is imported)
+        fam = FAMILIES.builtin(self.controller_family) if isinstance(self.controller_family, str) else None
+        if fam is None or not fam.fits("tilt"):
+            tilt_families = families_for("tilt")
+            if self.controller_family not in tilt_families:
+                raise ParameterError("controller_family", self.controller_family,
+                                     "one of " + ", ".join(tilt_families))
+            fam = family(self.controller_family)
         allowed = tuple(fam.parameters) + tuple(fam.alternatives)
         names = [v.name for v in self.variables]
         if not names:
@@ -259,7 +260,8 @@ class TiltDesignProblem:
         values = dict(p)
         if "order" in values:
             values["order"] = int(round(float(values["order"])))
-        return family(self.controller_family).make(values)
+        fam = FAMILIES.builtin(self.controller_family) or family(self.controller_family)
+        return fam.make(values)
 
     def controller(self, x: Sequence[float] | np.ndarray) -> Any:
         """The controller at design point x."""

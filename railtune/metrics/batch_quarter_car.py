@@ -87,9 +87,11 @@ def batch_family(name: str) -> BatchFamily | None:
     return BatchFamily(fam.name, fam.batch["quarter-car"], fam.parameters)
 
 
-# the registry's built-in batched families, as the first wave's dict (scripts read and extend it)
+# the registry's built-in batched families, as the first wave's dict (scripts read and extend it); read
+# without loading plugins, as this runs while railtune is being imported
 for _name in ("passive", "skyhook", "self-zero-skyhook"):
-    BATCH_FAMILIES[_name] = batch_family(_name)
+    _fam = FAMILIES.builtin(_name)
+    BATCH_FAMILIES[_name] = BatchFamily(_fam.name, _fam.batch["quarter-car"], _fam.parameters)
 
 
 # ---------------------------------------------------------------------------------------------- the API

@@ -8,10 +8,11 @@ fields (unit, validity bounds, source). It declares its signals by name —
 * ``disturbances``: the track inputs (``zr_dot``; ``inv_R``, ``theta0``, …, ``y0``);
 * ``performance``: the outputs its metrics are computed from (body acceleration, deflection, …);
 
-— and builds its open-loop model, :meth:`Vehicle.state_space` (inputs: actuators then disturbances;
-outputs: every named output). :meth:`Vehicle.close` closes the loop u = −K(s)·y around it: **the vehicle
-applies the feedback sign**, a controller is K(s) itself (what ``freqresp`` returns). :meth:`Vehicle.loop_plant`
-is the SISO plant the controller sees (actuator → measurement), as a :class:`~railtune.lti.plant.SisoPlant`.
+— and builds its open-loop model, :meth:`Vehicle.state_space` (inputs: the actuators and the disturbances,
+connected by name; outputs: every named output). :meth:`Vehicle.close` closes the loop u = −K(s)·y around
+it: **the vehicle applies the feedback sign**, a controller is K(s) itself (what ``freqresp`` returns).
+:meth:`Vehicle.loop_plant` is the SISO plant the controller sees (actuator → measurement), as a
+:class:`~railtune.lti.plant.SisoPlant`.
 
 Controllers written before the vehicle applied the sign realised −K in ``state_space()`` for the quarter car.
 Such objects (no ``sign_convention`` attribute) keep working: :func:`controller_realisation` reads them with
@@ -103,7 +104,8 @@ class Vehicle:
 
     # ------------------------------------------------------------------ model
     def state_space(self) -> StateSpace:  # pragma: no cover - every vehicle overrides it
-        """The open-loop model: inputs actuators then disturbances, outputs every named output."""
+        """The open-loop model: inputs the actuators and the disturbances (by name), outputs every named
+        output."""
         raise NotImplementedError
 
     def passive(self) -> StateSpace:
