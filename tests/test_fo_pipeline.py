@@ -14,7 +14,7 @@ from railtune.studies import fo_skyhook_2018 as study
 from railtune.studies import fo_skyhook_2018_figures as figs
 from railtune.studies import fo_skyhook_2018_fractional as fo
 from railtune.studies.fo_skyhook_2018_run import _PriorityGate
-from railtune.studies.tolerance import propagated_rounding
+from railtune.studies.papers.tolerance import propagated_rounding
 
 
 def test_rounding_spread_is_propagated_rounding():

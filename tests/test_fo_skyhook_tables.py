@@ -1,7 +1,7 @@
 """fo-skyhook-2018 Tables 2 (conventional rows) and 3 (iCsky rows): paper vs ours, printed-digit tolerances.
 
 Tolerances: half a unit of the printed digit plus the spread over the rounding box of the printed inputs
-(railtune.studies.tolerance). Rows we cannot match carry the reason in the scorecard note:
+(railtune.studies.papers.tolerance). Rows we cannot match carry the reason in the scorecard note:
 * Passive ride quality — unbounded H2 gives 3.450 %g vs 3.37 (band limit not stated), `unreproducible`;
 * iCsky (man.) — its omega_fc is not printed and the printed 89.0 mm lies below the exact minimum peak
   deflection (89.19 mm) at c_t = 190 kN s/m, zeta = 0.707, so the row is `unreproducible`; we check instead

@@ -3,7 +3,7 @@
 Every number here comes from the general code path — :func:`railtune.metrics.assess_quarter_car` and
 :class:`railtune.design.quarter_car.QuarterCarProblem` — at the paper's printed parameters or at our
 own re-optimised designs. Paper values are data (:data:`TABLE2`, :data:`TABLE3`) with their printed
-digits, from which the tolerances are derived (:mod:`railtune.studies.tolerance`).
+digits, from which the tolerances are derived (:mod:`railtune.studies.papers.tolerance`).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from railtune.design.quarter_car import QuarterCarProblem, Variable
 from railtune.metrics import assess_quarter_car
 from railtune.models import QuarterCar
 from railtune.report.scorecard import Scorecard, ScoreRow, compare, printed_tolerance
-from railtune.studies.tolerance import propagated_rounding
+from railtune.studies.papers.tolerance import propagated_rounding
 from railtune.track import GradientProfile, VerticalIrregularity
 
 __all__ = ["StudyConfig", "TABLE2", "TABLE3", "QUANTITIES", "table2", "table3", "optim_problems",
