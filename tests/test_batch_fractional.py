@@ -28,7 +28,7 @@ from railtune.models import QuarterCar
 
 OUSTALOUP = {"approx": "oustaloup", "approx_order": 3, "band": "0.01:100"}
 APPROX = Approximation("oustaloup", 3, (1e-2, 1e2))
-# the paper's design region (fo_skyhook_2018_fractional.FO_SCHEMES), ζ up to 1.2 to cover real HPF poles
+# the paper's design region (papers/fo_skyhook_2018/fractional.FO_SCHEMES), ζ up to 1.2 to cover real HPF poles
 REGION = {
     "fo-skyhook": {"k_t": (2e4, 8e4), "n": (0.8, 1.6)},
     "fo-integrator-skyhook": {"k_t": (1.5e5, 2.5e5), "w_fc": (0.5, 5.0), "zeta": (0.55, 1.0), "n": (0.55, 1.2)},

@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from railtune.design import quarter_car as dq
-from railtune.studies import fo_skyhook_2018 as study
+from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
+from railtune.studies.papers.fo_skyhook_2018.designs import optim_problems
 
 
 def _problem():
-    return study.optim_problems(study.StudyConfig())["iCsky (optim.-A)"]
+    return optim_problems(StudyConfig())["iCsky (optim.-A)"]
 
 
 def test_hit_equals_fresh_evaluation_and_is_a_copy():

@@ -10,15 +10,15 @@ import pandas as pd
 
 from railtune.controllers import PureSkyhook, SelfZeroSkyhook
 from railtune.robustness.quarter_car import monte_carlo_rows, perturbed_quarter_cars, plant_monte_carlo
-from railtune.studies import fo_skyhook_2018 as study
-from railtune.studies import fo_skyhook_2018_figures as figs
-from railtune.studies import fo_skyhook_2018_fractional as fo
-from railtune.studies.fo_skyhook_2018_run import _PriorityGate
+from railtune.studies.papers.fo_skyhook_2018 import figures as figs
+from railtune.studies.papers.fo_skyhook_2018 import fractional as fo
+from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
+from railtune.studies.papers.fo_skyhook_2018.run import _PriorityGate
 from railtune.studies.papers.tolerance import propagated_rounding
 
 
 def test_rounding_spread_is_propagated_rounding():
-    cfg = study.StudyConfig()
+    cfg = StudyConfig()
     sc = fo.FO_SCHEMES["tpCsky"]
     nominal, halves = fo._printed_params(sc)
     ours, spread = fo.rounding_spread(cfg, sc.family, nominal, halves, map_fn=lambda f, xs: [f(x) for x in xs])
@@ -27,7 +27,7 @@ def test_rounding_spread_is_propagated_rounding():
 
 
 def test_monte_carlo_rows_make_the_plant_monte_carlo_frame():
-    cfg = study.StudyConfig()
+    cfg = StudyConfig()
     ctrls = {"a": PureSkyhook(60e3), "b": SelfZeroSkyhook(80e3, 1.6, 0.707)}
     vehicles = perturbed_quarter_cars(cfg.vehicle, 3, 0.2, 1)
     frame = plant_monte_carlo(ctrls, vehicles, cfg.gradient, cfg.irregularity)
@@ -36,7 +36,7 @@ def test_monte_carlo_rows_make_the_plant_monte_carlo_frame():
 
 
 def test_figure_grid_batch_matches_point_by_point():
-    cfg = study.StudyConfig()
+    cfg = StudyConfig()
     c, w = np.array([50e3, 120e3]), np.array([0.8, 2.4])
     grid = figs._self_zero_batch(cfg, c[:, None], w[None, :])
     for i, ci in enumerate(c):

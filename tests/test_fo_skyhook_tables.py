@@ -12,14 +12,16 @@ from __future__ import annotations
 
 import pytest
 
-from railtune.studies import fo_skyhook_2018 as study
+from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
+from railtune.studies.papers.fo_skyhook_2018.designs import run_designs
+from railtune.studies.papers.fo_skyhook_2018.tables import table2, table3
 
 
 @pytest.fixture(scope="module")
 def computed():
-    cfg = study.StudyConfig()
-    designs = study.run_designs(cfg)
-    return cfg, designs, study.table2(cfg, designs), study.table3(cfg, designs)
+    cfg = StudyConfig()
+    designs = run_designs(cfg)
+    return cfg, designs, table2(cfg, designs), table3(cfg, designs)
 
 
 def _status(card, row, quantity):

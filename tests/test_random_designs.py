@@ -7,8 +7,8 @@
 No evaluation may raise; every metric of a stable point is finite; an unstable point has ``stable`` False
 and every metric missing (NaN in the batch arrays, ``None`` in the dicts).
 
-Bounds: the paper problems' design boxes (``studies/fo_skyhook_2018.py``,
-``studies/fo_skyhook_2018_fractional.py``, ``design/tilt.py`` PID_VARIABLES).
+Bounds: the paper problems' design boxes (``studies/papers/fo_skyhook_2018/designs.py``,
+``studies/papers/fo_skyhook_2018/fractional.py``, ``design/tilt.py`` PID_VARIABLES).
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ def test_batched_random_points(family):
 
 # ----------------------------------------------------------------------------------- single-point families
 FRACTIONAL_BOXES = {
-    # family: (fixed, {variable: (low, high)}) — fo_skyhook_2018_fractional.FO_SCHEMES
+    # family: (fixed, {variable: (low, high)}) — papers/fo_skyhook_2018/fractional.FO_SCHEMES
     "fo-skyhook": ({}, {"n": (0.8, 1.6), "w_tig": (0.02, 1.0)}),
     "fo-integrator-skyhook": ({"k_t": CT_BAR}, {"w_fc": (0.5, 5.0), "zeta": (0.55, 1.0), "n": (0.55, 1.2)}),
     "fo-self-zero-skyhook": ({"k_t": CT_BAR}, {"w_fc": (1.0, 3.5), "zeta": (0.55, 0.875), "n": (0.55, 1.2)}),

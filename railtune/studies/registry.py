@@ -11,7 +11,7 @@ __all__ = ["STUDIES", "reproduce"]
 
 
 def _fo_skyhook(out: Path, seed: int | None, quick: bool) -> list[Path]:
-    from railtune.studies.fo_skyhook_2018_run import run_study
+    from railtune.studies.papers.fo_skyhook_2018.run import run_study
 
     return run_study(out, seed=seed, quick=quick)
 

@@ -9,7 +9,7 @@ import pandas as pd
 
 from railtune.design.sweep import GridAxis, evaluate_grid
 from railtune.metrics.batch_quarter_car import BatchFamily, ClosedLoopBatch, assess_quarter_car_batch
-from railtune.studies.fo_skyhook_2018 import StudyConfig
+from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
 
 __all__ = ["SchemeGrid", "scheme_grids", "scheme_grid", "scheme_grid_specs", "best_per_deflection",
            "complementary_filter_grid", "COMPLEMENTARY_FILTER"]

@@ -32,14 +32,17 @@ from railtune.report import (
 from railtune.report.output import write_bytes_atomic
 from railtune.report.scorecard import Scorecard, compare
 from railtune.robustness.quarter_car import count_within, monte_carlo_rows, perturbed_quarter_cars
-from railtune.studies import fo_skyhook_2018 as study
-from railtune.studies import fo_skyhook_2018_figures as figs
-from railtune.studies import fo_skyhook_2018_fo_figures as fofigs
-from railtune.studies import fo_skyhook_2018_fractional as fo
-from railtune.studies import fo_skyhook_2018_grid_figures as gfigs
-from railtune.studies import fo_skyhook_2018_grids as grids
+from railtune.studies.papers.fo_skyhook_2018 import figures as figs
+from railtune.studies.papers.fo_skyhook_2018 import fractional as fo
+from railtune.studies.papers.fo_skyhook_2018 import fractional_figures as fofigs
+from railtune.studies.papers.fo_skyhook_2018 import grid_figures as gfigs
+from railtune.studies.papers.fo_skyhook_2018 import grids
+from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
+from railtune.studies.papers.fo_skyhook_2018.data import ROBUSTNESS_PAPER
+from railtune.studies.papers.fo_skyhook_2018.designs import Designs, icsky_manual_wfc, optim_problems, pcsky_ct60
+from railtune.studies.papers.fo_skyhook_2018.tables import table2, table3
 
-__all__ = ["run_study", "compute", "CONVENTIONS", "ROBUSTNESS_PAPER"]
+__all__ = ["run_study", "compute", "CONVENTIONS"]
 
 NAME = "fo-skyhook-2018"
 
@@ -69,14 +72,10 @@ CONVENTIONS = {
                   "are our re-optimised nominal designs",
 }
 
-#: §7: plants (of 101) keeping max deflection <= 60 mm.
-ROBUSTNESS_PAPER = {"tifCsky": 52, "tiCsky": 40, "iCsky (optim.-B)": 48, "iCsky (optim.-A)": 51}
-
-
 @dataclasses.dataclass(frozen=True)
 class Computed:
-    cfg: study.StudyConfig
-    designs: study.Designs
+    cfg: StudyConfig
+    designs: Designs
     fo_designs: dict
     table2: Scorecard
     table3: Scorecard
@@ -91,7 +90,7 @@ def _best_controller(problem, result):
     return problem.controller(result.best.x) if result.best is not None else None
 
 
-def approximation_table(cfg: study.StudyConfig, controllers: dict, map_fn=None) -> pd.DataFrame:
+def approximation_table(cfg: StudyConfig, controllers: dict, map_fn=None) -> pd.DataFrame:
     """Each fractional design (exact) against Oustaloup orders 3, 5, 7 and refined Oustaloup: metric errors."""
     cases = []
     for name, ctrl in controllers.items():
@@ -152,7 +151,7 @@ class _Everything:
     figures: dict          # figure key → PNG bytes per file of FIGURE_FILES[key]
 
 
-def compute(cfg: study.StudyConfig, quick: bool, map_fn=None) -> Computed:
+def compute(cfg: StudyConfig, quick: bool, map_fn=None) -> Computed:
     """Every design, table, Monte Carlo and approximation study of the paper (no plotting)."""
     return _compute(cfg, quick, map_fn, draw=False).computed
 
@@ -200,7 +199,7 @@ class _PriorityGate:
 URGENT, DESIGNS, REST = 0, 1, 2
 
 
-def _compute(cfg: study.StudyConfig, quick: bool, map_fn, draw: bool, slots: int | None = None) -> _Everything:
+def _compute(cfg: StudyConfig, quick: bool, map_fn, draw: bool, slots: int | None = None) -> _Everything:
     """The study's computations (and figures, if ``draw``) as concurrent jobs on threads of this process.
 
     Each job waits for the results it needs and sends its parallel work through ``map_fn`` (the executor),
@@ -209,7 +208,7 @@ def _compute(cfg: study.StudyConfig, quick: bool, map_fn, draw: bool, slots: int
     count, if any) turns on the :class:`_PriorityGate`. Every number is computed by the same functions
     from the same inputs as one after the other, so the results do not depend on the schedule.
     """
-    problems = {**study.optim_problems(cfg), **fo.fo_problems(cfg)}
+    problems = {**optim_problems(cfg), **fo.fo_problems(cfg)}
     n_grid = 8 if quick else 24
     gate = _PriorityGate(map_fn or (lambda fn, items: list(map(fn, items))), slots if map_fn else None)
 
@@ -221,16 +220,16 @@ def _compute(cfg: study.StudyConfig, quick: bool, map_fn, draw: bool, slots: int
         solved = {name: go(problems[name].solve, n_starts=cfg.n_starts, seed=cfg.seed, map_fn=gate.at(prio(name)))
                   for name in SOLVE_ORDER}
         printed_jobs = {name: go(fo.fo_printed_rows, cfg, name, gate.at(DESIGNS)) for name in fo.FO_SCHEMES}
-        ct60 = go(study.pcsky_ct60, cfg)
-        wfc = go(study.icsky_manual_wfc, cfg)
+        ct60 = go(pcsky_ct60, cfg)
+        wfc = go(icsky_manual_wfc, cfg)
         grid_jobs = {label: go(grids.scheme_grid, cfg, label, n_grid, gate.at(REST))
                      for label in grids.scheme_grid_specs(cfg, n_grid)}
         cf_job = go(grids.complementary_filter_grid, cfg, 12 if quick else 40)
         vehicles = perturbed_quarter_cars(cfg.vehicle, 30 if quick else 100, 0.2, cfg.seed, "random")
 
-        def designs() -> study.Designs:
-            return study.Designs(ct60.result(), wfc.result(),
-                                 {name: solved[name].result() for name in study.optim_problems(cfg)})
+        def designs() -> Designs:
+            return Designs(ct60.result(), wfc.result(),
+                           {name: solved[name].result() for name in optim_problems(cfg)})
 
         def controller(name: str):
             return _best_controller(problems[name], solved[name].result())
@@ -252,8 +251,8 @@ def _compute(cfg: study.StudyConfig, quick: bool, map_fn, draw: bool, slots: int
 
         designs_job = go(designs)
         mc_jobs = {name: go(mc_rows, name) for name in MC_SCHEMES}
-        t2_job = go(lambda: study.table2(cfg, designs_job.result()))
-        t3_job = go(lambda: study.table3(cfg, designs_job.result(), map_fn=gate.at(DESIGNS)))
+        t2_job = go(lambda: table2(cfg, designs_job.result()))
+        t3_job = go(lambda: table3(cfg, designs_job.result(), map_fn=gate.at(DESIGNS)))
         fo_jobs = {name: go(scheme_rows, name) for name in fo.FO_SCHEMES}
         approx_job = go(lambda: approximation_table(cfg, {k: controller(k) for k in ("tpCsky", "tiCsky", "tifCsky")},
                                                     map_fn=gate.at(DESIGNS)))
@@ -345,7 +344,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
     """Compute Tables 2–3, Section 7 and Figures 3–5, 8–11, 13–15; write them under ``out/NAME``."""
     from railtune.parallel import get_executor
 
-    cfg = study.StudyConfig()
+    cfg = StudyConfig()
     if seed is not None:
         cfg = dataclasses.replace(cfg, seed=seed)
     if quick:

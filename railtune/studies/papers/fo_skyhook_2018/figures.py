@@ -10,7 +10,9 @@ from railtune.controllers import PureSkyhook, SelfZeroSkyhook, routh_hurwitz_wfc
 from railtune.lti import pwl_response
 from railtune.metrics.batch_quarter_car import assess_quarter_car_batch
 from railtune.report.figures import new_figure, save_figure
-from railtune.studies.fo_skyhook_2018 import CT_BAR, Designs, StudyConfig
+from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
+from railtune.studies.papers.fo_skyhook_2018.data import CT_BAR
+from railtune.studies.papers.fo_skyhook_2018.designs import Designs
 
 __all__ = ["figure3", "figure4", "figure5", "deflection_history"]
 

@@ -1,4 +1,4 @@
-"""Grid-based figures of fo-skyhook-2018: Fig. 5(c)–(d), 10, 11 and 13 (from :mod:`fo_skyhook_2018_grids`)."""
+"""Grid-based figures of fo-skyhook-2018: Fig. 5(c)–(d), 10, 11 and 13 (from :mod:`.grids`)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from railtune.report.figures import new_figure, save_figure
-from railtune.studies.fo_skyhook_2018_grids import SchemeGrid, best_per_deflection
+from railtune.studies.papers.fo_skyhook_2018.grids import SchemeGrid, best_per_deflection
 
 __all__ = ["figure5cd", "figure10", "figure11", "figure13"]
 

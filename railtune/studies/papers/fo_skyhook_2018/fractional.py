@@ -21,7 +21,9 @@ from railtune.controllers.registry import make_controller
 from railtune.design.multistart import Constraint, MultiStartResult
 from railtune.design.quarter_car import QuarterCarProblem, Variable
 from railtune.report.scorecard import ScoreRow, printed_tolerance
-from railtune.studies.fo_skyhook_2018 import QUANTITIES, TABLE2, TABLE3, StudyConfig, _rows, reoptimised_rows
+from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
+from railtune.studies.papers.fo_skyhook_2018.data import QUANTITIES, TABLE2, TABLE3
+from railtune.studies.papers.fo_skyhook_2018.scorecard_rows import _rows, reoptimised_rows
 from railtune.studies.papers.tolerance import propagated_rounding
 
 __all__ = ["FO_SCHEMES", "fo_problems", "run_fo_designs", "fo_rows", "fo_scheme_rows", "fo_printed_rows",
