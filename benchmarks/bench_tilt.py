@@ -27,7 +27,7 @@ from railtune.comfort.weighting import sperling_by
 from railtune.controllers.pid import PID
 from railtune.metrics import assess_tilt
 from railtune.models import TiltEndView, tilt_design_plant
-from railtune.studies.tilt_pid_2017_data import TABLE4_CONTROLLERS
+from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS
 from railtune.track import CurveProfile, LateralIrregularity
 
 

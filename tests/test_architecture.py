@@ -40,7 +40,7 @@ KNOWN_CYCLES: list[list[str]] = [
 #: Modules allowed above the size limit only with a reason in their docstring ("Size: ...").
 MAX_LINES = 500
 #: Modules over the limit today, being split (issue 12); like KNOWN_CYCLES, the list may only shrink.
-KNOWN_LARGE = {"railtune.lti.batched", "railtune.studies.tilt_pid_2017"}
+KNOWN_LARGE = {"railtune.lti.batched"}
 
 
 def test_no_new_import_cycle() -> None:

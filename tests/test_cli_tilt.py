@@ -11,7 +11,7 @@ from railtune.cli.main import main
 from railtune.controllers.pid import PID
 from railtune.errors import ParameterError, ParameterTypeError
 from railtune.metrics.tilt import TILT_METRIC_KEYS, assess_tilt
-from railtune.studies.tilt_pid_2017_data import TABLE4_CONTROLLERS
+from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS
 
 KEYS = ["gain_margin_db", "phase_margin_deg", "bandwidth_rad_s", "sensitivity_peak", "robust_stability_peak",
         "peak_lateral_accel_pct_g", "rms_lateral_deviation_pct_g", "peak_roll_rate_rad_s", "rms_roll_deviation_rad_s",
@@ -82,7 +82,7 @@ def test_scenario_parameters_change_the_answer():
 def test_table5_scenario_from_the_command_line(capsys):
     """``corner_rounding_m=29 theta0_ddot=1`` is the reproduction's Table 5 scenario: the same numbers as the
     study's configuration, and the loop metrics still on eq. (6) (θ̈0 is an input, not a plant change)."""
-    from railtune.studies.tilt_pid_2017 import StudyConfig
+    from railtune.studies.papers.tilt_pid_2017.config import StudyConfig
 
     cfg = StudyConfig()
     code, out, err = run(capsys, "--controller", "table4", "--set", "row=CF8",

@@ -18,8 +18,7 @@ from railtune.controllers.pid import PID
 from railtune.errors import ParameterError
 from railtune.metrics.tilt import assess_tilt, spectral_ride_quality, tilt_closed_loop
 from railtune.models.tilt import TiltEndView
-from railtune.studies.tilt_pid_2017_data import TABLE4_CONTROLLERS
-from railtune.studies.tilt_pid_2017_table5 import TABLE5
+from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS, TABLE5
 from railtune.track.lateral import LateralIrregularity
 
 F = np.logspace(-2, 2.5, 400)

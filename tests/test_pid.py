@@ -14,7 +14,7 @@ from railtune.errors import ParameterError, ParameterTypeError
 from railtune.lti import StateSpace
 from railtune.lti.zpk import zpk_freqresp
 from railtune.models.tilt import TiltEndView, minimal_zpk, tilt_design_plant, tilt_design_plant_zpk
-from railtune.studies.tilt_pid_2017_data import TABLE4_CONTROLLERS, ZN_ULTIMATE
+from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS, ZN_ULTIMATE
 
 W = np.logspace(-3, 5, 200)
 

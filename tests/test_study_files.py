@@ -202,7 +202,7 @@ row = "CF8"
 def test_tilt_file_sets_table5_scenario():
     """``theta0_ddot`` and ``corner_rounding_m`` reach the vehicle and the curve; θ̈0 on sharp corners is
     refused (impulsive) with the path of the key."""
-    from railtune.studies.tilt_pid_2017 import TABLE5_CORNER_ROUNDING_M
+    from railtune.studies.papers.tilt_pid_2017.config import TABLE5_CORNER_ROUNDING_M
     from railtune.studies.toml_tilt import tilt_scenario
 
     rounding = f"corner_rounding_m = {TABLE5_CORNER_ROUNDING_M}"

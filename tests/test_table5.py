@@ -34,8 +34,7 @@ from railtune.metrics.tilt import (
     uniform_pwl_response,
 )
 from railtune.models.tilt import TiltEndView, tilt_loop_metrics
-from railtune.studies.tilt_pid_2017_data import TABLE4_CONTROLLERS
-from railtune.studies.tilt_pid_2017_table5 import TABLE5, TABLE5_NONTILTING_RQ_PCT_G
+from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS, TABLE5, TABLE5_NONTILTING_RQ_PCT_G
 from railtune.track.curve import CurveProfile
 from railtune.track.lateral import LateralIrregularity
 
@@ -111,7 +110,7 @@ def test_cf_rows_within_reconstruction_tolerance(metrics, name):
 
 @pytest.fixture(scope="module")
 def study_metrics():
-    from railtune.studies.tilt_pid_2017 import StudyConfig
+    from railtune.studies.papers.tilt_pid_2017.config import StudyConfig
 
     cfg = StudyConfig()
     return {name: assess_tilt(pid, cfg.vehicle, cfg.curve) for name, pid in PIDS.items()}

@@ -13,7 +13,7 @@ import pytest
 
 from railtune.controllers.pid import PID
 from railtune.models.tilt import tilt_design_plant, tilt_loop_metrics
-from railtune.studies.tilt_pid_2017_data import TABLE4_CONTROLLERS, TABLE6_MARGINS
+from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS, TABLE6_MARGINS
 
 TOLERANCE = {"gain_margin_db": ("abs", 0.1), "phase_margin_deg": ("abs", 2.0),
              "bandwidth_rad_s": ("rel", 0.05), "sensitivity_peak": ("rel", 0.03)}

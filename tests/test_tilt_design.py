@@ -24,7 +24,7 @@ from railtune.design.tilt import (
 from railtune.errors import ParameterError
 from railtune.metrics.tilt import assess_tilt
 from railtune.models.tilt import TiltEndView, tilt_design_plant, tilt_design_plant_zpk, tilt_loop_metrics
-from railtune.studies.tilt_pid_2017_data import TABLE4_CONTROLLERS
+from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS
 from railtune.track.curve import CurveProfile
 from railtune.track.lateral import LateralIrregularity
 
@@ -187,8 +187,8 @@ def test_quick_design_beats_or_matches_paper_where_paper_is_feasible(designs):
 def test_design_evaluator_on_rounded_corners_with_theta0_ddot_equals_assess_tilt():
     """Table 5's scenario (θ̈0 kept, corners rounded) reaches the optimiser: its curve metrics are
     assess_tilt's on the same scenario (not the sharp trapezoid of the aligned fast path)."""
-    from railtune.studies.tilt_pid_2017 import TABLE5_CORNER_ROUNDING_M
-    from railtune.studies.tilt_pid_2017_design import paper_pid
+    from railtune.studies.papers.tilt_pid_2017.config import TABLE5_CORNER_ROUNDING_M
+    from railtune.studies.papers.tilt_pid_2017.design import paper_pid
 
     veh, cur = TiltEndView(include_theta0_ddot=True), CurveProfile(corner_rounding_m=TABLE5_CORNER_ROUNDING_M)
     ev = TiltDesignProblem("pct_standing", vehicle=veh, curve=cur).evaluator()

@@ -32,7 +32,7 @@ from railtune.metrics.tilt import (
     uniform_pwl_response,
 )
 from railtune.models.tilt import TiltEndView, tilt_design_plant, tilt_design_plant_zpk, tilt_loop_metrics, w_delta
-from railtune.studies.tilt_pid_2017_data import TABLE4_CONTROLLERS
+from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS
 from railtune.track import CurveProfile, LateralIrregularity
 
 CF8 = PID.from_transfer_function(*TABLE4_CONTROLLERS["CF8"])

@@ -22,7 +22,7 @@ from railtune.models.tilt import (
     tilt_design_plant_zpk,
     w_delta,
 )
-from railtune.studies.tilt_pid_2017_data import TABLE4_CONTROLLERS
+from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS
 
 
 def _max_root_error(found: np.ndarray, expected: np.ndarray) -> float:

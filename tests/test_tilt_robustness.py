@@ -1,5 +1,5 @@
 """Robustness of tilt controllers (railtune.robustness.tilt; tilt-pid-2017 §5.2, Tables 7–10) and the
-design-study scorecards (railtune.studies.tilt_pid_2017_design)."""
+design-study scorecards (railtune.studies.papers.tilt_pid_2017.design, .design_tables)."""
 
 from __future__ import annotations
 
@@ -20,16 +20,10 @@ from railtune.robustness.tilt import (
     table8,
     table9,
 )
-from railtune.studies.tilt_pid_2017_design import (
-    ROBUSTNESS_CONTROLLERS,
-    TABLE8_PAPER,
-    TABLE9_PAPER,
-    compute_design_study,
-    design_tables,
-    figure14,
-    figure15,
-    paper_pid,
-)
+from railtune.studies.papers.tilt_pid_2017.data import TABLE8_PAPER, TABLE9_PAPER
+from railtune.studies.papers.tilt_pid_2017.design import ROBUSTNESS_CONTROLLERS, compute_design_study, paper_pid
+from railtune.studies.papers.tilt_pid_2017.design_tables import design_tables
+from railtune.studies.papers.tilt_pid_2017.figures import figure14, figure15
 
 
 @pytest.fixture(scope="module")

@@ -9,9 +9,11 @@ import re
 
 import pytest
 
-from railtune.studies import tilt_pid_2017 as study
-from railtune.studies.tilt_pid_2017_data import TABLE4_CONTROLLERS
-from railtune.studies.tilt_pid_2017_run import run_study
+from railtune.models.tilt import tilt_design_plant_zpk
+from railtune.studies.papers.tilt_pid_2017.compute import eq6_zpk_from_printed
+from railtune.studies.papers.tilt_pid_2017.config import NAME
+from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS
+from railtune.studies.papers.tilt_pid_2017.run import run_study
 
 COLUMNS = "table,row,quantity,unit,paper,ours,deviation,tolerance,status,note"
 SEED = 7
@@ -24,7 +26,7 @@ ERRATA = {("CF1", "gain margin GM"), ("CF2", "gain margin GM"), ("CF2", "phase m
 @pytest.fixture(scope="module")
 def run_a(tmp_path_factory):
     out = tmp_path_factory.mktemp("a")
-    return out / study.NAME, run_study(out, seed=SEED, quick=True)
+    return out / NAME, run_study(out, seed=SEED, quick=True)
 
 
 def rows(path) -> list[dict[str, str]]:
@@ -130,14 +132,14 @@ def test_report_self_contained(run_a):
 def test_same_seed_is_byte_identical(run_a, tmp_path):
     root_a, _ = run_a
     run_study(tmp_path, seed=SEED, quick=True)
-    root_b = tmp_path / study.NAME
+    root_b = tmp_path / NAME
     for rel in ("tables/table5.csv", "tables/table6.csv", "manifest.json"):
         assert (root_a / rel).read_bytes() == (root_b / rel).read_bytes(), rel
 
 
 def test_eq6_printed_numbers_are_the_design_plant():
-    z, p, k = study.eq6_zpk_from_printed()
-    z0, p0, k0 = study.tilt_design_plant_zpk()
+    z, p, k = eq6_zpk_from_printed()
+    z0, p0, k0 = tilt_design_plant_zpk()
     key = lambda x: (round(x.real, 9), round(x.imag, 9))  # noqa: E731
     assert sorted(z, key=key) == pytest.approx(sorted(z0, key=key))
     assert sorted(p, key=key) == pytest.approx(sorted(p0, key=key))

@@ -17,7 +17,7 @@ def _fo_skyhook(out: Path, seed: int | None, quick: bool) -> list[Path]:
 
 
 def _tilt_pid(out: Path, seed: int | None, quick: bool) -> list[Path]:
-    from railtune.studies.tilt_pid_2017_run import run_study
+    from railtune.studies.papers.tilt_pid_2017.run import run_study
 
     return run_study(out, seed=seed, quick=quick)
 

@@ -1,13 +1,4 @@
-"""tilt-pid-2017 (Hassan, Zolotas & Margetts, SSCE 2017): the ARB tilt study, computed.
-
-Every number comes from the general code path at the paper's printed data: the ten Table 4 controllers
-(read with :meth:`PID.from_transfer_function`), the design plant eq. (6)
-(:func:`railtune.models.tilt.tilt_design_plant_zpk`), the full end-view model (:class:`TiltEndView`),
-the Table 2 curve and irregularity, and :func:`railtune.metrics.tilt.assess_tilt` /
-:func:`railtune.metrics.tilt.ride_quality_realisations`. Plotting lives in
-:mod:`railtune.studies.tilt_pid_2017_figures` and takes the :class:`StudyResults` computed here.
-
-Scorecards:
+"""tilt-pid-2017 scorecards of the printed controllers: Table 6 and §4.1, Table 5, rankings, constraints.
 
 * :func:`table6` — Table 6 (GM, PM, ω_B, ‖S‖∞) on eq. (6): tolerances GM ±0.1 dB, PM ±2°, ω_B ±5 %,
   Ms ±3 % (rounding the printed Table 4 coefficients by half their last digit,
@@ -21,250 +12,33 @@ Scorecards:
   realisation, ``comfort-and-track.md``) and are reported both as exact spectral values and as single-run
   mean ± s.d. over seeds, compared by ranking (:func:`ranking`). The footnote's non-tilting RQ 2.848 %g is
   ``unreproducible`` too.
+* :func:`constraints_table` — the Table 3 constraints evaluated at the printed controllers.
+
+Every function takes the :class:`~.compute.StudyResults` of :func:`~.compute.compute`.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Iterable
-from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.stats import spearmanr
 
-from railtune.comfort.ride_quality import G
-from railtune.controllers.pid import PID, ziegler_nichols
-from railtune.controllers.ultimate import UltimateGain, ultimate_gain
-from railtune.errors import ParameterError, check_int
-from railtune.lti.zpk import zpk_freqresp
-from railtune.metrics.tilt import (
-    CurveResponse,
-    RealisationRideQuality,
-    TiltMetrics,
-    assess_tilt,
-    curve_response,
-    ride_quality_realisations,
-    spectral_ride_quality,
-    tilt_closed_loop,
-)
-from railtune.models.tilt import W_DELTA_EQ15, TiltEndView, tilt_design_plant_zpk
+from railtune.metrics.tilt import RealisationRideQuality, TiltMetrics
 from railtune.report.scorecard import Scorecard, ScoreRow, compare, printed_tolerance
-from railtune.studies.tilt_pid_2017_data import TABLE4_CONTROLLERS, TABLE6_MARGINS, ZN_ULTIMATE
-from railtune.studies.tilt_pid_2017_table5 import TABLE5, TABLE5_NONTILTING_RQ_PCT_G
-from railtune.track.curve import CurveProfile
-from railtune.track.lateral import LateralIrregularity
+from railtune.studies.papers.tilt_pid_2017.compute import StudyResults
+from railtune.studies.papers.tilt_pid_2017.config import NONTILTING, ZN_NAMES
+from railtune.studies.papers.tilt_pid_2017.data import (
+    TABLE3_CONSTRAINTS,
+    TABLE4_CONTROLLERS,
+    TABLE5,
+    TABLE5_NONTILTING_RQ_PCT_G,
+    TABLE6_MARGINS,
+    ZN_ULTIMATE,
+)
 
-__all__ = ["NAME", "ZN_NAMES", "CF_NAMES", "StudyConfig", "FrequencyData", "StudyResults", "compute",
-           "table4_pids", "eq6_zpk_from_printed", "EQ6_PRINTED", "ultimate_rounding_spread", "table6",
-           "ultimate_rows", "table5", "ranking", "constraints_table", "TABLE6_TOLERANCE", "TABLE6_ERRATA",
-           "TABLE5_REL_TOL", "TABLE5_QUANTITIES", "NONTILTING", "TABLE3_CONSTRAINTS", "config_dict"]
-
-NAME = "tilt-pid-2017"
-ZN_NAMES = ("Z-N PID (Original)", "Z-N PID (De-tuned)")
-CF_NAMES = tuple(n for n in TABLE4_CONTROLLERS if n not in ZN_NAMES)
-NONTILTING = "non-tilting"
-
-# ---------------------------------------------------------------------- configuration
-
-
-#: Table 5's curving scenario: the θ̈0 (cant acceleration) terms of eqs. (A1)–(A4) kept, fed by transitions
-#: whose corners are rounded over this length of track [m] (τ = 0.5 s at 58 m/s). §5 says the results come
-#: from the full model "excited by all exogenous inputs" (eq. (4) includes θ̈0); a linear ramp has impulsive
-#: θ̈0, so the corners must be finite. The length is not printed: identified on Table 5 (0.5 s: deviations
-#: rms 3.6 %, worst 8.8 % over peak accel., jerk, P_CT of the ten rows; 0.3 s and 0.7 s are clearly worse;
-#: sharp corners without θ̈0: rms 11 %, worst 24 %) and checked on Table 9, which was not used to choose it
-#: (P_CT of the 21 stable cells of P0–P4: error rms 10.9 → 4.0 points, worst 19.2 → 7.6).
-TABLE5_CORNER_ROUNDING_M = 29.0
-
-
-@dataclass(frozen=True)
-class StudyConfig:
-    """Scenario and run settings (paper defaults: Table 2 curve and irregularity at 58 m/s; the curve with
-    rounded corners and the θ̈0 terms kept, :data:`TABLE5_CORNER_ROUNDING_M`).
-
-    ``weighting``: ride-quality weighting of the passenger acceleration (Sperling B_y at the c.o.g., the
-    convention the paper describes). ``n_seeds`` single 1200 m realisations with seeds ``seed`` …
-    ``seed + n_seeds − 1``, sampled every ``realisation_dt`` [s] (``None``: 1/(10 f_hi), 5 ms at the
-    default 20 Hz band edge). ``points_per_decade``: frequency grid of the figures on [1e-2, 1e3] rad/s.
-    ``dt``: time step of the curving responses [s].
-    """
-
-    vehicle: TiltEndView = field(default_factory=lambda: TiltEndView(include_theta0_ddot=True))
-    curve: CurveProfile = field(default_factory=lambda: CurveProfile(corner_rounding_m=TABLE5_CORNER_ROUNDING_M))
-    irregularity: LateralIrregularity = field(default_factory=LateralIrregularity)
-    weighting: str = "sperling"
-    n_seeds: int = 10
-    realisation_length_m: float = 1200.0
-    realisation_dt: float | None = None
-    seed: int = 2017
-    points_per_decade: int = 200
-    dt: float = 0.005
-
-    def __post_init__(self) -> None:
-        check_int("n_seeds", self.n_seeds, 2)
-        check_int("seed", self.seed, 0)
-        check_int("points_per_decade", self.points_per_decade, 10)
-        if not (self.curve.speed == self.vehicle.speed == self.irregularity.speed):
-            raise ParameterError("speed", (self.vehicle.speed, self.curve.speed, self.irregularity.speed),
-                                 "the same speed for vehicle, curve and irregularity")
-
-    @property
-    def seeds(self) -> tuple[int, ...]:
-        """The realisation seeds: seed, seed + 1, …, seed + n_seeds − 1."""
-        return tuple(range(self.seed, self.seed + self.n_seeds))
-
-
-def table4_pids() -> dict[str, PID]:
-    """Table 4 controllers as :class:`PID` (all fit eq. (10) with N = 1000 rad/s exactly)."""
-    return {name: PID.from_transfer_function(num, den) for name, (num, den) in TABLE4_CONTROLLERS.items()}
-
-
-# ---------------------------------------------------------------------- eq. (6) as printed, Z-N data
-#: The printed numbers of eq. (6) in the verified arrangement: gain, real zeros (s + a), quadratic zero
-#: factors (s² + b s + c), real pole, quadratic pole factors. Strings keep the printed digits.
-EQ6_PRINTED: dict[str, tuple] = {
-    "gain": "27531",
-    "real_zeros": ("-26.18", "-40.73", "29.36", "6.02"),          # roots (signs as in (s+26.18), (s−29.36))
-    "quad_zeros": (("7.65", "24.44"), ("4.825", "15870")),
-    "real_poles": ("-23.2",),
-    "quad_poles": (("1.38", "17.44"), ("5.11", "88.02"), ("22", "483.6"), ("29.15", "4888"),
-                   ("41.73", "28440")),
-}
-#: Printed-digit overrides for the tolerance: eq. (6)'s "22" is the actuator's 2ζω_a = 2·0.5·2π·3.5 =
-#: 21.99 s⁻¹ (eq. (1), (A6)), known to ±0.05, not ±0.5 as an integer would be read.
-EQ6_HALF_UNIT_OVERRIDES = {("quad_poles", 2, 0): 0.05}
-
-
-def _eq6_numbers() -> list[tuple[tuple, str]]:
-    out: list[tuple[tuple, str]] = [(("gain",), EQ6_PRINTED["gain"])]
-    for group in ("real_zeros", "real_poles"):
-        out += [((group, i), s) for i, s in enumerate(EQ6_PRINTED[group])]
-    for group in ("quad_zeros", "quad_poles"):
-        out += [((group, i, j), s) for i, pair in enumerate(EQ6_PRINTED[group]) for j, s in enumerate(pair)]
-    return out
-
-
-def eq6_zpk_from_printed(values: dict[tuple, float] | None = None) -> tuple[np.ndarray, np.ndarray, float]:
-    """(zeros, poles, gain) of eq. (6) from :data:`EQ6_PRINTED`, with some numbers replaced by ``values``."""
-    v = {key: float(s) for key, s in _eq6_numbers()}
-    v.update(values or {})
-
-    def quad(group: str) -> list[complex]:
-        roots: list[complex] = []
-        for i in range(len(EQ6_PRINTED[group])):
-            roots += list(np.roots([1.0, v[(group, i, 0)], v[(group, i, 1)]]).astype(complex))
-        return roots
-
-    zeros = [complex(v[("real_zeros", i)]) for i in range(4)] + quad("quad_zeros")
-    poles = [complex(v[("real_poles", 0)])] + quad("quad_poles")
-    return np.asarray(zeros, complex), np.asarray(poles, complex), v[("gain",)]
-
-
-def ultimate_rounding_spread() -> dict[str, float]:
-    """First-order worst case of k_u and T_u over the rounding of eq. (6)'s printed numbers.
-
-    Σ_i max_± |f(c_i ± h_i) − f(c)| with h_i half a unit of c_i's last printed digit
-    (:data:`EQ6_HALF_UNIT_OVERRIDES` for the actuator's "22"). Returns ``{"k_u": …, "T_u": …}``.
-    """
-    base = ultimate_gain(eq6_zpk_from_printed())
-    spread = {"k_u": 0.0, "T_u": 0.0}
-    for key, text in _eq6_numbers():
-        h = EQ6_HALF_UNIT_OVERRIDES.get(key, printed_tolerance(text))
-        dk = dT = 0.0
-        for sign in (1.0, -1.0):
-            u = ultimate_gain(eq6_zpk_from_printed({key: float(text) + sign * h}))
-            dk, dT = max(dk, abs(u.k_u - base.k_u)), max(dT, abs(u.T_u - base.T_u))
-        spread["k_u"] += dk
-        spread["T_u"] += dT
-    return spread
-
-
-# ---------------------------------------------------------------------- computed data
-
-
-@dataclass(frozen=True)
-class FrequencyData:
-    """Frequency responses on ``omega`` [rad/s]: plant eq. (6), each controller K and loop L = K G, W_δ."""
-
-    omega: np.ndarray
-    plant: np.ndarray
-    controllers: dict[str, np.ndarray]
-    w_delta: np.ndarray
-
-    def loop(self, name: str) -> np.ndarray:
-        """L(jω) = K(jω) G(jω)."""
-        return self.controllers[name] * self.plant
-
-    def sensitivity(self, name: str) -> np.ndarray:
-        """S(jω) = 1/(1 + L)."""
-        return 1.0 / (1.0 + self.loop(name))
-
-    def complementary(self, name: str) -> np.ndarray:
-        """T(jω) = L/(1 + L)."""
-        L = self.loop(name)
-        return L / (1.0 + L)
-
-
-@dataclass(frozen=True)
-class StudyResults:
-    """Everything the tables, the report and the figures need (computed by :func:`compute`)."""
-
-    config: StudyConfig
-    pids: dict[str, PID]
-    metrics: dict[str, TiltMetrics]
-    realisations: dict[str, RealisationRideQuality]
-    nontilting_exact_pct_g: float
-    nontilting_unweighted_pct_g: float
-    ultimate: UltimateGain
-    ultimate_spread: dict[str, float]
-    zn_computed: dict[str, PID]
-    plant_zpk: tuple[np.ndarray, np.ndarray, float]
-    freq: FrequencyData
-    curves: dict[str, CurveResponse]
-
-    @property
-    def nontilting_single_run_pct_g(self) -> np.ndarray:
-        """Non-tilting RQ of each single run [%g] (the same realisations for every controller)."""
-        return next(iter(self.realisations.values())).nontilting_pct_g
-
-
-def _check_realisations(realisations: dict[str, RealisationRideQuality]) -> None:
-    runs = [r.nontilting_pct_g for r in realisations.values()]
-    if not all(np.array_equal(runs[0], r) for r in runs[1:]):      # pragma: no cover - same seeds everywhere
-        raise ParameterError("realisations", "differing non-tilting runs", "the same seeds for every controller")
-
-
-def compute(cfg: StudyConfig | None = None) -> StudyResults:
-    """Run every computation of the study (Tables 5–6, §4.1, data of Figs 4–7, 12, 13)."""
-    cfg = StudyConfig() if cfg is None else cfg
-    pids = table4_pids()
-    vehicle, curve, irr = cfg.vehicle, cfg.curve, cfg.irregularity
-    metrics = {n: assess_tilt(p, vehicle, curve, irr, cfg.weighting, dt=cfg.dt) for n, p in pids.items()}
-    for n, m in metrics.items():
-        if not m.stable:                                          # pragma: no cover - all ten are stable
-            raise ParameterError("controller", n, "a Table 4 controller giving a stable closed loop")
-    seeds = cfg.seeds
-    realisations = {n: ride_quality_realisations(p, vehicle, irr, cfg.weighting, seeds=seeds,
-                                                 length_m=cfg.realisation_length_m, dt=cfg.realisation_dt)
-                    for n, p in pids.items()}
-    _check_realisations(realisations)
-    passive = tilt_closed_loop(None, vehicle).select(inputs="y0", outputs="accel_passenger")
-    rq0 = next(iter(metrics.values())).details["ride_quality_nontilting_pct_g"]
-    rq0_none = spectral_ride_quality(passive, irr, "none")[0]
-    plant = tilt_design_plant_zpk()
-    ult = ultimate_gain(plant)
-    zn = {"Z-N PID (Original)": ziegler_nichols(*ult, "original"),
-          "Z-N PID (De-tuned)": ziegler_nichols(*ult, "detuned")}
-    omega = np.logspace(-2.0, 3.0, 5 * cfg.points_per_decade + 1)
-    num, den = (np.asarray(c, float) for c in W_DELTA_EQ15)
-    s = 1j * omega
-    freq = FrequencyData(omega, zpk_freqresp(*plant, s), {n: p.freqresp(omega) for n, p in pids.items()},
-                         np.polyval(num, s) / np.polyval(den, s))
-    curves = {n: curve_response(tilt_closed_loop(p, vehicle), curve, dt=cfg.dt, g=vehicle.g) for n, p in pids.items()}
-    curves[NONTILTING] = curve_response(tilt_closed_loop(None, vehicle), curve, dt=cfg.dt, g=vehicle.g)
-    return StudyResults(cfg, pids, metrics, realisations, rq0, rq0_none, ult, ultimate_rounding_spread(), zn, plant,
-                        freq, curves)
-
+__all__ = ["TABLE6_TOLERANCE", "TABLE6_ERRATA", "table6", "ultimate_rows", "TABLE5_QUANTITIES", "TABLE5_REL_TOL",
+           "table5", "ranking", "constraints_table"]
 
 # ---------------------------------------------------------------------- Table 6 and §4.1
 TABLE6_TOLERANCE: dict[str, tuple[str, float, str, str]] = {
@@ -469,16 +243,6 @@ def ranking(res: StudyResults) -> dict[str, object]:
     }
 
 
-#: Table 3 constraints per controller (GM absolute, PM deg, rqd %, Ms, ‖W_δ T‖∞); CF1/CF2 "at least
-#: absolute stability" is GM ≥ 1.2, PM ≥ 20° by the paper's remark (i).
-TABLE3_CONSTRAINTS: dict[str, dict[str, float]] = {
-    "CF1": {"gm": 1.2, "pm": 20.0}, "CF2": {"gm": 1.2, "pm": 20.0}, "CF3": {"rqd": 7.5},
-    "CF4": {"gm": 1.45, "pm": 45.0}, "CF5": {"gm": 1.45, "pm": 45.0, "rqd": 7.5},
-    "CF6": {"gm": 1.45, "pm": 45.0, "rqd": 7.5}, "CF7": {"rqd": 7.5, "ms": 2.0},
-    "CF8": {"rqd": 7.5, "ms": 2.0, "rs": 1.0},
-}
-
-
 def constraints_table(res: StudyResults) -> list[dict[str, object]]:
     """Table 3 constraints evaluated at the printed controllers (exact-spectral rqd and the single-run mean)."""
     out = []
@@ -500,13 +264,3 @@ def constraints_table(res: StudyResults) -> list[dict[str, object]]:
                     "rqd single-run mean [%]": res.realisations[name].mean_degradation_pct,
                     "Table 3 constraints": "; ".join(checks) if checks else "-"})
     return out
-
-
-def config_dict(cfg: StudyConfig) -> dict[str, object]:
-    """The configuration as plain data for the manifest."""
-    return {"vehicle": dataclasses.asdict(cfg.vehicle), "curve": dataclasses.asdict(cfg.curve),
-            "irregularity": dataclasses.asdict(cfg.irregularity), "weighting": cfg.weighting,
-            "n_seeds": cfg.n_seeds, "seeds": list(cfg.seeds), "realisation_length_m": cfg.realisation_length_m,
-            "realisation_dt": cfg.realisation_dt,
-            "points_per_decade": cfg.points_per_decade, "dt": cfg.dt, "table5_rel_tol": dict(TABLE5_REL_TOL),
-            "table6_tolerance": {k: [v[0], v[1]] for k, v in TABLE6_TOLERANCE.items()}, "g": G}

@@ -1,20 +1,26 @@
-"""Figures of tilt-pid-2017 (Figs 4, 5, 6, 7, 12, 13 and the degradation ranking) from computed data.
+"""Figures of tilt-pid-2017 from computed data: Figs 4, 5, 6, 7, 12, 13, the degradation ranking, and the
+design study's Figs 14–15.
 
-Every function takes the :class:`~railtune.studies.tilt_pid_2017.StudyResults` of
-:func:`~railtune.studies.tilt_pid_2017.compute`, the output path(s) and the PNG resolution ``dpi``; nothing
-here computes a metric.
+Figs 4–13 and the ranking take the :class:`~.compute.StudyResults` of :func:`~.compute.compute`, the output
+path(s) and the PNG resolution ``dpi``; :func:`figure14` and :func:`figure15` take the frames of
+:func:`.design.robustness_data` and a path. Nothing here computes a metric.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from railtune.report.figures import DEFAULT_DPI, new_figure, save_figure, style
-from railtune.studies.tilt_pid_2017 import NONTILTING, StudyResults, ranking
+from railtune.studies.papers.tilt_pid_2017.compute import StudyResults
+from railtune.studies.papers.tilt_pid_2017.config import NONTILTING
+from railtune.studies.papers.tilt_pid_2017.tables import ranking
 
-__all__ = ["figure4", "figure5", "figure6", "figure7", "figure12", "figure13", "figure_ranking", "SHORT"]
+__all__ = ["figure4", "figure5", "figure6", "figure7", "figure12", "figure13", "figure_ranking", "figure14",
+           "figure15", "SHORT"]
 
 #: Short legend names.
 SHORT = {"Z-N PID (Original)": "Z-N original", "Z-N PID (De-tuned)": "Z-N detuned"}
@@ -233,3 +239,56 @@ def figure_ranking(res: StudyResults, path: Path, dpi: float = DEFAULT_DPI) -> P
         ax.set_title("Ride-quality degradation: ranking comparison with Table 5")
         ax.legend(fontsize=7, loc="upper left")
         return save_figure(fig, path, dpi=dpi)
+
+
+def figure14(open_loops: pd.DataFrame, path: str | Path) -> Path:
+    """Fig. 14: Nichols plots of the compensated open loops L = K G_p for P0–P4, one panel per controller."""
+    ctrls = list(dict.fromkeys(open_loops["controller"]))
+    with style():
+        ncol = 2
+        nrow = max(1, math.ceil(len(ctrls) / ncol))
+        fig, axes = new_figure(nrow, ncol, figsize=(8.0, 3.2 * nrow), squeeze=False)
+        for ax, name in zip(axes.ravel(), ctrls):
+            sub = open_loops[open_loops["controller"] == name]
+            for pid in dict.fromkeys(sub["plant"]):
+                s = sub[sub["plant"] == pid]
+                ph = s["phase_deg"].to_numpy()
+                ph = ph - 360.0 * np.round((ph[0] + 90.0) / 360.0)       # start near −90° (integrator)
+                ax.plot(ph, s["mag_db"], label=pid, lw=1.1)
+            ax.plot([-180.0], [0.0], "k+", ms=10, mew=1.5)
+            ax.set_title(name)
+            ax.set_xlabel("open-loop phase [deg]")
+            ax.set_ylabel("open-loop gain [dB]")
+            ax.set_ylim(-40, 40)
+            ax.legend(loc="upper right")
+        for ax in axes.ravel()[len(ctrls):]:
+            ax.set_visible(False)
+        fig.suptitle("Compensated open loops K(jw) G_p(jw) for plants P0-P4 (Nichols)")
+        return save_figure(fig, path)
+
+
+def figure15(fragility: pd.DataFrame, path: str | Path) -> Path:
+    """Fig. 15: P_CT standing (left axis) and peak passenger acceleration (right axis) against ride-quality
+    degradation for the nominal and perturbed (CP1–CP4) controllers, one panel per controller."""
+    ctrls = list(dict.fromkeys(fragility["controller"]))
+    with style():
+        ncol = 2
+        nrow = max(1, math.ceil(len(ctrls) / ncol))
+        fig, axes = new_figure(nrow, ncol, figsize=(8.0, 3.2 * nrow), squeeze=False)
+        for ax, name in zip(axes.ravel(), ctrls):
+            s = fragility[(fragility["controller"] == name) & fragility["stable"]]
+            x = s["ride_quality_degradation_pct"].to_numpy()
+            ax.plot(x, s["pct_standing"], "o", color="C0", label="P_CT standing")
+            for xi, yi, lab in zip(x, s["pct_standing"], s["perturbation"]):
+                ax.annotate(lab, (xi, yi), textcoords="offset points", xytext=(3, 3), fontsize=7)
+            ax.set_xlabel("ride quality degradation [%]")
+            ax.set_ylabel("P_CT standing [%]", color="C0")
+            ax2 = ax.twinx()
+            ax2.plot(x, s["peak_lateral_accel_pct_g"], "s", color="C1", mfc="none", label="peak accel.")
+            ax2.set_ylabel("peak passenger accel. [%g]", color="C1")
+            ax2.grid(False)
+            ax.set_title(name)
+        for ax in axes.ravel()[len(ctrls):]:
+            ax.set_visible(False)
+        fig.suptitle("Deterministic-stochastic trade-off under controller perturbations CP1-CP4 (nominal plant)")
+        return save_figure(fig, path)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from railtune.comfort.ride_quality import G
 from railtune.report import (
     FigureBlock,
     KeyValueBlock,
@@ -24,12 +25,21 @@ from railtune.report import (
     write_markdown,
     write_report,
 )
-from railtune.studies import tilt_pid_2017 as study
-from railtune.studies import tilt_pid_2017_figures as figs
+from railtune.studies.papers.tilt_pid_2017 import figures as figs
+from railtune.studies.papers.tilt_pid_2017.compute import StudyResults, compute
+from railtune.studies.papers.tilt_pid_2017.config import NAME, StudyConfig
+from railtune.studies.papers.tilt_pid_2017.data import TABLE3_CONSTRAINTS
+from railtune.studies.papers.tilt_pid_2017.tables import (
+    TABLE5_REL_TOL,
+    TABLE6_TOLERANCE,
+    constraints_table,
+    ranking,
+    table5,
+    table6,
+    ultimate_rows,
+)
 
 __all__ = ["run_study", "CONVENTIONS", "ERRATA_TEXT", "NAME", "QUICK", "DPI"]
-
-NAME = study.NAME
 
 #: Settings of ``quick=True`` (tests): fewer and coarser-sampled realisations, a coarser frequency grid.
 QUICK = {"n_seeds": 3, "points_per_decade": 50, "realisation_dt": 0.01}
@@ -109,22 +119,23 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
     :data:`QUICK` (fewer, coarser-sampled realisations, coarser frequency grid) and draft-resolution
     figures. Returns the written files, sorted.
     """
-    cfg = study.StudyConfig()
+    cfg = StudyConfig()
     if seed is not None:
         cfg = dataclasses.replace(cfg, seed=seed)
     if quick:
         cfg = dataclasses.replace(cfg, **QUICK)
-    res = study.compute(cfg)
+    res = compute(cfg)
     from railtune.parallel import get_executor
-    from railtune.studies import tilt_pid_2017_design as design
+    from railtune.studies.papers.tilt_pid_2017 import design
+    from railtune.studies.papers.tilt_pid_2017.design_tables import design_tables
 
     with get_executor() as ex:
         ddata = design.compute_design_study(bool(quick), cfg.seed, map_fn=ex.map, vehicle=cfg.vehicle,
                                              curve=cfg.curve)
-    dtables = design.design_tables(bool(quick), cfg.seed, data=ddata)
-    t6 = study.table6(res) + study.ultimate_rows(res)
-    t5 = study.table5(res)
-    rk = study.ranking(res)
+    dtables = design_tables(bool(quick), cfg.seed, data=ddata)
+    t6 = table6(res) + ultimate_rows(res)
+    t5 = table5(res)
+    rk = ranking(res)
     final = Path(out) / NAME
     with atomic_output_dir(final) as tmp:
         (tmp / "tables").mkdir()
@@ -135,8 +146,8 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
                            ("Table 9", "table9.csv")):
             dtables[key].write_csv(tmp / "tables" / fname)
         fd = tmp / "figures"
-        fig14 = design.figure14(ddata["robustness"]["open_loops"], fd / "fig14.png")
-        fig15 = design.figure15(ddata["robustness"]["fragility"], fd / "fig15.png")
+        fig14 = figs.figure14(ddata["robustness"]["open_loops"], fd / "fig14.png")
+        fig15 = figs.figure15(ddata["robustness"]["fragility"], fd / "fig15.png")
         dpi = DPI[bool(quick)]
         fig4 = figs.figure4(res, fd / "fig4.png", dpi=dpi)
         fig5ab, fig5c = figs.figure5(res, fd / "fig5ab.png", fd / "fig5c.png", dpi=dpi)
@@ -145,7 +156,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         fig12 = figs.figure12(res, fd / "fig12.png", dpi=dpi)
         fig13 = figs.figure13(res, fd / "fig13.png", dpi=dpi)
         figr = figs.figure_ranking(res, fd / "ranking.png", dpi=dpi)
-        config = {**study.config_dict(cfg), "quick": quick,
+        config = {**config_dict(cfg), "quick": quick,
                   "design": {"n_starts": ddata["designs"].get("n_starts") if isinstance(ddata["designs"], dict)
                              else None}}
         manifest = build_manifest(NAME, config, cfg.seed)
@@ -183,6 +194,16 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
     return sorted(p for p in final.rglob("*") if p.is_file())
 
 
+def config_dict(cfg: StudyConfig) -> dict[str, object]:
+    """The configuration as plain data for the manifest."""
+    return {"vehicle": dataclasses.asdict(cfg.vehicle), "curve": dataclasses.asdict(cfg.curve),
+            "irregularity": dataclasses.asdict(cfg.irregularity), "weighting": cfg.weighting,
+            "n_seeds": cfg.n_seeds, "seeds": list(cfg.seeds), "realisation_length_m": cfg.realisation_length_m,
+            "realisation_dt": cfg.realisation_dt,
+            "points_per_decade": cfg.points_per_decade, "dt": cfg.dt, "table5_rel_tol": dict(TABLE5_REL_TOL),
+            "table6_tolerance": {k: [v[0], v[1]] for k, v in TABLE6_TOLERANCE.items()}, "g": G}
+
+
 def _fopid_summary(ddata: dict) -> dict:
     out = {}
     fo = ddata.get("fopid") or {}
@@ -205,8 +226,8 @@ def _summary(card) -> str:
     return ", ".join(f"{k} {v}" for k, v in card.summary().items() if v)
 
 
-def _constraints_text(res: study.StudyResults) -> str:
-    rqd = {n: res.metrics[n].ride_quality_degradation_pct for n, c in study.TABLE3_CONSTRAINTS.items() if "rqd" in c}
+def _constraints_text(res: StudyResults) -> str:
+    rqd = {n: res.metrics[n].ride_quality_degradation_pct for n, c in TABLE3_CONSTRAINTS.items() if "rqd" in c}
     failing = [n for n, v in rqd.items() if v > 7.5]
     robust = [n for n, m in res.metrics.items() if m.robust_stability_peak <= 1.0]
     return ("Margin constraints are evaluated at the printed (rounded) controllers, so an active constraint shows as "
@@ -216,7 +237,7 @@ def _constraints_text(res: study.StudyResults) -> str:
             "would differ from Table 4.")
 
 
-def _sections(res: study.StudyResults, t5, t6, rk: dict, manifest: dict, figure_blocks: list) -> list[Section]:
+def _sections(res: StudyResults, t5, t6, rk: dict, manifest: dict, figure_blocks: list) -> list[Section]:
     cfg = res.config
     t6_only = t6.__class__([r for r in t6 if r.table == "Table 6"])
     zn = {}
@@ -257,7 +278,7 @@ def _sections(res: study.StudyResults, t5, t6, rk: dict, manifest: dict, figure_
                        float_format=".4g")]),
         Section("Table 3 constraints at the printed controllers", [
             Paragraph(_constraints_text(res)),
-            TableBlock(_frame(study.constraints_table(res)), "", float_format=".4g")]),
+            TableBlock(_frame(constraints_table(res)), "", float_format=".4g")]),
         Section("Ziegler-Nichols design (section 4.1)", [KeyValueBlock(zn, "")]),
         Section("Figures", figure_blocks),
         Section("Methods and conventions", [KeyValueBlock(CONVENTIONS, "")]),
