@@ -1,31 +1,19 @@
-"""Studies by name and ``railtune reproduce``."""
+"""Studies by name and ``railtune reproduce``: the paper packages of :mod:`railtune.studies.papers`, listed."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 
 from railtune.errors import ParameterError, check_int
+from railtune.studies.papers import Paper, RunFunction, fo_skyhook_2018, tilt_pid_2017
 
-__all__ = ["STUDIES", "reproduce"]
+__all__ = ["PAPERS", "STUDIES", "reproduce"]
 
+#: The reproduced papers, in the order ``reproduce("all")`` runs them (each package declares its ``PAPER``).
+PAPERS: tuple[Paper, ...] = (fo_skyhook_2018.PAPER, tilt_pid_2017.PAPER)
 
-def _fo_skyhook(out: Path, seed: int | None, quick: bool) -> list[Path]:
-    from railtune.studies.papers.fo_skyhook_2018.run import run_study
-
-    return run_study(out, seed=seed, quick=quick)
-
-
-def _tilt_pid(out: Path, seed: int | None, quick: bool) -> list[Path]:
-    from railtune.studies.papers.tilt_pid_2017.run import run_study
-
-    return run_study(out, seed=seed, quick=quick)
-
-
-STUDIES: dict[str, Callable[[Path, int | None, bool], list[Path]]] = {
-    "fo-skyhook-2018": _fo_skyhook,
-    "tilt-pid-2017": _tilt_pid,
-}
+#: Study name → run function ``(out, seed, quick) -> written files``.
+STUDIES: dict[str, RunFunction] = {paper.name: paper.run for paper in PAPERS}
 
 
 def reproduce(study: str, out: str | Path, seed: int | None = None, quick: bool = False) -> list[Path]:
