@@ -91,7 +91,7 @@ def robustness_data(designs: Mapping[str, TiltDesignResult] | None = None, vehic
     Keys: ``plants`` (tidy plant × controller frame), ``fragility`` (controller × CP0–CP4),
     ``open_loops`` (Fig. 14), and with ``designs`` also ``plants_ours`` / ``fragility_ours`` for our
     CF3, CF6, CF7, CF8 designs. ``vehicle`` (nominal) and ``curve`` default to Table 5's scenario
-    (:class:`railtune.studies.tilt_pid_2017.StudyConfig`), so Table 9's P_CT is computed as Table 5's is.
+    (:class:`railtune.studies.papers.tilt_pid_2017.config.StudyConfig`), so Table 9's P_CT is computed as Table 5's is.
     """
     vehicle, curve = _scenario(vehicle, curve)
     paper = {col: paper_pid(name) for col, name in ROBUSTNESS_CONTROLLERS.items()}
