@@ -203,7 +203,7 @@ def test_tilt_file_sets_table5_scenario():
     """``theta0_ddot`` and ``corner_rounding_m`` reach the vehicle and the curve; θ̈0 on sharp corners is
     refused (impulsive) with the path of the key."""
     from railtune.studies.files.tilt_run import tilt_scenario
-    from railtune.studies.tilt_pid_2017 import TABLE5_CORNER_ROUNDING_M
+    from railtune.studies.papers.tilt_pid_2017.config import TABLE5_CORNER_ROUNDING_M
 
     rounding = f"corner_rounding_m = {TABLE5_CORNER_ROUNDING_M}"
     cfg = parse_study(TILT_TABLE5_SCENARIO.format(dd="true", rounding=rounding))
