@@ -288,5 +288,6 @@ def param_table(params: Sequence[Param]) -> str:
     lines = ["| parameter | default | unit | valid | description | source |", "|---|---|---|---|---|---|"]
     for p in params:
         names = "`" + p.name + "`" + "".join(f" (alias `{a}`)" for a in p.aliases)
-        lines.append(f"| {names} | {_fmt_default(p)} | {p.unit} | {p.range_text()} | {p.doc} | {p.source} |")
+        cells = (_fmt_default(p), p.unit, p.range_text(), p.doc, p.source)
+        lines.append(f"| {names} | " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |")
     return "\n".join(lines)

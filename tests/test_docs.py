@@ -140,3 +140,13 @@ def test_every_fence_names_its_language(path: Path) -> None:
     unnamed = [b.line - 1 for b in fenced_blocks(path) if not b.lang]
     assert not unnamed, (f"{path.relative_to(ROOT)}: fences without a language at lines {unnamed} "
                          "(```python runs in this test; shell is ```bash, output ```text)")
+
+
+def test_parameter_reference_is_generated_from_the_declarations():
+    """docs/parameters.md is exactly what the registries declare (regenerate:
+    ``railtune --no-plugins describe --markdown > docs/parameters.md``)."""
+    from railtune.cli.describe import reference_markdown
+
+    text = (ROOT / "docs" / "parameters.md").read_text(encoding="utf-8")
+    assert text == reference_markdown(), ("docs/parameters.md differs from the declarations: regenerate it with "
+                                          "`railtune --no-plugins describe --markdown > docs/parameters.md`")

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 from railtune.params import REQUIRED, Param
 
-__all__ = ["describe_text", "plugins_text"]
+__all__ = ["describe_text", "plugins_text", "reference_markdown"]
 
 
 def _default(p: Param) -> str:
@@ -72,6 +72,46 @@ def describe_text(kind: str | None = None, family: str | None = None) -> str:
         if fam.alternatives:
             lines.append("  alternatives: " + ", ".join(f"{a} for {t}" for a, t in fam.alternatives.items()))
     return "\n".join(lines).rstrip() + "\n"
+
+
+def reference_markdown() -> str:
+    """``railtune describe --markdown``: every vehicle, scenario, controller family and metric of the registries
+    as Markdown tables — ``docs/parameters.md`` is this text (a test keeps them equal)."""
+    from railtune.controllers.registry import FAMILIES, families_for
+    from railtune.metrics.registry import EVALUATIONS
+    from railtune.models.registry import VEHICLES
+    from railtune.params import param_table, parameters_of
+
+    out = ["# Parameters, families and metrics", "",
+           "Generated from the declarations by `railtune --no-plugins describe --markdown > docs/parameters.md`;",
+           "`tests/test_docs.py` fails when this file and the declarations differ. Every name below is a",
+           "`--set NAME=VALUE` of the CLI and a key of its study-file section; aliases are older names still",
+           "accepted.", ""]
+    out += ["## Evaluations and their scenarios", ""]
+    for name, ev in EVALUATIONS.items():
+        out += [f"### `{name}`: {ev.description}", "", f"Scenario `{ev.scenario.__name__}`:", "",
+                param_table(parameters_of(ev.scenario)), "", "| metric | unit | better | meaning |",
+                "|---|---|---|---|"]
+        out += [f"| `{m.key}` | {m.unit} | {m.better} | " + m.doc.replace("|", "\\|") + " |" for m in ev.metrics]
+        out.append("")
+    out += ["## Vehicles", ""]
+    for name, cls in VEHICLES.items():
+        out += [f"### `{name}`: {cls.title}", "", f"Evaluation `{cls.evaluation}`; controller families: "
+                + ", ".join(f"`{f}`" for f in families_for(name)) + ".", ""]
+        for group in ("actuators", "measurements", "disturbances"):
+            out.append(f"- {group}: " + ", ".join(f"`{s.name}` [{s.unit}] {s.doc}" for s in getattr(cls, group)))
+        out += ["", param_table(cls.parameters()), ""]
+        if cls.options():
+            out += ["Options:", "", param_table(cls.options()), ""]
+    out += ["## Controller families", ""]
+    for name, fam in FAMILIES.items():
+        out += [f"### `{name}`: {fam.description}", "", "Vehicles: " + ", ".join(f"`{v}`" for v in fam.vehicles)
+                + (f"; measures `{fam.measured}`" if fam.measured else "") + ".", ""]
+        if fam.params:
+            out += [fam.table(), ""]
+        if fam.alternatives:
+            out += ["Alternatives: " + ", ".join(f"`{a}` for `{t}`" for a, t in fam.alternatives.items()) + ".", ""]
+    return "\n".join(out).rstrip() + "\n"
 
 
 def plugins_text() -> str:

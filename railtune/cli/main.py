@@ -7,6 +7,7 @@
     railtune run STUDY.toml --out DIR [--quick]
     railtune compare-scorecards OLD NEW [--rtol 1e-6]
     railtune describe [KIND] [--controller FAMILY]     # vehicles, scenarios, families, their parameters
+    railtune describe --markdown                       # all of them as Markdown (docs/parameters.md)
     railtune plugins                                   # installed plugins (entry points railtune.plugins)
     railtune --no-plugins ...                          # do not load plugins (also RAILTUNE_DISABLE_PLUGIN_AUTOLOAD=1)
 
@@ -96,6 +97,8 @@ def _build_parser() -> _Parser:
     d = sub.add_parser("describe", help="list vehicles, scenarios and controller families with their parameters")
     d.add_argument("model", nargs="?", default=None, help="a vehicle kind (default: list them all)")
     d.add_argument("--controller", default=None, help="also the parameters of this family")
+    d.add_argument("--markdown", action="store_true",
+                   help="every vehicle, scenario, family and metric as Markdown (docs/parameters.md)")
     sub.add_parser("plugins", help="list the plugins loaded from installed packages")
     return p
 
@@ -157,9 +160,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             os.environ[DISABLE_ENV] = "1"
         if args.command == "describe":
-            from railtune.cli.describe import describe_text
+            from railtune.cli.describe import describe_text, reference_markdown
 
-            sys.stdout.write(describe_text(args.model, args.controller))
+            sys.stdout.write(reference_markdown() if args.markdown else describe_text(args.model, args.controller))
             return 0
         if args.command == "plugins":
             from railtune.cli.describe import plugins_text

@@ -321,8 +321,12 @@ def connect(systems: Sequence[StateSpace], inputs: Sequence[str], outputs: Seque
         R[unique_in.index(name), j] = 1.0
     # y = C x + D E (M y + R w)  →  (I − D E M) y = C x + D E R w
     BE, DE = B @ E, D @ E
-    Lmat = np.eye(len(out_names)) - DE @ M
-    if Lmat.size and np.linalg.cond(Lmat) > 1e12:
+    DEM = DE @ M
+    Lmat = np.eye(len(out_names)) - DEM
+    # ill-posed when the direct-feedthrough loop gain D M has an eigenvalue at 1 (I − D M singular); a test on
+    # cond(I − D M) would refuse well-posed loops whose feedthroughs differ by many orders of magnitude (a
+    # triangular I − D M with large off-diagonal gains: det = 1, cond ≫ 1e12)
+    if Lmat.size and np.min(np.abs(1.0 - np.linalg.eigvals(DEM))) < 1e-9:
         raise ParameterError("connections", "algebraic loop", "a well-posed interconnection (I − D M invertible)")
     Ly_x = np.linalg.solve(Lmat, C)
     Ly_w = np.linalg.solve(Lmat, DE @ R)

@@ -118,12 +118,15 @@ class Vehicle:
         return tuple(s.name for s in getattr(cls, group))
 
     def measured_signal(self, controller: Any) -> str:
-        """The measurement ``controller`` reads: its ``measured`` attribute, its realisation's input name
+        """The measurement ``controller`` reads: its ``measured`` attribute, else its realisation's input name
         when that is a measurement, else :attr:`default_measurement`."""
         names = self.signal_names("measurements")
         sig = getattr(controller, "measured", None)
-        if sig is None and isinstance(controller, StateSpace) and controller.inputs[0] in names:
-            sig = controller.inputs[0]
+        if sig is None:
+            K = controller if isinstance(controller, StateSpace) else getattr(controller, "state_space", None)
+            K = K() if callable(K) else K
+            if isinstance(K, StateSpace) and K.inputs and K.inputs[0] in names:
+                sig = K.inputs[0]
         sig = sig or self.default_measurement
         if sig not in names:
             raise ParameterError("measured", sig, f"a measurement of the {self.kind} vehicle: " + ", ".join(names))

@@ -23,7 +23,7 @@ from typing import ClassVar
 import numpy as np
 
 from railtune.lti import StateSpace
-from railtune.models.base import Signal, Vehicle
+from railtune.models.base import Signal, Vehicle, controller_response
 from railtune.params import param
 
 __all__ = ["QuarterCar", "QUARTER_CAR_DEFAULTS"]
@@ -117,20 +117,26 @@ class QuarterCar(Vehicle):
         """
         return super().close(controller, outputs)
 
+    def _controller_response(self, controller):
+        """ω ↦ K(jω): the controller's own ``freqresp`` (exact for fractional families; any shape of ω), else
+        that of its realisation (:func:`railtune.models.base.controller_response`)."""
+        fr = getattr(controller, "freqresp", None)
+        return fr if callable(fr) else controller_response(controller, self.legacy_sign_convention)
+
     def loop_transfer(self, controller):
         """L(jω) = K(jω)·G(jω), G the plant from f_a to the controller's measured signal (eq. (2)).
 
         Returns a vectorised function of ω [rad/s]; ordinary negative feedback (f_a = −K y), so the
         sensitivity to plant variations is S = 1/(1 + L) (Table 2/3 ‖S‖∞ column).
         """
-        ctrl = controller.state_space()
-        sig = ctrl.inputs[0]
+        sig = self.measured_signal(controller)
+        K = self._controller_response(controller)
         m, k = self.m, self.k_s
 
         def L(w: np.ndarray) -> np.ndarray:
             s = 1j * np.asarray(w, float)
             G = s ** 2 / (m * s ** 2 + k) if sig == "zm_ddot" else s / (m * s ** 2 + k)
-            return controller.freqresp(w) * G
+            return K(w) * G
 
         return L
 
@@ -140,14 +146,15 @@ class QuarterCar(Vehicle):
         Written over the plant's denominator so it is finite at the undamped body mode, where G has poles
         on the imaginary axis (S → 0 there).
         """
-        sig = controller.state_space().inputs[0] if controller.is_rational else controller.measured
+        sig = self.measured_signal(controller)
+        K = self._controller_response(controller)
         m, k = self.m, self.k_s
 
         def S(w: np.ndarray) -> np.ndarray:
             s = 1j * np.asarray(w, float)
             den = m * s ** 2 + k
             num = s ** 2 if sig == "zm_ddot" else s
-            return den / (den + controller.freqresp(w) * num)
+            return den / (den + K(w) * num)
 
         return S
 
