@@ -26,7 +26,7 @@ import numpy as np
 from railtune.errors import ParameterError, ParameterTypeError
 from railtune.lti import StateSpace
 
-__all__ = ["to_control", "plant_from", "results_frame"]
+__all__ = ["to_control", "plant_from", "results_frame", "control_loop_metrics"]
 
 
 def to_control(obj: Any):
@@ -52,16 +52,6 @@ def to_control(obj: Any):
                              "python-control system")
 
 
-def _roots(name: str, value: Any) -> np.ndarray:
-    try:
-        arr = np.atleast_1d(np.asarray(value, complex)).ravel()
-    except (TypeError, ValueError):
-        raise ParameterTypeError(name, value, "a sequence of (complex) roots in rad/s") from None
-    if not np.all(np.isfinite(arr)):
-        raise ParameterError(name, value, "finite roots")
-    return arr
-
-
 def plant_from(obj: Any, input: str = "u", output: str = "y") -> StateSpace:
     """A railtune :class:`StateSpace` from a python-control system or ZPK / polynomial data.
 
@@ -69,37 +59,23 @@ def plant_from(obj: Any, input: str = "u", output: str = "y") -> StateSpace:
     ----------
     obj :
         python-control ``StateSpace`` or ``TransferFunction`` (continuous time; its signal names are
-        kept); ``(zeros, poles, gain)`` with roots in rad/s and the leading coefficient ``gain``; a dict
-        ``{"zeros": ..., "poles": ..., "gain": ...}``; a :class:`~railtune.fractional.Zpk`; or
-        ``{"num": [...], "den": [...]}`` polynomial coefficients (highest power first; low orders only).
+        kept, several inputs/outputs allowed); ``(zeros, poles, gain)`` with roots in rad/s and the leading
+        coefficient ``gain``; a dict ``{"zeros": ..., "poles": ..., "gain": ...}``; a
+        :class:`~railtune.fractional.Zpk`; or ``{"num": [...], "den": [...]}`` polynomial coefficients
+        (highest power first; low orders only).
     input, output : str
         Signal names for ZPK/polynomial data (python-control systems keep their own).
-    """
-    import control
 
-    from railtune.fractional import Zpk
+    SISO data is parsed by the one plant normalisation, :func:`railtune.lti.plant.as_siso_plant`.
+    """
+    from railtune.lti.plant import as_siso_plant
 
     if isinstance(obj, StateSpace):
         return obj
-    if isinstance(obj, control.InputOutputSystem):
+    if (type(obj).__module__ or "").split(".")[0] == "control":
         return StateSpace.from_control(obj)
-    if isinstance(obj, Zpk):
-        return obj.to_ss(input=input, output=output)
-    if isinstance(obj, Mapping):
-        if {"num", "den"} <= set(obj):
-            return Zpk.from_tf(obj["num"], obj["den"]).to_ss(input=input, output=output)
-        missing = [k for k in ("zeros", "poles", "gain") if k not in obj]
-        if missing:
-            raise ParameterError("plant", sorted(obj), "a dict with zeros, poles and gain (or num and den)")
-        zeros, poles, gain = obj["zeros"], obj["poles"], obj["gain"]
-    elif isinstance(obj, Sequence) and not isinstance(obj, str) and len(obj) == 3:
-        zeros, poles, gain = obj
-    else:
-        raise ParameterTypeError("plant", obj, "a python-control system, (zeros, poles, gain), a dict of them or a Zpk")
-    if isinstance(gain, bool) or not np.isscalar(gain) or not math.isfinite(float(np.real(gain))):
-        raise ParameterError("gain", gain, "a finite real number (the leading coefficient)")
-    return StateSpace.from_zpk(_roots("zeros", zeros), _roots("poles", poles), float(np.real(gain)),
-                               input=input, output=output)
+    ss = as_siso_plant(obj).ss
+    return ss.rename(inputs={ss.inputs[0]: input}, outputs={ss.outputs[0]: output})
 
 
 def _multistart_frame(result: Any):
@@ -164,3 +140,56 @@ def results_frame(obj: Any, **columns: Any):
     for name, value in columns.items():
         frame[name] = value
     return frame
+
+
+def control_loop_metrics(controller: Any, plant: Any, weight: Any = None, omega: np.ndarray | None = None
+                         ) -> dict[str, float | bool]:
+    """Loop metrics of u = −K y around the SISO ``plant`` computed by python-control and SciPy alone: a route
+    that shares nothing with railtune's evaluators, for cross-checks (the CF design scorecard uses it).
+
+    ``controller``, ``plant`` and ``weight`` are anything :func:`to_control` accepts (or python-control
+    systems). Closed-loop stability from the poles of ``control.feedback(K G, 1)``; gain and phase margins
+    from ``control.stability_margins`` (its selection: the gain margin closest to 0 dB, the phase margin
+    smallest in magnitude); ‖S‖∞ and ‖W T‖∞ as the maxima of ``control.frequency_response`` over the log grid
+    ``omega`` [rad/s] (default 10⁻⁴…10⁵ rad/s, 200 points per decade), the three highest grid maxima refined
+    by SciPy's bounded scalar search on the system's own evaluation (``sys(jω)``).
+    """
+    import control
+    from scipy.optimize import minimize_scalar
+
+    K = to_control(controller)
+    G = to_control(plant)
+    L = control.ss(control.series(G, K))
+    Wc = None if weight is None else control.ss(to_control(weight))
+    w = np.logspace(-4, 5, 1801) if omega is None else np.asarray(omega, float)
+    poles = control.poles(control.feedback(L, 1))
+    gm, pm, _, _, _, _ = control.stability_margins(L)
+    Lw = np.asarray(control.frequency_response(L, w).complex).ravel()
+    Ww = None if Wc is None else np.asarray(control.frequency_response(Wc, w).complex).ravel()
+
+    def peak(mags: np.ndarray, at: Any) -> float:
+        best = float(np.max(mags))
+        interior = np.nonzero((mags[1:-1] >= mags[:-2]) & (mags[1:-1] >= mags[2:]))[0] + 1
+        for k in interior[np.argsort(-mags[interior])][:3]:
+            res = minimize_scalar(lambda lw: -at(math.exp(lw)), bounds=(math.log(w[k - 1]), math.log(w[k + 1])),
+                                  method="bounded", options={"xatol": 1e-10})
+            best = max(best, -float(res.fun))
+        return best
+
+    def s_at(x: float) -> float:
+        return abs(1.0 / (1.0 + complex(L(1j * x))))
+
+    def wt_at(x: float) -> float:
+        v = complex(L(1j * x))
+        return abs(complex(Wc(1j * x)) * v / (1.0 + v))
+
+    out: dict[str, float | bool] = {
+        "closed_loop_stable": bool(np.all(poles.real < 0.0)),
+        "gain_margin": float(gm),
+        "gain_margin_db": float(20.0 * np.log10(gm)) if np.isfinite(gm) and gm > 0 else float("inf"),
+        "phase_margin_deg": float(pm),
+        "sensitivity_peak": peak(np.abs(1.0 / (1.0 + Lw)), s_at),
+    }
+    if Wc is not None:
+        out["robust_stability_peak"] = peak(np.abs(Ww * Lw / (1.0 + Lw)), wt_at)
+    return out

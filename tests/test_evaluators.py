@@ -51,14 +51,17 @@ def test_tilt_design_objective_and_constraints_equal_assess(cf):
 @pytest.mark.parametrize("cf", list(CF_PROBLEMS))
 def test_tilt_design_evaluation_is_the_first_waves(cf):
     """The redesign kept the design evaluation's numbers (so the re-optimised Table 4 gains stay put): every
-    metric the first wave's design evaluator gave at the printed controller, to 1e-13 relative — the ITAE,
-    IAE, P_CT, ride quality and margins the objectives and most constraints use are bitwise the same. The
-    peak searches (‖S‖∞, ‖W_δ T‖∞, ω_B) now refine in plain complex arithmetic, as the first wave's assess did,
-    and ‖W_δ T‖∞ also refines the second and third grid maxima and checks ω → 0, ∞: equal to 1e-11."""
+    metric the first wave's design evaluator gave at the printed controller — the ITAE, IAE, P_CT, ride
+    quality and margins the objectives and most constraints use are bitwise the same on the machine the
+    reference was recorded on (an Intel x86-64). On another CPU NumPy's SIMD reductions sum the ~10⁴ samples of
+    the time-domain integrals in another order: measured up to 7.4e-13 relative on an AMD EPYC (IAE of CF8),
+    hence 2e-12. The peak searches (‖S‖∞, ‖W_δ T‖∞, ω_B) now refine in plain complex arithmetic, as the first
+    wave's assess did, and ‖W_δ T‖∞ also refines the second and third grid maxima and checks ω → 0, ∞: equal
+    to 1e-11."""
     ref = FIRST_WAVE[cf]
     got = CF_PROBLEMS[cf].metrics(np.array(ref["x"]))
     for key, value in ref["metrics"].items():
-        rel = 1e-11 if key in ("sensitivity_peak", "robust_stability_peak", "bandwidth_rad_s") else 1e-13
+        rel = 1e-11 if key in ("sensitivity_peak", "robust_stability_peak", "bandwidth_rad_s") else 2e-12
         assert got[key] == pytest.approx(value, rel=rel, abs=0.0), (cf, key)
 
 

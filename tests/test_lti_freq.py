@@ -231,8 +231,12 @@ def test_margins_vs_control_all_crossovers(seed):
     S = 1.0 / (1.0 + Lc(1j * w))
     Ms, wMs = sensitivity_peak(L, w)
     assert Ms >= np.max(np.abs(S)) * (1 - 1e-12)
-    wd = np.linspace(max(wMs * 0.99, w[0]), min(wMs * 1.01, w[-1]), 20001)
-    assert Ms == pytest.approx(np.max(np.abs(1.0 / (1.0 + Lc(1j * wd)))), rel=1e-7)
+    if 0.0 < wMs < np.inf:
+        wd = np.linspace(max(wMs * 0.99, w[0]), min(wMs * 1.01, w[-1]), 20001)
+        assert Ms == pytest.approx(np.max(np.abs(1.0 / (1.0 + Lc(1j * wd)))), rel=1e-7)
+    else:                            # the supremum is a limit ω → 0 or ω → ∞ (the grid edge is not the answer)
+        w_end = w[0] * 1e-6 if wMs == 0.0 else w[-1] * 1e6
+        assert Ms == pytest.approx(abs(1.0 / (1.0 + Lc(1j * w_end))), rel=1e-9)
     wb = bandwidth_from_sensitivity(L, w)
     first = int(np.argmax(np.abs(S) >= 1 / np.sqrt(2)))
     if first == 0:                                                  # already above the level at w[0]

@@ -1,7 +1,8 @@
 """Every scorecard cell of the full reproduction (``make reproduce``) is where it was before the redesign of
 issue 12 (snapshot: ``tests/data/scorecards-before-redesign``, written by ``make reproduce`` on commit
 72c92ee), to 1e-6 relative, with the same status — except the cells listed in :data:`ALLOWED_MOVES`, each
-with the reason and the bound it must stay within.
+with the reason and the bound it must stay within (some move with the CPU the run is on: the reasons say
+how that was established).
 """
 
 from __future__ import annotations
@@ -20,10 +21,25 @@ _HISTORY = ("the first-wave code (72c92ee) gives the new value too when the prob
             "(rounding of SIMD reductions depends on array alignment), which SLSQP amplifies in a flat valley of "
             "the objective; the evaluation itself is bitwise the first wave's (tests/test_tilt_design.py)")
 
+_CPU = ("the snapshot was written on an Intel x86-64 machine; on an AMD EPYC the first-wave code (72c92ee) gives "
+        "the moved value itself (measured 2026-12-21: make reproduce at 72c92ee and at the redesign on one AMD "
+        "machine differ only in the CF7 calibrated gains): NumPy's SIMD reductions round differently per CPU and "
+        "the optimisers amplify ~1e-16 in flat valleys of their objectives (measured moves: CF4 gains 2.8e-3, "
+        "tifCsky re-optimised 6e-5, CF1 gains 2e-6 relative, one Monte Carlo plant of 100 within 1e-5 of the "
+        "60 mm limit); no status changes")
+
 #: (file, table, row prefix, quantity) → (absolute bound on the move, reason). Nothing else may move.
 ALLOWED_MOVES: dict[tuple[str, str, str, str], tuple[float, str]] = {
-    **{("tilt-pid-2017/table4.csv", "Table 4", "CF4 (ITAE", q): (1e-4 * v, _HISTORY)
+    **{("tilt-pid-2017/table4.csv", "Table 4", "CF4 (ITAE", q): (1e-2 * v, _HISTORY + "; " + _CPU)
        for q, v in (("kp", 0.0775), ("ti", 0.0589), ("td", 0.444))},
+    **{("tilt-pid-2017/table4.csv", "Table 4", "CF1 (ITAE", q): (1e-5 * v, _CPU)
+       for q, v in (("kp", 0.172), ("ti", 0.109), ("td", 0.222))},
+    ("tilt-pid-2017/cf_designs.csv", "CF designs", "CF4", "itae no worse than paper's controller"): (1e-5 * 3.69, _CPU),
+    ("fo-skyhook-2018/robustness.csv", "Section 7", "tifCsky", "plants with max deflection <= 60 mm"): (1.0, _CPU),
+    ("fo-skyhook-2018/table3.csv", "Table 3", "tifCsky re-optimised", "min closed-loop damping"): (5e-4 * 23.9, _CPU),
+    ("fo-skyhook-2018/table3.csv", "Table 3", "tifCsky re-optimised", "sensitivity peak ||S||inf"): (1e-4 * 1.89, _CPU),
+    **{("fo-skyhook-2018/table3.csv", "Table 3 (design)", "tifCsky re-optimised", q): (5e-4 * v, _CPU)
+       for q, v in (("HPF cut-off omega_fc", 2.04), ("HPF damping ratio", 0.619), ("fractional order n", 0.713))},
     # a P_CT objective: the issue allows 5 % for these gains
     **{("tilt-pid-2017/table4.csv", "Table 4", "CF7 calibrated", q): (0.05 * v, _HISTORY)
        for q, v in (("kp", 0.128), ("ti", 0.148), ("td", 0.155))},

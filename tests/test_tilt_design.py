@@ -23,8 +23,10 @@ from railtune.design.tilt import (
 )
 from railtune.errors import ParameterError
 from railtune.metrics.tilt import assess_tilt
-from railtune.models.tilt import TiltEndView, tilt_design_plant, tilt_design_plant_zpk, tilt_loop_metrics
+from railtune.models.tilt import TiltEndView, tilt_design_plant, tilt_design_plant_zpk
 from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS
+from railtune.studies.papers.tilt_pid_2017.design import paper_pid
+from railtune.studies.papers.tilt_pid_2017.independent import independent_constraint_metrics
 from railtune.track.curve import CurveProfile
 from railtune.track.lateral import LateralIrregularity
 
@@ -36,13 +38,23 @@ def designs():
 
 
 def _independent(ctrl) -> dict[str, float]:
+    """Constraint metrics by python-control + SciPy (not railtune's evaluator), P_CT by assess."""
+    ind = independent_constraint_metrics(ctrl)
+    assert ind["closed_loop_stable"]
     m = assess_tilt(ctrl)
-    assert m.stable
-    lm = tilt_loop_metrics(ctrl)
-    assert lm["closed_loop_stable"]
-    return {"gain_margin": 10.0 ** (lm["gain_margin_db"] / 20.0), "phase_margin_deg": lm["phase_margin_deg"],
-            "sensitivity_peak": lm["sensitivity_peak"], "robust_stability_peak": lm["robust_stability_peak"],
-            "ride_quality_degradation_pct": m.ride_quality_degradation_pct, "pct_standing": m.pct_standing}
+    return {**ind, "pct_standing": m.pct_standing}
+
+
+@pytest.mark.parametrize("name", ["CF1", "CF4", "CF7", "CF8"])
+def test_independent_check_agrees_with_assess(name):
+    """The scorecard's independent route (python-control margins and peaks, interconnect + Simpson ride
+    quality) against railtune's evaluator at the paper's controllers: two implementations, one answer."""
+    ctrl = paper_pid(name)
+    ind = independent_constraint_metrics(ctrl)
+    ours = assess_tilt(ctrl).as_dict()
+    for key in ("gain_margin_db", "phase_margin_deg", "sensitivity_peak", "robust_stability_peak",
+                "ride_quality_pct_g", "ride_quality_degradation_pct"):
+        assert ind[key] == pytest.approx(ours[key], rel=1e-7), key
 
 
 @pytest.mark.parametrize("name", list(CF_PROBLEMS))
@@ -53,8 +65,8 @@ def test_cf_design_satisfies_its_constraints(designs, name):
     for c in res.problem.constraints:
         v = ind[c.metric]
         assert c.slack(v) >= -1e-4 * max(1.0, abs(v)), (name, c, v)
-    if res.problem.objective == "pct_standing":     # assess_tilt undersamples the roll-rate jump by ~0.03
-        assert res.best.objective == pytest.approx(ind["pct_standing"], abs=0.1)
+    if res.problem.objective == "pct_standing":     # the design objective is what assess reports
+        assert res.best.objective == pytest.approx(ind["pct_standing"], rel=1e-9)
 
 
 def test_cf_problems_are_table3():

@@ -19,10 +19,11 @@ from railtune.comfort.pct import PctWindows, pct_peaks
 from railtune.controllers.pid import PID
 from railtune.design.tilt import CF_PROBLEMS
 from railtune.lti import StateSpace, default_omega, feedback, hinf_peak, modal_form, pwl_response, series
-from railtune.lti.loop import _sensitivity_peak, loop_metrics
+from railtune.lti.loop import loop_metrics
 from railtune.lti.margins import bandwidth_from_sensitivity, loop_margins, sensitivity_peak
+from railtune.lti.peaks import grid_peak
 from railtune.lti.pwl_uniform import real_modes, refined_peak
-from railtune.lti.scalar_search import fminbound, refined_grid_peak
+from railtune.lti.scalar_search import fminbound
 from railtune.lti.zpk import SortedZpk, zpk_freqresp
 from railtune.metrics.tilt import (
     assess_tilt,
@@ -195,13 +196,37 @@ def test_fminbound_is_scipy_bounded_step_for_step():
             assert fminbound(f, a, b, xatol) == (res.x, res.fun)
 
 
-def test_refined_grid_peak_is_hinf_peak():
+def test_grid_peak_finds_the_resonance_peak_in_closed_form():
+    # |1/(s² + 2ζω_n s + ω_n²)| peaks at ω_r = ω_n √(1 − 2ζ²) with 1/(2ζ √(1 − ζ²) ω_n²) (ζ < 1/√2)
+    for zeta, wn in ((0.02, 3.0), (0.1, 40.0), (0.5, 0.7)):
+        def mag(x, zeta=zeta, wn=wn):
+            return np.abs(1.0 / (wn ** 2 - x ** 2 + 2j * zeta * wn * x))
+
+        w = np.logspace(-3, 4, 141)                          # 20 points per decade: the grid misses the peak
+        for space, xatol in (("ln", 1e-12), ("log10", 1e-10)):
+            peak, w_peak = grid_peak(mag(w), w, lambda x, f=mag: float(f(x)), space=space, xatol=xatol)
+            assert peak == pytest.approx(1.0 / (2 * zeta * np.sqrt(1 - zeta ** 2) * wn ** 2), rel=1e-12)
+            assert w_peak == pytest.approx(wn * np.sqrt(1 - 2 * zeta ** 2), rel=1e-5)
+
+
+def test_grid_peak_limits_and_axis_poles():
+    w = np.logspace(-2, 2, 41)
+    rising = np.linspace(0.5, 0.9, w.size)
+    assert grid_peak(rising, w, lambda x: 0.9, hf=1.0) == (1.0, float("inf"))
+    assert grid_peak(rising[::-1], w, lambda x: 0.9, dc=1.0) == (1.0, 0.0)
+    spiky = rising.copy()
+    spiky[7] = np.inf
+    spiky[3] = np.nan
+    assert grid_peak(spiky, w, lambda x: 0.0)[0] == np.inf
+
+
+def test_hinf_peak_never_below_a_dense_grid():
     sys = series(feedback(series(CF3.state_space(), tilt_design_plant()), StateSpace.gain(1.0)), w_delta())
     w = np.logspace(-2, 4, 700)
-    mags = np.abs(sys.freqresp(w)[:, 0, 0])
-    ours = refined_grid_peak(mags, w, lambda x: float(np.abs(sys.freqresp(np.array([x]))[0, 0, 0])),
-                             dc=float(np.abs(sys.freqresp(np.array([0.0]))[0, 0, 0])), hf=0.5481 * 0.0)
-    assert ours == pytest.approx(hinf_peak(sys, w), rel=1e-12)
+    ours, w_peak = hinf_peak(sys, w)
+    coarse = np.abs(sys.freqresp(np.logspace(-2, 4, 6001))[:, 0, 0]).max()
+    dense = np.abs(sys.freqresp(w_peak * np.linspace(0.99, 1.01, 20001))[:, 0, 0]).max()   # around the peak
+    assert coarse <= ours and dense <= ours <= dense * (1 + 1e-9)
 
 
 def test_pct_windows_equal_pct_peaks():
@@ -227,4 +252,8 @@ def test_design_kernels_equal_the_general_ones():
         def L(x, ctrl=ctrl):
             return G.response(x) * ctrl.freqresp(x)
 
-        assert _sensitivity_peak(L, w) == sensitivity_peak(L, w)[0]
+        dense = np.logspace(np.log10(w[w > 0][0]), np.log10(w[-1]), 200001)
+        ref = np.abs(1.0 / (1.0 + L(dense))).max()
+        ms = loop_metrics(K, G, w, want={"ms"})["sensitivity_peak"]
+        assert ms == pytest.approx(sensitivity_peak(L, w)[0], rel=1e-12)    # fast loop response vs general
+        assert ref <= ms <= ref * (1 + 1e-6)       # never below a 33 000-per-decade grid

@@ -28,7 +28,7 @@ from railtune.errors import ParameterError, ParameterTypeError, check_choice, ch
 from railtune.fractional import Zpk, oustaloup, refined_oustaloup, zpk_power_oustaloup, zpk_power_response
 from railtune.fractional.oustaloup import MAX_BAND_DECADES, check_order
 from railtune.lti import StateSpace
-from railtune.lti.zpk_batch import Section, SectionedZpkBatch
+from railtune.lti.zpk_batch import Section, SectionedZpkBatch, StackedZpkBatch
 from railtune.models.quarter_car_batch import ClosedLoopBatch, close_active_loop_batch, loop_from_controller
 from railtune.params import Param, param, parameters_of, validate_fields
 
@@ -414,7 +414,7 @@ def vectorised_points(family: str, approx: Approximation, params: Mapping[str, n
 
 
 def stacked_approximants(family: str, approx: Approximation, params: Mapping[str, np.ndarray]
-                         ) -> SectionedZpkBatch | _StackedZpks:
+                         ) -> SectionedZpkBatch | StackedZpkBatch:
     """Every point's approximant K(s) as one stacked batch (vectorised where the layout allows)."""
     if np.all(vectorised_points(family, approx, params)):
         return approximant_batch(family, dict(params), approx)
@@ -423,37 +423,7 @@ def stacked_approximants(family: str, approx: Approximation, params: Mapping[str
     zpks = [cls(**{k: float(v[i]) for k, v in params.items()}, approx=approx).zpk() for i in range(size)]
     if any(z.poles.size != zpks[0].poles.size for z in zpks):
         raise ParameterError("approx", approx, "approximants of equal order across the batch")
-    return _StackedZpks(zpks)
-
-
-class _StackedZpks:
-    """Approximants built one by one (refined Oustaloup, tiCsky at n = 1): stacked cascades and roots."""
-
-    def __init__(self, zpks: list) -> None:
-        sss = [z.to_ss() for z in zpks]
-        self._ss = (np.stack([s.A for s in sss]), np.stack([s.B[:, 0] for s in sss]),
-                    np.stack([s.C[0] for s in sss]), np.array([s.D[0, 0] for s in sss]))
-        nz = max(z.zeros.size for z in zpks)
-        npl = zpks[0].poles.size
-        self._zeros = np.full((len(zpks), nz), np.nan, complex)
-        self._poles = np.stack([z.poles for z in zpks]).reshape(len(zpks), npl)
-        self._gain = np.array([z.gain for z in zpks])
-        for i, z in enumerate(zpks):
-            self._zeros[i, : z.zeros.size] = z.zeros
-
-    def to_ss(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        return self._ss
-
-    def evaluate(self, s: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        out = np.broadcast_to(self._gain[idx, None], s.shape).astype(complex)
-        nz, npl = self._zeros.shape[1], self._poles.shape[1]
-        for j in range(max(nz, npl)):
-            if j < nz:
-                zj = self._zeros[idx, j][:, None]
-                out = out * np.where(np.isnan(zj), 1.0, s - np.nan_to_num(zj))
-            if j < npl:
-                out = out / (s - self._poles[idx, j][:, None])
-        return out
+    return StackedZpkBatch(zpks)
 
 
 def fractional_quarter_car_batch(family: str, m: np.ndarray, k_s: np.ndarray, c_s: np.ndarray, k_d: np.ndarray,

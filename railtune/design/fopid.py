@@ -1,16 +1,8 @@
-"""Fractional-order PID (PI^λ D^μ) tilt controller and its constrained design — beyond tilt-pid-2017.
+"""Constrained design of the fractional-order PID tilt controller — beyond tilt-pid-2017.
 
-    K(s) = kp [1 + s^(−λ)/ti + td s^μ · N/(s + N)],
-
-the PID of eq. (10) with the integrator and differentiator orders λ, μ free (λ = μ = 1 gives eq. (10)
-exactly, derivative filter corner N = 1000 rad/s). Both operators are realised with Oustaloup's recursive
-approximation (:func:`railtune.fractional.oustaloup`) of explicit ``order`` (pole/zero pairs) on an
-explicit band [``omega_b``, ``omega_h``] rad/s:
-
-* s^(−λ) = s^(−1) · s^(1−λ): the integer integrator is kept exact (``keep_integer_part``) so that the
-  steady-curve effective cant deficiency is still driven to zero (the integral action of §4), and only
-  the fractional remainder s^(1−λ) is approximated;
-* s^μ = s^⌊μ⌋ · s^(μ−⌊μ⌋), the remainder approximated, then the first-order filter N/(s + N).
+The controller, K(s) = kp [1 + s^(−λ)/ti + td s^μ · N/(s + N)] with Oustaloup approximants of explicit
+order and band, is :class:`railtune.controllers.fopid.FOPID` (re-exported here; its docstring gives the
+realisation).
 
 The design (:func:`fopid_problem`, :func:`solve_fopid`) minimises P_CT (standing) under the CF7 or CF8
 constraints of Table 3 on the same evaluation as the PID designs (:mod:`railtune.design.tilt`):

@@ -16,6 +16,7 @@ import numpy as np
 
 from railtune.errors import ParameterError, check_real
 from railtune.lti.statespace import StateSpace
+from railtune.lti.zpk import SortedZpk
 
 __all__ = ["Zpk"]
 
@@ -95,20 +96,10 @@ class Zpk:
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, s: np.ndarray | complex) -> np.ndarray:
-        """G(s) at complex points ``s``, evaluated as a product of zero/pole ratios (no polynomials)."""
-        s = np.asarray(s, dtype=complex)
-        zeros = self.zeros[np.argsort(np.abs(self.zeros), kind="stable")]
-        poles = self.poles[np.argsort(np.abs(self.poles), kind="stable")]
-        out = np.full(s.shape, self.gain, dtype=complex)
-        npair = min(zeros.size, poles.size)
+        """G(s) at complex points ``s``, evaluated as a product of zero/pole ratios (no polynomials): the one
+        zero-pole-gain evaluator, :class:`railtune.lti.zpk.SortedZpk`."""
         with np.errstate(divide="ignore", invalid="ignore"):
-            for z, p in zip(zeros[:npair], poles[:npair]):
-                out = out * ((s - z) / (s - p))
-            for z in zeros[npair:]:
-                out = out * (s - z)
-            for p in poles[npair:]:
-                out = out / (s - p)
-        return out
+            return SortedZpk(self.zeros, self.poles, self.gain).response(s)
 
     def freqresp(self, omega: np.ndarray | float) -> np.ndarray:
         """G(jω) for angular frequencies ``omega`` [rad/s] (any shape; same shape returned)."""

@@ -21,8 +21,8 @@ import numpy as np
 
 from railtune.errors import ParameterError
 from railtune.lti.margins import bandwidth_from_sensitivity, loop_margins
+from railtune.lti.peaks import grid_peak, sensitivity_peak_of
 from railtune.lti.plant import SisoPlant
-from railtune.lti.scalar_search import fminbound, refined_grid_peak
 from railtune.lti.statespace import StateSpace
 from railtune.lti.zpk import SortedZpk
 
@@ -165,31 +165,12 @@ def loop_metrics(K: StateSpace, G: SisoPlant, w: np.ndarray, weight: SortedZpk |
         m = loop_margins(L, w)
         out.update(gain_margin=m.gain_margin, gain_margin_db=m.gain_margin_db, phase_margin_deg=m.phase_margin_deg)
     if "ms" in want:
-        out["sensitivity_peak"] = _sensitivity_peak(Lp, w)
+        out["sensitivity_peak"] = sensitivity_peak_of(Lp, w)[0]
     if "bw" in want:
         out["bandwidth_rad_s"] = bandwidth_from_sensitivity(Lp, w)
     if want & {"rs", "stability"}:
         out.update(_robust_part(K, G, w, weight, Lp, "rs" in want))
     return out
-
-
-def _sensitivity_peak(L: Callable[[np.ndarray], np.ndarray], w: np.ndarray) -> float:
-    """‖S‖∞ on the grid, its maximum refined by a bounded search in ln ω (allocation-free)."""
-    # ‖S‖∞ (as railtune.lti.margins.sensitivity_peak, with the allocation-free bounded search)
-    wp = w[w > 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        S = np.abs(1.0 / (1.0 + L(wp)))
-    S = np.where(np.isfinite(S), S, np.inf)
-    k = int(np.argmax(S))
-    ms = float(S[k])
-    if 0 < k < len(wp) - 1:
-        def neg_s(lw: float) -> float:
-            return -float(np.abs(1.0 / (1.0 + L(np.array([np.exp(lw)]))))[0])
-
-        _, f = fminbound(neg_s, np.log(wp[k - 1]), np.log(wp[k + 1]), 1e-12)
-        if -f > ms:
-            ms = float(-f)
-    return ms
 
 
 def _robust_part(K: StateSpace, G: SisoPlant, w: np.ndarray, weight: SortedZpk | None,
@@ -222,9 +203,9 @@ def _robust_part(K: StateSpace, G: SisoPlant, w: np.ndarray, weight: SortedZpk |
             t0 = float(C_T[0] @ np.linalg.solve(-A_T, B_T[:, 0]) + D_T) if A_T.size else D_T
             dc = abs(complex(weight.response(np.array([0j]))[0])) * abs(t0)
             w_inf = abs(weight.gain) if len(weight.zeros) == len(weight.poles) else 0.0
-            rs = refined_grid_peak(mags, wu, point, n_refine=3, xatol=1e-10, dc=dc, hf=w_inf * abs(D_T))[0]
+            rs = grid_peak(mags, wu, point, n_refine=3, space="log10", xatol=1e-10, dc=dc, hf=w_inf * abs(D_T))[0]
         else:
-            rs = refined_grid_peak(mags, wu, point, n_refine=3, xatol=1e-10)[0]
+            rs = grid_peak(mags, wu, point, n_refine=3, space="log10", xatol=1e-10)[0]
     else:
         rs = float("inf")
     return {"robust_stability_peak": rs, "closed_loop_stable": stable}

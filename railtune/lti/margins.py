@@ -7,7 +7,7 @@ Definitions (those that reproduce tilt-pid-2017 Table 6; ``shared/reference/tilt
 * phase margin: the smallest 180° + ∠L(jω_gc) over all gain crossovers |L| = 1;
 * bandwidth ω_B: the lowest frequency at which |S(jω)| = |1/(1 + L)| first rises to 1/√2
   (Skogestad & Postlethwaite §2.4.5), not the −3 dB point of T;
-* sensitivity peak ‖S‖∞.
+* sensitivity peak ‖S‖∞ (ω = 0 and ω → ∞ included).
 
 Crossovers are bracketed on a dense logarithmic grid and refined with Brent's method on the exact
 response, so they are accurate to ~1e-12 relative in frequency.
@@ -20,8 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune._scipy_lazy import brentq, minimize_scalar
+from railtune._scipy_lazy import brentq
 from railtune.errors import ParameterError
+from railtune.lti.peaks import sensitivity_peak_of
 
 __all__ = ["Margins", "loop_margins", "bandwidth_from_sensitivity", "sensitivity_peak", "all_crossovers"]
 
@@ -137,17 +138,6 @@ def bandwidth_from_sensitivity(L: Response, w: np.ndarray, level: float = 1.0 / 
 
 
 def sensitivity_peak(L: Response, w: np.ndarray) -> tuple[float, float]:
-    """(‖S‖∞, frequency) with S = 1/(1+L), grid maximum refined by a bounded search."""
-    w = _grid(w)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        S = np.abs(1.0 / (1.0 + L(w)))
-    S = np.where(np.isfinite(S), S, np.inf)
-    k = int(np.argmax(S))
-    best, wb = float(S[k]), float(w[k])
-    if 0 < k < len(w) - 1:
-        res = minimize_scalar(lambda lw: -float(np.abs(1.0 / (1.0 + L(np.array([np.exp(lw)]))))[0]),
-                              bounds=(np.log(w[k - 1]), np.log(w[k + 1])), method="bounded",
-                              options={"xatol": 1e-12})
-        if -res.fun > best:
-            best, wb = float(-res.fun), float(np.exp(res.x))
-    return best, wb
+    """(‖S‖∞, frequency [rad/s]) with S = 1/(1+L): :func:`railtune.lti.peaks.sensitivity_peak_of` on the grid
+    ``w`` (ω > 0), the limits ω → 0 and ω → ∞ included (frequency 0 or inf when a limit is the peak)."""
+    return sensitivity_peak_of(L, _grid(w))

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from railtune._scipy_lazy import matrix_balance, minimize_scalar, solve_continuous_lyapunov
+from railtune._scipy_lazy import matrix_balance, solve_continuous_lyapunov
 from railtune.errors import ParameterError, ParameterTypeError
 from railtune.lti.freqresp import default_omega, freqresp
+from railtune.lti.peaks import grid_peak
 from railtune.lti.statespace import StateSpace
 
 __all__ = ["h2_norm", "hinf_peak", "controllability_gramian", "h2_squared_lyapunov"]
@@ -89,25 +90,7 @@ def hinf_peak(sys: StateSpace, omega: np.ndarray | None = None, n_refine: int = 
         if w.size == 0 or not np.all(np.isfinite(w)) or w[0] < 0:
             raise ParameterError("omega", omega, "a non-empty grid of finite frequencies >= 0 rad/s")
     mags = _sigma_max(sys, w)
-    k0 = int(np.argmax(mags))
-    best, wbest = float(mags[k0]), float(w[k0])
-    # local maxima of the grid, highest first
-    interior = np.nonzero((mags[1:-1] >= mags[:-2]) & (mags[1:-1] >= mags[2:]))[0] + 1
-    cand = [k0] + [int(k) for k in interior[np.argsort(-mags[interior])] if k != k0]
-    for k in cand[:max(int(n_refine), 1)]:
-        lo = w[max(k - 1, 0)]
-        hi = w[min(k + 1, len(w) - 1)]
-        if hi <= lo or lo <= 0.0:
-            continue
-        res = minimize_scalar(lambda lw: -_sigma_max(sys, np.array([10.0 ** lw]))[0],
-                              bounds=(np.log10(lo), np.log10(hi)), method="bounded",
-                              options={"xatol": 1e-10})
-        if -res.fun > best:
-            best, wbest = float(-res.fun), float(10.0 ** res.x)
     dc = float(_sigma_max(sys, np.array([0.0]))[0])
     hf = float(np.linalg.norm(sys.D, 2)) if sys.D.size else 0.0
-    if dc > best:
-        best, wbest = dc, 0.0
-    if hf > best:
-        best, wbest = hf, float("inf")
-    return best, wbest
+    return grid_peak(mags, w, lambda x: float(_sigma_max(sys, np.array([x]))[0]), n_refine=n_refine,
+                     space="log10", xatol=1e-10, dc=dc, hf=hf)

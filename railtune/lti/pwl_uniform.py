@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune.lti.timeresp import ModalForm
+from railtune.lti.timeresp import ModalForm, slope_changes
 
 __all__ = ["RampPlan", "ramp_plan", "slope_changes", "real_modes", "modal_pwl", "uniform_pwl_response",
            "refined_peak", "itae_iae"]
@@ -39,14 +39,6 @@ def real_modes(lam: np.ndarray, Bt: np.ndarray, Ct: np.ndarray,
                 return lam, Bt, Ct
     keep = np.flatnonzero(lam.imag >= 0.0)
     return lam[keep], Bt[keep], Ct[:, keep] * np.where(lam[keep].imag > 0.0, 2.0, 1.0)
-
-
-def slope_changes(t_knots: np.ndarray, u_knots: np.ndarray) -> np.ndarray:
-    """Slope change of the piecewise-linear input at each knot (K, m) (held constant outside the knots)."""
-    m = u_knots.shape[1]
-    slopes = np.diff(u_knots, axis=0) / np.diff(t_knots)[:, None] if len(t_knots) > 1 else np.zeros((0, m))
-    slopes = np.vstack([np.zeros((1, m)), slopes, np.zeros((1, m))])
-    return np.diff(slopes, axis=0)
 
 
 @dataclass(frozen=True)

@@ -152,14 +152,19 @@ def modal_form_from_eig(B: np.ndarray, C: np.ndarray, D: np.ndarray, lam: np.nda
     return ModalForm(lam, Vi @ B.astype(complex), C @ V, D, cond)
 
 
-def _ramp_decomposition(t_knots: np.ndarray, u_knots: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """u(t) = u0·1(t) + Σ_j s_j (t − τ_j)·1(t − τ_j) for an input held constant after the last knot."""
+def slope_changes(t_knots: np.ndarray, u_knots: np.ndarray) -> np.ndarray:
+    """Slope change of the piecewise-linear input at each knot (K, m) (held constant outside the knots): the
+    one input decomposition of the exact PWL responses (here and :mod:`railtune.lti.pwl_uniform`)."""
     m = u_knots.shape[1]
     slopes = np.diff(u_knots, axis=0) / np.diff(t_knots)[:, None] if len(t_knots) > 1 else np.zeros((0, m))
-    slopes = np.vstack([np.zeros((1, u_knots.shape[1])), slopes, np.zeros((1, u_knots.shape[1]))])
-    changes = np.diff(slopes, axis=0)         # slope change at each knot
+    slopes = np.vstack([np.zeros((1, m)), slopes, np.zeros((1, m))])
+    return np.diff(slopes, axis=0)
+
+
+def _ramp_decomposition(t_knots: np.ndarray, u_knots: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """u(t) = u0·1(t) + Σ_j s_j (t − τ_j)·1(t − τ_j) for an input held constant after the last knot."""
     # the input is held at u_knots[0] from t = 0 to the first knot: a step at 0, ramps from the knots on
-    return u_knots[0], t_knots, changes
+    return u_knots[0], t_knots, slope_changes(t_knots, u_knots)
 
 
 def pwl_response_modal(mf: ModalForm, t_knots, u_knots, t: np.ndarray) -> np.ndarray:
@@ -356,7 +361,8 @@ def peak_abs_output(sys: StateSpace, t_knots, u_knots, output: int | str = 0,
             t0, horizon = horizon, tau + 2.0 * (horizon - tau)
             continue
         tail = abs(y_ss) + float(np.sum(coeff * np.exp(lam_e.real * (horizon - tau))))
-        if tail <= best or horizon - tau > 1e4 / max(float(np.min(-lam.real)), 1e-12):
+        # (within 1e-12 relative of max(best, |y_ss|): a final value approached from below ends the search too)
+        if tail <= max(best, abs(y_ss)) * (1.0 + 1e-12) or horizon - tau > 1e4 / max(float(np.min(-lam.real)), 1e-12):
             break
         t0, horizon = horizon, tau + 2.0 * (horizon - tau)
     times = np.concatenate(times_all)
@@ -369,11 +375,21 @@ def peak_abs_output(sys: StateSpace, t_knots, u_knots, output: int | str = 0,
     # sampling error of each other): all local maxima within 1 % of the best sample.
     interior = np.nonzero((vals[1:-1] >= vals[:-2]) & (vals[1:-1] >= vals[2:]))[0] + 1
     cands = [i for i in interior if vals[i] >= LOBE_FRACTION * peak] or [k]
+    # After the last knot |y(t) − y_ss| <= Σ|c̃_i z_i| e^{Re λ_i (t − τ)}. Where that bound is below 1e-12 of
+    # max(best sample, |y_ss|) the response has settled (its lobes are rounding noise around y_ss, thousands of
+    # them for a slowly settling response): such a lobe keeps its sampled value instead of being refined,
+    # which changes nothing above 1e-12 relative.
+    scale = max(peak, abs(y_ss))
+
+    def settled(i: int) -> bool:
+        t_lo = times[max(i - 1, 0)]
+        return bound_ok and t_lo > tau and float(np.sum(coeff * np.exp(lam_e.real * (t_lo - tau)))) <= 1e-12 * scale
+
     lobes = []
     for i in cands:
         lo, hi = times[max(i - 1, 0)], times[min(i + 1, len(times) - 1)]
         value = float(vals[i])
-        if hi > lo:
+        if hi > lo and not (i != k and settled(i)):
             res = minimize_scalar(lambda x: -abs(float(point_response(np.array([x]))[0])), bounds=(lo, hi),
                                   method="bounded", options={"xatol": 1e-10})
             if -res.fun > value:

@@ -11,6 +11,8 @@ zeros (N, ≤ 2) and poles (N, 1 or 2) of every point — and gives
   pole pair, scaled triangular form for two real poles, unit gain at each section's own frequency and the
   remaining gain spread evenly), computed for all points at once.
 
+:class:`StackedZpkBatch` holds a stack whose layouts differ (systems realised one by one, then stacked).
+
 A two-pole section holds per point either a conjugate pair or two real poles (checked); its zeros
 likewise. The layout (which zero shares a section with which pole) is the caller's: the builders of
 :mod:`railtune.controllers.fractional_skyhook` pair each Oustaloup zero with its neighbouring pole.
@@ -24,7 +26,7 @@ import numpy as np
 
 from railtune.errors import ParameterError
 
-__all__ = ["Section", "SectionedZpkBatch"]
+__all__ = ["Section", "SectionedZpkBatch", "StackedZpkBatch"]
 
 #: Relative size of an imaginary part below which a root counts as real (as in railtune.lti.zpk).
 REAL_TOL = 1e-9
@@ -249,6 +251,40 @@ class SectionedZpkBatch:
         idx = np.nonzero(use)[0]
         A[idx], B[idx], C[idx], D[idx] = Ap, Bp, Cp, Dp
         return A, B, C, D
+
+
+class StackedZpkBatch:
+    """N systems of any section layouts (each realised on its own by :func:`railtune.lti.zpk.zpk_to_ss` and
+    stacked; zeros padded with NaN to the largest count): for stacks that :class:`SectionedZpkBatch` cannot
+    hold, e.g. approximants built one by one (refined Oustaloup, tiCsky at n = 1). Same number of poles
+    (states) in every system. ``zpks``: objects with ``zeros``, ``poles``, ``gain`` and ``to_ss()``."""
+
+    def __init__(self, zpks: list) -> None:
+        sss = [z.to_ss() for z in zpks]
+        self._ss = (np.stack([s.A for s in sss]), np.stack([s.B[:, 0] for s in sss]),
+                    np.stack([s.C[0] for s in sss]), np.array([s.D[0, 0] for s in sss]))
+        nz = max(z.zeros.size for z in zpks)
+        npl = zpks[0].poles.size
+        self._zeros = np.full((len(zpks), nz), np.nan, complex)
+        self._poles = np.stack([z.poles for z in zpks]).reshape(len(zpks), npl)
+        self._gain = np.array([z.gain for z in zpks])
+        for i, z in enumerate(zpks):
+            self._zeros[i, : z.zeros.size] = z.zeros
+
+    def to_ss(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return self._ss
+
+    def evaluate(self, s: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """G(s) for points ``idx`` at complex ``s`` (len(idx), M), zero by zero and pole by pole."""
+        out = np.broadcast_to(self._gain[idx, None], s.shape).astype(complex)
+        nz, npl = self._zeros.shape[1], self._poles.shape[1]
+        for j in range(max(nz, npl)):
+            if j < nz:
+                zj = self._zeros[idx, j][:, None]
+                out = out * np.where(np.isnan(zj), 1.0, s - np.nan_to_num(zj))
+            if j < npl:
+                out = out / (s - self._poles[idx, j][:, None])
+        return out
 
 
 def _section_value(z: np.ndarray, p: np.ndarray, s: np.ndarray) -> np.ndarray:

@@ -14,7 +14,7 @@ import numpy as np
 from railtune.comfort import ride_quality
 from railtune.errors import ParameterError
 from railtune.lti import default_omega, min_damping, peak_abs_output
-from railtune.lti.peaks import response_peak
+from railtune.lti.peaks import response_peak, sensitivity_peak_of
 from railtune.metrics.fractional_exact import assess_exact
 from railtune.metrics.quarter_car_metrics import (
     LOBES,
@@ -84,10 +84,4 @@ def _sensitivity_peak(vehicle: Vehicle, controller, w: np.ndarray) -> float:
     ω → 0, ∞ taken six decades beyond the grid)."""
     G = vehicle.loop_plant(vehicle.measured_signal(controller))
     K = controller_response(controller, vehicle.legacy_sign_convention)
-
-    def S(x: np.ndarray) -> np.ndarray:
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            return 1.0 / (1.0 + K(x) * G.response(x))
-
-    ends = S(np.array([w[0] * 1e-6, w[-1] * 1e6]))
-    return response_peak(S, w, limits=(complex(ends[0]), complex(ends[1])))[0]
+    return sensitivity_peak_of(lambda x: K(x) * G.response(x), w)[0]

@@ -28,6 +28,7 @@ from railtune.report.html import STATUS_COLOURS, render_html, write_report
 from railtune.report.manifest import NONDETERMINISTIC_KEY, build_manifest, git_info, manifest_json, write_manifest
 from railtune.report.markdown import render_markdown, write_markdown
 from railtune.report.output import atomic_output_dir, clean_stale_temporaries, write_bytes_atomic, write_text_atomic
+from railtune.report.publish import write_reports
 from railtune.report.scorecard import COLUMNS, STATUSES, Scorecard, ScoreRow, compare, printed_tolerance
 
 __all__ = [
@@ -61,4 +62,5 @@ __all__ = [
     "write_report",
     "render_markdown",
     "write_markdown",
+    "write_reports",
 ]

@@ -41,8 +41,7 @@ from railtune.report import (
     atomic_output_dir,
     build_manifest,
     write_manifest,
-    write_markdown,
-    write_report,
+    write_reports,
 )
 from railtune.studies.files.checks import Checker, Problem, StudyFileError, StudySyntaxError
 from railtune.studies.files.common import QUICK_LIMITS, write_frame
@@ -159,8 +158,7 @@ def run_study(study: Study, out: str | os.PathLike[str], quick: bool = False) ->
                     Section("Study file", [CodeBlock(study.text, "study.toml")]),
                     Section("Manifest", [KeyValueBlock({k: str(v) for k, v in manifest.items()
                                                         if k not in ("config", "extra")}, "manifest.json")])]
-        write_report(tmp / "report.html", title, sections)
-        write_markdown(tmp / "report.md", title, sections)
+        write_reports(tmp, title, sections)
     return sorted(p for p in final.rglob("*") if p.is_file())
 
 

@@ -26,8 +26,7 @@ from railtune.report import (
     atomic_output_dir,
     build_manifest,
     write_manifest,
-    write_markdown,
-    write_report,
+    write_reports,
 )
 from railtune.report.output import write_bytes_atomic
 from railtune.report.scorecard import Scorecard, compare
@@ -421,6 +420,5 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
             Section("Methods and conventions", [KeyValueBlock(CONVENTIONS, "")]),
             Section("Manifest", [KeyValueBlock({k: str(v) for k, v in manifest.items()}, "manifest.json")]),
         ]
-        write_report(tmp / "report.html", "railtune — fo-skyhook-2018 reproduction", sections)
-        write_markdown(tmp / "report.md", "railtune — fo-skyhook-2018 reproduction", sections)
+        write_reports(tmp, "railtune — fo-skyhook-2018 reproduction", sections)
     return sorted(p for p in final.rglob("*") if p.is_file())

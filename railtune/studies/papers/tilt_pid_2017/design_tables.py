@@ -28,7 +28,6 @@ Conventions and honest statuses
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -37,7 +36,6 @@ import pandas as pd
 
 from railtune.controllers.pid import PID
 from railtune.design.tilt import CF_TABLE3, TiltDesignResult, zn_start
-from railtune.metrics.tilt import assess_tilt
 from railtune.report.scorecard import Scorecard, ScoreRow, compare, printed_tolerance
 from railtune.robustness.tilt import PLANT_IDS
 from railtune.studies.papers.tilt_pid_2017.data import TABLE8_PAPER, TABLE9_PAPER
@@ -47,6 +45,7 @@ from railtune.studies.papers.tilt_pid_2017.design import (
     compute_design_study,
     paper_pid,
 )
+from railtune.studies.papers.tilt_pid_2017.independent import independent_constraint_metrics
 from railtune.studies.papers.tilt_pid_2017.tables import TABLE5_REL_TOL
 
 __all__ = ["GAIN_RTOL", "TABLE8_CHANGE_TOL", "TABLE9_REASONS", "design_tables"]
@@ -127,16 +126,12 @@ def _table4(data: Mapping[str, Any]) -> Scorecard:
 
 
 def _independent(controller: Any) -> dict[str, float] | None:
-    """Constraint metrics of ``controller`` by the package's assessment path (assess_tilt →
-    tilt_loop_metrics on eq. (6), spectral ride quality), not by the design evaluator."""
-    m = assess_tilt(controller)
-    if not m.stable:
+    """Constraint metrics of ``controller`` by python-control and SciPy alone (:mod:`.independent`), not by
+    railtune's evaluator (which the design and ``assess`` share); ``None`` when the closed loop is unstable."""
+    m = independent_constraint_metrics(controller)
+    if not m["closed_loop_stable"]:
         return None
-    d = m.as_dict()
-    out = {k: float(v) for k, v in d.items() if isinstance(v, float)}
-    out["gain_margin"] = 10.0 ** (out["gain_margin_db"] / 20.0) if math.isfinite(out.get("gain_margin_db", math.inf)) \
-        else math.inf
-    return out
+    return {k: float(v) for k, v in m.items()}
 
 
 def _cf_designs(data: Mapping[str, Any]) -> Scorecard:
@@ -151,14 +146,14 @@ def _cf_designs(data: Mapping[str, Any]) -> Scorecard:
         ind = _independent(res.controller)
         if ind is None:
             rows.append(compare(tab, name, "closed loop stable (assess_tilt)", "-", 1.0, 0.0, 0.0,
-                                note="design unstable on the independent check"))
+                                note="design unstable on the independent check (python-control)"))
             continue
         for c in pb.constraints:
             v = ind[c.metric]
             ok = c.slack(v) >= -_CHECK_RTOL * max(1.0, abs(v))
             bound = f">= {c.lower:g}" if c.lower is not None else f"<= {c.upper:g}"
             rows.append(compare(tab, name, f"{c.metric} {bound} satisfied (1 = yes)", "-", 1.0, float(ok), 0.0,
-                                note=f"independent value {v:.6g} (assess_tilt / tilt_loop_metrics); "
+                                note=f"independent value {v:.6g} (python-control + SciPy, not railtune's evaluator); "
                                      f"relative slack allowance {_CHECK_RTOL:g}"))
         p = paper_pid(name)
         xp = [getattr(p, v.target) for v in pb.variables]

@@ -22,8 +22,7 @@ from railtune.report import (
     atomic_output_dir,
     build_manifest,
     write_manifest,
-    write_markdown,
-    write_report,
+    write_reports,
 )
 from railtune.studies.papers.tilt_pid_2017 import figures as figs
 from railtune.studies.papers.tilt_pid_2017.compute import StudyResults, compute
@@ -189,8 +188,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
                 {k: str(v) for k, v in _fopid_summary(ddata).items()}, "FO-PID under the CF7/CF8 constraints")]),
         ]
         title = "railtune - tilt-pid-2017 reproduction"
-        write_report(tmp / "report.html", title, sections)
-        write_markdown(tmp / "report.md", title, sections)
+        write_reports(tmp, title, sections)
     return sorted(p for p in final.rglob("*") if p.is_file())
 
 
