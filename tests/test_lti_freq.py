@@ -211,8 +211,13 @@ def test_margins_vs_control_all_crossovers(seed):
     w = np.logspace(-3, 4, 7000)
     m = loop_margins(L, w)
     gm, pm, _, wpc, wgc, _ = ct.stability_margins(Lc, returnall=True)
+    # ω = 0 is a phase crossover when L(0) is real and negative (python-control lists it too)
+    at_zero = wpc == 0.0
+    assert (0.0 in m.phase_crossovers) == bool(np.any(at_zero))
+    if np.any(at_zero):
+        assert m.gain_margins[m.phase_crossovers.index(0.0)] == pytest.approx(gm[at_zero][0], rel=1e-9)
     inband = (wpc > w[0]) & (wpc < w[-1])
-    gm, wpc = gm[inband], wpc[inband]
+    gm, wpc = gm[inband | at_zero], wpc[inband | at_zero]
     np.testing.assert_allclose(m.phase_crossovers, wpc, rtol=1e-7)
     np.testing.assert_allclose(m.gain_margins, gm, rtol=1e-6)
     np.testing.assert_allclose(m.gain_crossovers, wgc, rtol=1e-7)
@@ -224,7 +229,7 @@ def test_margins_vs_control_all_crossovers(seed):
     else:
         assert m.gain_margin == np.inf and np.isnan(m.w_phase_crossover)
     if len(pm):
-        j = int(np.argmin(pm))
+        j = int(np.argmin(np.abs(pm)))                  # the gain crossover nearest instability
         assert m.phase_margin_deg == pytest.approx(pm[j], abs=1e-5)
         assert m.w_gain_crossover == pytest.approx(wgc[j], rel=1e-7)
     # ‖S‖∞ and ω_B against a dense evaluation of python-control's response

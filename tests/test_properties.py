@@ -101,7 +101,8 @@ def test_tilt_loop_margins_vs_python_control(kp, ti, td):
     else:
         assert ours["gain_margin_db"] == float("inf")
     if pm.size:
-        assert ours["phase_margin_deg"] == pytest.approx(float(np.min(pm)), abs=1e-5)
+        # the gain crossover nearest instability: smallest |PM| (docs/conventions.md; python-control, MATLAB)
+        assert ours["phase_margin_deg"] == pytest.approx(float(pm[np.argmin(np.abs(pm))]), abs=1e-5)
     # closed-loop stability verdict vs python-control's feedback poles
     cl = ct.feedback(Lc, 1)
     assert ours["closed_loop_stable"] == bool(np.all(np.real(cl.poles()) < 0))

@@ -1,13 +1,22 @@
 """Loop margins of a SISO open loop L(jω) with ordinary negative feedback.
 
-Definitions (those that reproduce tilt-pid-2017 Table 6; ``shared/reference/tilt-design-plant.md``):
+Definitions (``docs/conventions.md``, "Loops and margins"; they reproduce tilt-pid-2017 Table 6 and agree
+with MATLAB ``margin`` / python-control ``stability_margins`` on their published test vectors):
 
 * gain margin: 1/|L(jω_pc)| at the phase crossover (L real and negative) whose margin is closest to
-  0 dB — what MATLAB's ``margin`` reports; ``inf`` when the phase never crosses −180°;
-* phase margin: the smallest 180° + ∠L(jω_gc) over all gain crossovers |L| = 1;
+  0 dB, over every crossover ω > 0 and the limits ω = 0 (L(0) real negative and finite: an open-loop
+  unstable 2/(s − 1) has GM 0.5 there) and ω → ∞ (a biproper loop with L(∞) < 0); ``inf`` when the phase
+  never crosses −180°;
+* phase margin: 180° + ∠L(jω_gc) wrapped to (−180°, 180°], at the gain crossover |L| = 1 whose margin is
+  smallest in magnitude (the one nearest instability);
+* a loop that is real (and negative) over a whole band of frequencies — e.g. 1/s², on the negative real
+  axis at every ω — has no isolated phase crossovers: each such band counts as one crossover, at the
+  band's point nearest 0 dB (``Margins.degenerate`` says so);
 * bandwidth ω_B: the lowest frequency at which |S(jω)| = |1/(1 + L)| first rises to 1/√2
   (Skogestad & Postlethwaite §2.4.5), not the −3 dB point of T;
-* sensitivity peak ‖S‖∞ (ω = 0 and ω → ∞ included).
+* sensitivity peak ‖S‖∞ (ω = 0 and ω → ∞ included);
+* disk margins (Seiler, Packard & Gahinet 2020, "An introduction to disk margins", IEEE CSM 40(5)):
+  α = 1/‖S + (σ − 1)/2‖∞ for skew σ, with the disk's gain and phase margins.
 
 Crossovers are bracketed on a dense logarithmic grid and refined with Brent's method on the exact
 response, so they are accurate to ~1e-12 relative in frequency.
@@ -22,9 +31,10 @@ import numpy as np
 
 from railtune._scipy_lazy import brentq
 from railtune.errors import ParameterError
-from railtune.lti.peaks import sensitivity_peak_of
+from railtune.lti.peaks import response_peak, sensitivity_peak_of
 
-__all__ = ["Margins", "loop_margins", "bandwidth_from_sensitivity", "sensitivity_peak", "all_crossovers"]
+__all__ = ["Margins", "DiskMargins", "loop_margins", "disk_margins", "bandwidth_from_sensitivity",
+           "sensitivity_peak", "all_crossovers"]
 
 Response = Callable[[np.ndarray], np.ndarray]
 
@@ -41,6 +51,8 @@ class Margins:
     gain_crossovers: tuple[float, ...]
     gain_margins: tuple[float, ...]
     phase_margins_deg: tuple[float, ...]
+    #: some phase "crossover" is a band on which L stays real and negative (e.g. L = 1/s²)
+    degenerate: bool = False
 
     @property
     def gain_margin_db(self) -> float:
@@ -67,9 +79,29 @@ def _roots_of(fun: Callable[[float], float], w: np.ndarray, values: np.ndarray) 
     return sorted(roots)
 
 
-def all_crossovers(L: Response, w: np.ndarray) -> tuple[list[float], list[float]]:
-    """(phase crossovers, gain crossovers) of L on the grid ``w`` [rad/s], refined."""
-    w = _grid(w)
+#: |Im L| / |L| below which L counts as real on a band of the grid (a loop real at every frequency)
+REAL_AXIS_TOL = 1e-9
+
+
+def _real_negative_bands(Lw: np.ndarray) -> list[tuple[int, int]]:
+    """Index ranges [i, j] (≥ 3 grid points) on which L stays on the negative real axis (within rounding)."""
+    on_axis = (np.abs(Lw.imag) <= REAL_AXIS_TOL * np.abs(Lw)) & (Lw.real < 0) & np.isfinite(Lw)
+    bands, i = [], 0
+    while i < on_axis.size:
+        if on_axis[i]:
+            j = i
+            while j + 1 < on_axis.size and on_axis[j + 1]:
+                j += 1
+            if j - i >= 2:
+                bands.append((i, j))
+            i = j + 1
+        else:
+            i += 1
+    return bands
+
+
+def _crossovers(L: Response, w: np.ndarray) -> tuple[list[float], list[float], list[tuple[int, int]]]:
+    """(isolated phase crossovers, gain crossovers, real-axis bands) of L on the grid ``w`` (ω > 0)."""
     Lw = L(w)
 
     def im_rel(x: float) -> float:
@@ -79,23 +111,68 @@ def all_crossovers(L: Response, w: np.ndarray) -> tuple[list[float], list[float]
     def log_mag(x: float) -> float:
         return float(np.log(abs(L(np.array([x]))[0])))
 
-    cand = _roots_of(im_rel, w, Lw.imag / np.maximum(np.abs(Lw), 1e-300))
+    bands = _real_negative_bands(Lw)
+    rel_im = Lw.imag / np.maximum(np.abs(Lw), 1e-300)
+    for i, j in bands:                 # rounding-noise sign changes inside a band are not crossings
+        rel_im[i:j + 1] = 0.0
+    cand = _roots_of(im_rel, w, rel_im)
     phase = []
     for r in cand:
+        if any(w[i] <= r <= w[j] for i, j in bands):
+            continue
         v = L(np.array([r]))[0]
         # a sign change of Im L through a pole is not a crossing of the real axis
         if v.real < 0 and abs(v.imag) <= 1e-6 * abs(v) and np.isfinite(abs(v)):
             phase.append(r)
     with np.errstate(divide="ignore"):
         gain = _roots_of(log_mag, w, np.log(np.maximum(np.abs(Lw), 1e-300)))
-    return phase, gain
+    return phase, gain, bands
+
+
+def all_crossovers(L: Response, w: np.ndarray) -> tuple[list[float], list[float]]:
+    """(phase crossovers, gain crossovers) of L on the grid ``w`` [rad/s] (ω > 0), refined. A band on which
+    L stays real and negative contributes its frequency nearest 0 dB (module docstring)."""
+    w = _grid(w)
+    phase, gain, bands = _crossovers(L, w)
+    for i, j in bands:
+        phase.append(_band_point(L, w, i, j))
+    return sorted(phase), gain
+
+
+def _band_point(L: Response, w: np.ndarray, i: int, j: int) -> float:
+    """The frequency of the band w[i..j] where |L| is nearest 1 (a gain crossover inside it, else an end)."""
+    mags = np.abs(L(w[i:j + 1]))
+    return float(w[i + int(np.argmin(np.abs(np.log(mags))))])
+
+
+def _limit(L: Response, w: float) -> complex | None:
+    """L at ω = ``w`` when finite (``None`` at a pole: a callable may return inf or raise there)."""
+    try:
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            v = complex(L(np.array([w]))[0])
+    except (ZeroDivisionError, np.linalg.LinAlgError, FloatingPointError):
+        return None
+    return v if np.isfinite(v) else None
 
 
 def loop_margins(L: Response, w: np.ndarray) -> Margins:
-    """Gain and phase margins of the loop response ``L`` (a vectorised function of ω) on grid ``w``."""
-    phase, gain = all_crossovers(L, w)
+    """Gain and phase margins of the loop response ``L`` (a vectorised function of ω) on grid ``w``
+    (definitions: module docstring)."""
+    w = _grid(w)
+    phase, gain, bands = _crossovers(L, w)
+    phase = phase + [_band_point(L, w, i, j) for i, j in bands]
     with np.errstate(divide="ignore"):
-        gms = tuple(float(np.float64(1.0) / np.abs(L(np.array([x]))[0])) for x in phase)
+        gms = [float(np.float64(1.0) / np.abs(L(np.array([x]))[0])) for x in phase]
+    # the limits: L(0) real negative and finite (a type-0 loop; open-loop unstable ones included), and
+    # L(∞) real negative for a biproper loop (strictly proper loops tend to 0: no crossing)
+    for where, at in ((0.0, 0.0), (float("inf"), w[-1] * 1e6)):
+        v = _limit(L, at)
+        if v is not None and v.real < 0 and abs(v.imag) <= 1e-6 * abs(v) and abs(v) > 1e-9:
+            phase.append(where)
+            gms.append(float(1.0 / abs(v)))
+    order = np.argsort(phase, kind="stable")
+    phase = [phase[k] for k in order]
+    gms = [gms[k] for k in order]
     pms = tuple(float(np.degrees(np.angle(-L(np.array([x]))[0]))) for x in gain)
     if gms:
         k = int(np.argmin(np.abs(np.log(gms))))
@@ -103,11 +180,53 @@ def loop_margins(L: Response, w: np.ndarray) -> Margins:
     else:
         gm, wpc = float("inf"), float("nan")
     if pms:
-        k = int(np.argmin(pms))
+        k = int(np.argmin(np.abs(pms)))
         pm, wgc = pms[k], gain[k]
     else:
         pm, wgc = float("inf"), float("nan")
-    return Margins(gm, pm, wpc, wgc, tuple(phase), tuple(gain), gms, pms)
+    return Margins(gm, pm, wpc, wgc, tuple(phase), tuple(gain), tuple(gms), pms, bool(bands))
+
+
+@dataclass(frozen=True)
+class DiskMargins:
+    """Disk margin α and the gain (dB, symmetric: the smaller of the two directions) and phase (deg)
+    variations it guarantees, at skew σ; ``omega``: where the worst-case disk is [rad/s] (0 or inf: a limit)."""
+
+    alpha: float
+    gain_margin_db: float
+    phase_margin_deg: float
+    omega: float
+    skew: float
+
+
+def disk_margins(L: Response, w: np.ndarray, skew: float = 0.0) -> DiskMargins:
+    """Disk margins of the loop ``L`` (module docstring): α = 1/‖S + (σ − 1)/2‖∞, the sup found by
+    :func:`railtune.lti.peaks.response_peak` on the grid ``w`` (ω → 0, ∞ included as L six decades beyond
+    its ends); the disk's real-axis intercepts γ_min, γ_max give the gain margin, its phase margin
+    is arccos((1 + γ_min γ_max)/(γ_min + γ_max)) (90° when γ_max is unbounded)."""
+    if not np.isfinite(skew):
+        raise ParameterError("skew", skew, "a finite real number (0: balanced disk)")
+    w = _grid(w)
+    shift = 0.5 * (float(skew) - 1.0)
+
+    def F(x: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            return 1.0 / (1.0 + L(x)) + shift
+
+    ends = F(np.array([w[0] * 1e-6, w[-1] * 1e6]))
+    peak, w_peak = response_peak(F, w, limits=(complex(ends[0]), complex(ends[1])))
+    alpha = 1.0 / peak if peak > 0 else float("inf")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g_min = (1.0 - 0.5 * alpha * (1.0 - skew)) / (1.0 + 0.5 * alpha * (1.0 + skew))
+        den = 1.0 - 0.5 * alpha * (1.0 + skew)
+        g_max = (1.0 + 0.5 * alpha * (1.0 - skew)) / den if den > 0 else float("inf")
+        gm = float(20.0 * np.log10(min(1.0 / g_min if g_min > 0 else float("inf"), g_max)))
+        if not np.isfinite(g_max):
+            pm = 90.0
+        else:
+            c = (1.0 + g_min * g_max) / (g_min + g_max)
+            pm = float(np.degrees(np.arccos(c))) if abs(c) < 1.0 else float("inf")
+    return DiskMargins(float(alpha), gm, pm, float(w_peak), float(skew))
 
 
 def bandwidth_from_sensitivity(L: Response, w: np.ndarray, level: float = 1.0 / np.sqrt(2.0)) -> float:

@@ -3,8 +3,8 @@
 :func:`as_siso_plant` accepts
 
 * a railtune :class:`~railtune.lti.StateSpace` with one input and one output;
-* a python-control ``StateSpace`` or ``TransferFunction`` (continuous time; recognised without importing
-  python-control);
+* a python-control ``StateSpace`` or ``TransferFunction``, or a SciPy ``signal.lti`` system (continuous time;
+  recognised without importing either library; :func:`as_statespace`, which also serves controllers);
 * zero-pole-gain data: ``(zeros, poles, gain)``, a mapping ``{"zeros", "poles", "gain"}``, or any object with
   ``zeros``, ``poles`` and ``gain`` attributes (a :class:`railtune.fractional.Zpk`) — the roots are kept, never
   expanded into polynomials;
@@ -29,7 +29,7 @@ from railtune.errors import ParameterError, ParameterTypeError
 from railtune.lti.statespace import StateSpace
 from railtune.lti.zpk import SortedZpk
 
-__all__ = ["SisoPlant", "as_siso_plant"]
+__all__ = ["SisoPlant", "as_siso_plant", "as_statespace", "foreign_kind"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,6 +151,54 @@ def _roots(name: str, value: Any) -> np.ndarray:
     return arr
 
 
+def foreign_kind(obj: Any) -> str | None:
+    """``"control"`` for a python-control system, ``"scipy"`` for a SciPy ``signal.lti``/``dlti`` object, else
+    ``None`` (recognised by module, so neither library is imported here)."""
+    mod = (type(obj).__module__ or "").split(".")
+    if mod[0] == "control":
+        return "control"
+    if mod[0] == "scipy" and "signal" in mod:
+        return "scipy"
+    return None
+
+
+def _improper(name: str, obj: Any, nz: int, npl: int) -> ParameterError:
+    return ParameterError(name, f"{nz} zeros, {npl} poles",
+                          "a proper system (at most as many zeros as poles): an improper one has no state-space "
+                          "realisation", "a PD/PID without a derivative filter is improper: add a filter pole, "
+                          "e.g. td s N/(s + N)")
+
+
+def as_statespace(obj: Any, name: str = "system") -> StateSpace:
+    """A railtune :class:`StateSpace` from a railtune, python-control or SciPy (``scipy.signal.lti``:
+    ``TransferFunction``, ``ZerosPolesGain``, ``StateSpace``) continuous-time system; errors name ``name``
+    (``"plant"``, ``"controller"``) and what is wrong (discrete time, improper, not a system)."""
+    if isinstance(obj, StateSpace):
+        return obj
+    kind = foreign_kind(obj)
+    if kind == "control":
+        if getattr(obj, "dt", 0) not in (0, None):
+            raise ParameterError(f"{name}.dt", obj.dt, "0 (a continuous-time system)")
+        num, den = getattr(obj, "num", None), getattr(obj, "den", None)
+        if num is not None and den is not None:          # a transfer function: properness first, by degree
+            nz = len(np.trim_zeros(np.atleast_1d(num[0][0]), "f")) - 1
+            npl = len(np.trim_zeros(np.atleast_1d(den[0][0]), "f")) - 1
+            if nz > npl:
+                raise _improper(name, obj, nz, npl)
+        return StateSpace.from_control(obj)
+    if kind == "scipy":
+        if getattr(obj, "dt", None) is not None:
+            raise ParameterError(f"{name}.dt", obj.dt, "None (a continuous-time scipy.signal.lti system)")
+        tf = obj.to_tf()
+        nz = len(np.trim_zeros(np.atleast_1d(tf.num), "f")) - 1
+        npl = len(np.trim_zeros(np.atleast_1d(tf.den), "f")) - 1
+        if nz > npl:
+            raise _improper(name, obj, nz, npl)
+        ss = obj.to_ss()
+        return StateSpace(np.atleast_2d(ss.A), np.atleast_2d(ss.B), np.atleast_2d(ss.C), np.atleast_2d(ss.D))
+    raise ParameterTypeError(name, obj, "a railtune StateSpace, a python-control system or a scipy.signal.lti system")
+
+
 def as_siso_plant(plant: Any, label: str | None = None) -> SisoPlant:
     """A :class:`SisoPlant` from any accepted form (module docstring)."""
     if isinstance(plant, SisoPlant):
@@ -159,12 +207,12 @@ def as_siso_plant(plant: Any, label: str | None = None) -> SisoPlant:
         if plant.ninputs != 1 or plant.noutputs != 1:
             raise ParameterError("plant", repr(plant), "a SISO plant (one input, one output)")
         return SisoPlant(plant, None, label or "state space")
-    mod = type(plant).__module__ or ""
-    if mod.split(".")[0] == "control":
-        ss = StateSpace.from_control(plant)
+    kind = foreign_kind(plant)
+    if kind is not None:
+        ss = as_statespace(plant, "plant")
         if ss.ninputs != 1 or ss.noutputs != 1:
-            raise ParameterError("plant", repr(plant), "a SISO python-control system")
-        return SisoPlant(ss, None, label or "python-control")
+            raise ParameterError("plant", repr(plant), f"a SISO {kind} system")
+        return SisoPlant(ss, None, label or ("python-control" if kind == "control" else "scipy.signal"))
     if isinstance(plant, Mapping):
         if {"num", "den"} <= set(plant):
             num = np.atleast_1d(np.asarray(plant["num"], float))
@@ -183,5 +231,5 @@ def as_siso_plant(plant: Any, label: str | None = None) -> SisoPlant:
     if isinstance(plant, Sequence) and not isinstance(plant, str) and len(plant) == 3 \
             and not isinstance(plant[2], list | tuple | np.ndarray):
         return SisoPlant.from_zpk(plant[0], plant[1], plant[2], label or "zpk")
-    raise ParameterTypeError("plant", plant, "a SISO StateSpace, a python-control system, (zeros, poles, gain), a "
-                             "dict of zeros/poles/gain or num/den, or a Zpk")
+    raise ParameterTypeError("plant", plant, "a SISO StateSpace, a python-control or scipy.signal system, (zeros, "
+                             "poles, gain), a dict of zeros/poles/gain or num/den, or a Zpk")

@@ -29,7 +29,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from railtune.errors import ParameterError
-from railtune.lti.plant import SisoPlant, as_siso_plant
+from railtune.lti.plant import SisoPlant, as_siso_plant, as_statespace, foreign_kind
 from railtune.lti.statespace import StateSpace, connect
 from railtune.params import Param, check_known, parameters_of, validate_fields
 
@@ -168,17 +168,21 @@ class Vehicle:
 
 def controller_realisation(controller: Any, legacy: str = "K") -> StateSpace:
     """K(s) of ``controller`` as a SISO :class:`StateSpace` in the positive convention (u = −K y applied by
-    the vehicle): from a SISO StateSpace (read with ``legacy``) or any object with ``state_space()``, whose
+    the vehicle): from a SISO StateSpace (read with ``legacy``), a python-control or SciPy system (K itself;
+    an improper one is refused naming ``controller``) or any object with ``state_space()``, whose
     ``sign_convention`` (``"K"`` or ``"-K"``; ``legacy`` when absent) says how it realises its gain."""
     if legacy not in SIGN_CONVENTIONS:
         raise ParameterError("sign_convention", legacy, "one of " + ", ".join(SIGN_CONVENTIONS))
     convention = legacy
     if isinstance(controller, StateSpace):
         K = controller
+    elif foreign_kind(controller) is not None:          # python-control / scipy.signal: K(s) itself
+        K = as_statespace(controller, "controller")
     else:
         make = getattr(controller, "state_space", None)
         if not callable(make):
-            raise ParameterError("controller", controller, "a SISO StateSpace or an object with .state_space()")
+            raise ParameterError("controller", controller, "a SISO StateSpace, a python-control or scipy.signal "
+                                 "system, or an object with .state_space()")
         K = make()
         convention = getattr(controller, "sign_convention", legacy)
         if convention not in SIGN_CONVENTIONS:
@@ -194,7 +198,7 @@ def controller_response(controller: Any, legacy: str = "K"):
     """ω ↦ K(jω) (positive convention) of ``controller``: its own ``freqresp`` when it has one (exact for
     fractional families), else that of :func:`controller_realisation`."""
     fr = getattr(controller, "freqresp", None)
-    if callable(fr) and not isinstance(controller, StateSpace):
+    if callable(fr) and not isinstance(controller, StateSpace) and foreign_kind(controller) is None:
         return lambda w: np.asarray(fr(np.asarray(w, float)), complex).ravel()
     K = controller_realisation(controller, legacy)
     return lambda w: K.freqresp(np.asarray(w, float))[:, 0, 0]

@@ -23,6 +23,7 @@ from typing import ClassVar
 import numpy as np
 
 from railtune.lti import StateSpace
+from railtune.lti.plant import foreign_kind
 from railtune.models.base import Signal, Vehicle, controller_response
 from railtune.params import param
 
@@ -121,7 +122,9 @@ class QuarterCar(Vehicle):
         """ω ↦ K(jω): the controller's own ``freqresp`` (exact for fractional families; any shape of ω), else
         that of its realisation (:func:`railtune.models.base.controller_response`)."""
         fr = getattr(controller, "freqresp", None)
-        return fr if callable(fr) else controller_response(controller, self.legacy_sign_convention)
+        if callable(fr) and foreign_kind(controller) is None:
+            return fr
+        return controller_response(controller, self.legacy_sign_convention)
 
     def loop_transfer(self, controller):
         """L(jω) = K(jω)·G(jω), G the plant from f_a to the controller's measured signal (eq. (2)).

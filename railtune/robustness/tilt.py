@@ -30,6 +30,7 @@ from railtune.errors import ParameterError, ParameterTypeError
 from railtune.lti.freqresp import default_omega
 from railtune.lti.zpk import zpk_freqresp
 from railtune.metrics.tilt import assess_tilt
+from railtune.models.base import controller_response
 from railtune.models.tilt import TABLE7_PERTURBATIONS, TiltEndView, tilt_design_plant_zpk
 from railtune.track.curve import CurveProfile
 
@@ -183,8 +184,7 @@ def compensated_open_loops(controllers: Mapping[str, Any], plants: Sequence[str]
             veh = perturbed_vehicle(pid, base)
             Gw = veh.state_space(tilting=True).select(inputs="delta_ti", outputs="y_ecd").freqresp(w)[:, 0, 0]
         for name, ctrl in controllers.items():
-            fr = getattr(ctrl, "freqresp", None)
-            Kw = np.asarray(fr(w), complex) if callable(fr) else ctrl.state_space().freqresp(w)[:, 0, 0]
+            Kw = controller_response(ctrl)(w)
             L = Kw * Gw
             frames.append(pd.DataFrame({"controller": name, "plant": pid, "omega": w, "re": L.real, "im": L.imag,
                                         "mag_db": 20.0 * np.log10(np.abs(L)),
