@@ -22,6 +22,8 @@ from railtune.errors import ParameterError, check_int
 __all__ = ["Executor", "SerialExecutor", "LocalExecutor", "DaskExecutor", "get_executor", "DASK_ENV"]
 
 DASK_ENV = "RAILTUNE_DASK"
+#: seconds to wait for a Dask scheduler before the run is refused with a clear error
+CONNECT_TIMEOUT_S = 5
 
 
 class Executor(ABC):
@@ -87,7 +89,8 @@ class DaskExecutor(Executor):
         from distributed import Client
 
         try:
-            self.client = Client(address, timeout="10s")
+            # an unreachable scheduler is reported within CONNECT_TIMEOUT_S, never a hang
+            self.client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
         except OSError as exc:
             raise ParameterError("dask", address, f"a reachable Dask scheduler ({exc})") from None
         self.address = address

@@ -29,7 +29,7 @@ def test_bad_dask_address_is_a_clear_error():
 def cluster():
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as c:
+                                  dashboard_address=":0") as c:     # a free port: clusters side by side
         yield c
 
 
