@@ -14,8 +14,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import control
 import numpy as np
 import pytest
+from scipy import signal
 
 from railtune.cli.main import main
 from railtune.controllers import (
@@ -41,10 +43,24 @@ from railtune.fractional import (
     refined_oustaloup,
     zpk_power_oustaloup,
 )
-from railtune.lti import StateSpace, connect, h2_norm, hinf_peak, loop_margins, peak_abs_output, pwl_response
+from railtune.interop import plant_from
+from railtune.lti import (
+    StateSpace,
+    bandwidth_from_sensitivity,
+    connect,
+    disk_margins,
+    h2_norm,
+    hinf_peak,
+    loop_margins,
+    peak_abs_output,
+    pwl_response,
+    sensitivity_peak,
+)
+from railtune.lti.plant import as_siso_plant, as_statespace
 from railtune.metrics import assess_quarter_car, assess_tilt
 from railtune.metrics.batch_quarter_car import assess_quarter_car_batch
 from railtune.models import QuarterCar, TiltEndView
+from railtune.parallel import get_executor
 from railtune.report import atomic_output_dir, build_manifest, printed_tolerance, write_text_atomic
 from railtune.track import CurveProfile, GradientProfile, LateralIrregularity, VerticalIrregularity
 
@@ -200,7 +216,7 @@ API_CASES: list[tuple[str, Callable[[], Any], type, str, str, str]] = [
     ("h2-not-a-system", lambda: h2_norm("abc"), PTE, "sys", "'abc'", "a railtune StateSpace"),
     ("hinf-empty-grid", lambda: hinf_peak(_first_order(), omega=[]), PE, "omega", "[]", "a non-empty grid"),
     ("margins-inverted-grid", lambda: loop_margins(lambda w: 1 / (1j * w), [2.0, 1.0]), PE, "w",
-     "'grid of 2 points'", "strictly increasing"),
+     "'2 then 1 at index 1'", "strictly increasing"),
     ("pwl-knots-decreasing", lambda: pwl_response(_first_order(), [1.0, 0.5], [0, 1], [0, 1]), PE, "t_knots",
      "[1.  0.5]", "strictly increasing"),
     ("pwl-negative-time", lambda: pwl_response(_first_order(), [0, 1], [0, 1], [-1, 1]), PE, "t",
@@ -256,6 +272,52 @@ def _lead_fix(reason: str) -> tuple:
 
 
 #: Cases that exposed bugs in metrics/, design/, studies/ or cli/ (the reliability review); fixed since.
+def _L(w):
+    return 1.0 / (1j * np.asarray(w) + 1.0)
+
+
+W50 = np.logspace(-2, 2, 50)
+_IMPROPER_PID = ([0.024, 0.08, 0.889], [1.0, 0.0])              # kp(1 + 1/(ti s) + td s): no derivative filter
+
+# ---- issue 19: margins' grids, disk margins, systems from python-control / scipy.signal, the executor
+API_CASES += [
+    ("margins-grid-one-point", lambda: loop_margins(_L, [1.0]), PE, "w", "'grid of 1 point'", "at least 2"),
+    ("margins-grid-nan", lambda: loop_margins(_L, [0.1, NAN, 1.0]), PE, "w", "'nan at index 1'", "finite"),
+    ("margins-grid-negative", lambda: loop_margins(_L, [-1.0, 1.0, 2.0]), PE, "w", "'-1 at index 0'", ">= 0 rad/s"),
+    ("margins-grid-repeated", lambda: loop_margins(_L, [0.1, 1.0, 1.0, 2.0]), PE, "w", "'1 then 1 at index 2'",
+     "strictly increasing"),
+    ("ms-grid-one-point", lambda: sensitivity_peak(_L, [1.0]), PE, "w", "'grid of 1 point'", "at least 2"),
+    ("bandwidth-grid-inf", lambda: bandwidth_from_sensitivity(_L, [0.1, INF]), PE, "w", "'inf at index 1'",
+     "finite"),
+    ("disk-skew-nan", lambda: disk_margins(_L, W50, skew=NAN), PE, "skew", "nan", "a finite real number"),
+    ("disk-skew-inf", lambda: disk_margins(_L, W50, skew=INF), PE, "skew", "inf", "a finite real number"),
+    ("disk-grid-one-point", lambda: disk_margins(_L, [1.0]), PE, "w", "'grid of 1 point'", "at least 2"),
+    ("system-not-a-system", lambda: as_statespace(42, "controller"), PTE, "controller", "42",
+     "a railtune StateSpace, a python-control system or a scipy.signal.lti system"),
+    ("tilt-controller-improper-control", lambda: assess_tilt(control.tf(*_IMPROPER_PID)), PE, "controller",
+     "'2 zeros, 1 poles'", "a proper system"),
+    ("tilt-controller-improper-scipy", lambda: assess_tilt(signal.lti(*_IMPROPER_PID)), PE, "controller",
+     "'2 zeros, 1 poles'", "a proper system"),
+    ("tilt-controller-discrete", lambda: assess_tilt(control.tf([1.0], [1.0, 0.5], 0.01)), PE, "controller.dt",
+     "0.01", "0 (a continuous-time system)"),
+    ("qc-controller-improper-control", lambda: assess_quarter_car(QuarterCar(), control.tf(*_IMPROPER_PID)), PE,
+     "controller", "'2 zeros, 1 poles'", "a proper system"),
+    ("plant-scipy-discrete", lambda: as_siso_plant(signal.dlti([1.0], [1.0, 0.5], dt=0.1)), PE, "plant.dt", "0.1",
+     "None (a continuous-time"),
+    ("plant-scipy-improper", lambda: as_siso_plant(signal.lti([1.0, 2.0, 1.0], [1.0, 1.0])), PE, "plant",
+     "'2 zeros, 1 poles'", "a proper system"),
+    ("plant-scipy-mimo", lambda: as_siso_plant(signal.StateSpace(-np.eye(2), np.eye(2), np.eye(2), np.zeros((2, 2)))),
+     PE, "plant", "'2 inputs, 2 outputs'", "a SISO scipy system"),
+    ("plant-control-improper", lambda: as_siso_plant(control.tf([1.0, 2.0, 1.0], [1.0, 1.0])), PE, "plant",
+     "'2 zeros, 1 poles'", "a proper system"),
+    ("plant-control-discrete", lambda: as_siso_plant(control.tf([1.0], [1.0, 0.5], 0.1)), PE, "plant.dt", "0.1",
+     "0 (a continuous-time system)"),
+    ("plant-from-improper-zpk", lambda: plant_from(([-1.0, -2.0], [-3.0], 1.0)), PE, "plant", "'2 zeros, 1 poles'",
+     "a proper plant"),
+    ("dask-address-without-scheme", lambda: get_executor("localhost:8786"), PE, "dask", "'localhost:8786'",
+     "a scheduler address such as tcp://HOST:PORT"),
+]
+
 KNOWN_BUG_CASES = [
     pytest.param(("tilt-assess-not-controller", lambda: assess_tilt("pid"), PE, "controller", "'pid'",
                   "a SISO StateSpace"), marks=_lead_fix("metrics/tilt.py _controller_ss passes repr(controller)"),

@@ -60,10 +60,21 @@ class Margins:
 
 
 def _grid(w: np.ndarray, positive: bool = True) -> np.ndarray:
-    """The frequency grid as a float array, checked increasing (and restricted to ω > 0 if asked)."""
+    """The frequency grid as a float array, checked increasing (and restricted to ω > 0 if asked); an error
+    says what is wrong with it (too short, which value is not finite, negative or out of order)."""
     w = np.asarray(w, float).ravel()
-    if w.size < 2 or not np.all(np.isfinite(w)) or np.any(np.diff(w) <= 0) or w[0] < 0:
-        raise ParameterError("w", f"grid of {w.size} points", "at least 2 strictly increasing finite frequencies >= 0")
+    valid = "at least 2 strictly increasing finite frequencies >= 0 rad/s"
+    if w.size < 2:
+        raise ParameterError("w", f"grid of {w.size} point{'s' if w.size != 1 else ''}", valid)
+    bad = np.flatnonzero(~np.isfinite(w))
+    if bad.size:
+        raise ParameterError("w", f"{w[bad[0]]} at index {bad[0]}", valid)
+    if w[0] < 0:
+        raise ParameterError("w", f"{w[0]:g} at index 0", valid)
+    down = np.flatnonzero(np.diff(w) <= 0)
+    if down.size:
+        k = int(down[0])
+        raise ParameterError("w", f"{w[k]:g} then {w[k + 1]:g} at index {k + 1}", valid)
     return w[w > 0] if positive else w
 
 

@@ -163,10 +163,11 @@ def foreign_kind(obj: Any) -> str | None:
 
 
 def _improper(name: str, obj: Any, nz: int, npl: int) -> ParameterError:
+    hint = ("a PD/PID without a derivative filter is improper: add a filter pole, e.g. td s N/(s + N)"
+            if name == "controller" else None)
     return ParameterError(name, f"{nz} zeros, {npl} poles",
                           "a proper system (at most as many zeros as poles): an improper one has no state-space "
-                          "realisation", "a PD/PID without a derivative filter is improper: add a filter pole, "
-                          "e.g. td s N/(s + N)")
+                          "realisation", hint)
 
 
 def as_statespace(obj: Any, name: str = "system") -> StateSpace:
@@ -189,12 +190,17 @@ def as_statespace(obj: Any, name: str = "system") -> StateSpace:
     if kind == "scipy":
         if getattr(obj, "dt", None) is not None:
             raise ParameterError(f"{name}.dt", obj.dt, "None (a continuous-time scipy.signal.lti system)")
-        tf = obj.to_tf()
-        nz = len(np.trim_zeros(np.atleast_1d(tf.num), "f")) - 1
-        npl = len(np.trim_zeros(np.atleast_1d(tf.den), "f")) - 1
+        cls = type(obj).__name__
+        if cls.startswith("ZerosPolesGain"):
+            nz, npl = len(np.atleast_1d(obj.zeros)), len(np.atleast_1d(obj.poles))
+        elif cls.startswith("TransferFunction"):
+            nz = len(np.trim_zeros(np.atleast_1d(obj.num), "f")) - 1
+            npl = len(np.trim_zeros(np.atleast_1d(obj.den), "f")) - 1
+        else:                                               # a state space is proper by construction
+            nz = npl = 0
         if nz > npl:
             raise _improper(name, obj, nz, npl)
-        ss = obj.to_ss()
+        ss = obj if cls.startswith("StateSpace") else obj.to_ss()
         return StateSpace(np.atleast_2d(ss.A), np.atleast_2d(ss.B), np.atleast_2d(ss.C), np.atleast_2d(ss.D))
     raise ParameterTypeError(name, obj, "a railtune StateSpace, a python-control system or a scipy.signal.lti system")
 
@@ -211,7 +217,7 @@ def as_siso_plant(plant: Any, label: str | None = None) -> SisoPlant:
     if kind is not None:
         ss = as_statespace(plant, "plant")
         if ss.ninputs != 1 or ss.noutputs != 1:
-            raise ParameterError("plant", repr(plant), f"a SISO {kind} system")
+            raise ParameterError("plant", f"{ss.ninputs} inputs, {ss.noutputs} outputs", f"a SISO {kind} system")
         return SisoPlant(ss, None, label or ("python-control" if kind == "control" else "scipy.signal"))
     if isinstance(plant, Mapping):
         if {"num", "den"} <= set(plant):
