@@ -34,6 +34,7 @@ from railtune.controllers import (
 from railtune.controllers.registry import make_controller
 from railtune.design import Constraint, multistart_minimize
 from railtune.design.quarter_car import QuarterCarProblem, Variable
+from railtune.design.sweep import check_grid_memory, parse_grid
 from railtune.errors import ParameterError, ParameterTypeError
 from railtune.fractional import (
     Zpk,
@@ -316,6 +317,9 @@ API_CASES += [
      "a proper plant"),
     ("dask-address-without-scheme", lambda: get_executor("localhost:8786"), PE, "dask", "'localhost:8786'",
      "a scheduler address such as tcp://HOST:PORT"),
+    ("sweep-grid-exhausts-memory", lambda: check_grid_memory([parse_grid("c_t=1e4:1e6:100000"),
+                                                              parse_grid("m=2e4:4e4:100000")], 8, 16 * 10**9),
+     PE, "--grid", "'10,000,000,000 points (~2.64e+03 GB)'", "a grid within 50% of the 16 GB available"),
 ]
 
 KNOWN_BUG_CASES = [
@@ -367,6 +371,9 @@ TILT = ["assess", "tilt", "--controller", "pid", "--set", "kp=0.2", "ti=0.2"]
 
 # (id, argv, fragment that must appear in the one stderr line: NAME=VALUE ... expected RANGE)
 CLI_CASES: list[tuple[str, list[str], str]] = [
+    ("sweep-grid-exhausts-memory", ["sweep", "quarter-car", "--controller", "skyhook", "--grid", "c_t=1e4:1e6:100000",
+                                    "--grid", "m=2e4:4e4:1000000", "--out", "never-written"],
+     "--grid='100,000,000,000 points"),
     ("fo-order-zero", QC + ["fo-skyhook", "--set", "n=0"], "n=0.0 is invalid: expected a number in [0.001, 1000]"),
     ("fo-order-negative", QC + ["fo-skyhook", "--set", "n=-1"], "n=-1.0 is invalid: expected"),
     ("approx-order-zero", QC + ["fo-skyhook", "--set", "approx=oustaloup", "approx_order=0"],

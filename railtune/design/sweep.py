@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["GridAxis", "parse_grid", "evaluate_grid", "evaluate_grid_columns", "columns_to_csv",
-           "VEHICLE_PARAMETERS"]
+           "VEHICLE_PARAMETERS", "grid_memory_bytes", "check_grid_memory"]
 
 
 
@@ -77,6 +77,37 @@ def _chunk_eval(job: tuple) -> dict[str, np.ndarray]:
     return ev.assess_points(family, cols, fixed, only=only)
 
 
+#: bytes per grid point while a sweep runs: the product's tuple (~56 + 32 per axis), the points array (8 per
+#: axis) and each metric column twice (the chunks' parts and the final column)
+_TUPLE_BYTES, _AXIS_BYTES, _METRIC_BYTES = 56, 40, 16
+#: a sweep may use at most this fraction of the memory available when it starts
+GRID_MEMORY_FRACTION = 0.5
+
+
+def grid_memory_bytes(axes: list[GridAxis], n_metrics: int) -> tuple[int, int]:
+    """(points, estimated peak bytes) of the tensor grid of ``axes`` with ``n_metrics`` result columns."""
+    n = 1
+    for a in axes:
+        n *= int(a.count)
+    return n, n * (_TUPLE_BYTES + _AXIS_BYTES * len(axes) + _METRIC_BYTES * n_metrics)
+
+
+def check_grid_memory(axes: list[GridAxis], n_metrics: int, available: int | None = None) -> None:
+    """Refuse, before any work, a grid whose estimated memory exceeds ``GRID_MEMORY_FRACTION`` of the memory
+    available now (``available`` bytes, default: psutil's reading), naming its size and the estimate."""
+    n, need = grid_memory_bytes(axes, n_metrics)
+    if available is None:
+        import psutil
+
+        available = int(psutil.virtual_memory().available)
+    limit = GRID_MEMORY_FRACTION * available
+    if need > limit:
+        raise ParameterError("--grid", f"{n:,} points (~{need / 1e9:.3g} GB)",
+                             f"a grid within {GRID_MEMORY_FRACTION:.0%} of the {available / 1e9:.3g} GB available "
+                             f"(at most ~{int(limit // max(need // max(n, 1), 1)):,} points here)",
+                             "split the sweep or use fewer points per axis")
+
+
 def evaluate_grid(family: str, axes: list[GridAxis], fixed: Mapping[str, object] | None = None,
                   vehicle: QuarterCar | None = None, gradient: GradientProfile | None = None,
                   irregularity: VerticalIrregularity | None = None, map_fn: Callable | None = None,
@@ -122,6 +153,7 @@ def evaluate_grid_columns(family: str, axes: list[GridAxis], fixed: Mapping[str,
     probe = {**fixed, **{a.name: float(a.values[0]) for a in axes if a.name not in vehicle_names}}
     make_controller(family, probe)
     vehicle.replace(**{a.name: float(a.values[0]) for a in axes if a.name in vehicle_names})
+    check_grid_memory(axes, len(METRIC_KEYS))
     points = np.array(list(itertools.product(*(a.values for a in axes))), float).reshape(-1, len(axes))
     vehicle_fixed = vehicle
     jobs = []
