@@ -25,6 +25,7 @@ import numpy as np
 
 from railtune.errors import ParameterError, ParameterTypeError
 from railtune.lti import StateSpace
+from railtune.lti.plant import as_siso_plant, as_statespace, foreign_kind
 
 __all__ = ["to_control", "plant_from", "results_frame", "control_loop_metrics"]
 
@@ -68,12 +69,10 @@ def plant_from(obj: Any, input: str = "u", output: str = "y") -> StateSpace:
 
     SISO data is parsed by the one plant normalisation, :func:`railtune.lti.plant.as_siso_plant`.
     """
-    from railtune.lti.plant import as_siso_plant
-
     if isinstance(obj, StateSpace):
         return obj
-    if (type(obj).__module__ or "").split(".")[0] == "control":
-        return StateSpace.from_control(obj)
+    if foreign_kind(obj) is not None:                    # python-control / scipy.signal: any I/O count
+        return as_statespace(obj, "plant")
     ss = as_siso_plant(obj).ss
     return ss.rename(inputs={ss.inputs[0]: input}, outputs={ss.outputs[0]: output})
 

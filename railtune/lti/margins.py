@@ -31,7 +31,7 @@ import numpy as np
 
 from railtune._scipy_lazy import brentq
 from railtune.errors import ParameterError
-from railtune.lti.peaks import response_peak, sensitivity_peak_of
+from railtune.lti.peaks import LIMIT_DECADES, sensitivity_peak_of
 
 __all__ = ["Margins", "DiskMargins", "loop_margins", "disk_margins", "bandwidth_from_sensitivity",
            "sensitivity_peak", "all_crossovers"]
@@ -176,7 +176,7 @@ def loop_margins(L: Response, w: np.ndarray) -> Margins:
         gms = [float(np.float64(1.0) / np.abs(L(np.array([x]))[0])) for x in phase]
     # the limits: L(0) real negative and finite (a type-0 loop; open-loop unstable ones included), and
     # L(∞) real negative for a biproper loop (strictly proper loops tend to 0: no crossing)
-    for where, at in ((0.0, 0.0), (float("inf"), w[-1] * 1e6)):
+    for where, at in ((0.0, 0.0), (float("inf"), w[-1] * 10.0 ** LIMIT_DECADES)):
         v = _limit(L, at)
         if v is not None and v.real < 0 and abs(v.imag) <= 1e-6 * abs(v) and abs(v) > 1e-9:
             phase.append(where)
@@ -212,20 +212,12 @@ class DiskMargins:
 
 def disk_margins(L: Response, w: np.ndarray, skew: float = 0.0) -> DiskMargins:
     """Disk margins of the loop ``L`` (module docstring): α = 1/‖S + (σ − 1)/2‖∞, the sup found by
-    :func:`railtune.lti.peaks.response_peak` on the grid ``w`` (ω → 0, ∞ included as L six decades beyond
-    its ends); the disk's real-axis intercepts γ_min, γ_max give the gain margin, its phase margin
-    is arccos((1 + γ_min γ_max)/(γ_min + γ_max)) (90° when γ_max is unbounded)."""
+    :func:`railtune.lti.peaks.sensitivity_peak_of` on the grid ``w`` (ω → 0, ∞ included as L
+    ``LIMIT_DECADES`` beyond its ends); the disk's real-axis intercepts γ_min, γ_max give the gain margin,
+    its phase margin is arccos((1 + γ_min γ_max)/(γ_min + γ_max)) (90° when γ_max is unbounded)."""
     if not np.isfinite(skew):
         raise ParameterError("skew", skew, "a finite real number (0: balanced disk)")
-    w = _grid(w)
-    shift = 0.5 * (float(skew) - 1.0)
-
-    def F(x: np.ndarray) -> np.ndarray:
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            return 1.0 / (1.0 + L(x)) + shift
-
-    ends = F(np.array([w[0] * 1e-6, w[-1] * 1e6]))
-    peak, w_peak = response_peak(F, w, limits=(complex(ends[0]), complex(ends[1])))
+    peak, w_peak = sensitivity_peak_of(L, _grid(w), shift=0.5 * (float(skew) - 1.0))
     alpha = 1.0 / peak if peak > 0 else float("inf")
     with np.errstate(divide="ignore", invalid="ignore"):
         g_min = (1.0 - 0.5 * alpha * (1.0 - skew)) / (1.0 + 0.5 * alpha * (1.0 + skew))

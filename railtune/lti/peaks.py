@@ -94,8 +94,9 @@ def response_peak(F: Callable[[np.ndarray], np.ndarray], w: np.ndarray,
 
 def sensitivity_peak_of(L: Callable[[np.ndarray], np.ndarray], w: np.ndarray,
                         limits: tuple[complex | None, complex | None] | None = None,
-                        n_refine: int = 1) -> tuple[float, float]:
-    """(‖S‖∞, ω [rad/s]) with S = 1/(1 + L(jω)) for a loop response ``L(ω)`` on the grid ``w`` (ω > 0 used).
+                        n_refine: int = 1, shift: float = 0.0) -> tuple[float, float]:
+    """(‖S + shift‖∞, ω [rad/s]) with S = 1/(1 + L(jω)) for a loop response ``L(ω)`` on the grid ``w`` (ω > 0
+    used); ``shift`` = 0 gives ‖S‖∞, (σ − 1)/2 the disk margin's ‖S + (σ − 1)/2‖∞.
 
     ``limits = (L(0), L(∞))`` when known (``inf`` for an integrator); by default L at ``LIMIT_DECADES``
     decades below and above the grid ends stands in for them, so |S| → 1 of a loop that rolls off is found
@@ -111,10 +112,10 @@ def sensitivity_peak_of(L: Callable[[np.ndarray], np.ndarray], w: np.ndarray,
     def s_limit(v: complex | None) -> complex | None:
         if v is None:
             return None
-        return 0.0 if not np.isfinite(v) else (np.inf if v == -1.0 else 1.0 / (1.0 + v))
+        return shift if not np.isfinite(v) else (np.inf if v == -1.0 else 1.0 / (1.0 + v) + shift)
 
     def S(x: np.ndarray) -> np.ndarray:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            return 1.0 / (1.0 + L(x))
+            return 1.0 / (1.0 + L(x)) + shift
 
     return response_peak(S, w, limits=(s_limit(limits[0]), s_limit(limits[1])), n_refine=n_refine)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from railtune.errors import ParameterError, check_int
+from railtune.lti.peaks import LIMIT_DECADES
 
 __all__ = ["LoopResponse", "SensitivitySquared", "SensitivityBatch", "sensitivity_peak_batch"]
 
@@ -200,7 +201,7 @@ def sensitivity_peak_batch(L: LoopResponse, w_lo: np.ndarray, w_hi: np.ndarray, 
         L0 = np.broadcast_to(np.asarray(limits[0], complex).reshape(-1), (N,))
         Linf = np.broadcast_to(np.asarray(limits[1], complex).reshape(-1), (N,))
     else:
-        Lends = L(np.stack([w_lo * 1e-6, w_hi * 1e6], axis=1), idx)
+        Lends = L(np.stack([w_lo * 10.0 ** -LIMIT_DECADES, w_hi * 10.0 ** LIMIT_DECADES], axis=1), idx)
         L0, Linf = Lends[:, 0], Lends[:, 1]
     with np.errstate(divide="ignore", invalid="ignore"):
         S0 = 1.0 / np.abs(1.0 + L0)
