@@ -12,7 +12,8 @@ from collections.abc import Callable
 from typing import Any
 
 __all__ = ["brentq", "minimize_scalar", "minimize", "least_squares", "matrix_balance",
-           "solve_continuous_lyapunov", "expm", "eigvals", "eigh", "lfilter", "gammaln", "rgamma"]
+           "solve_continuous_lyapunov", "expm", "eigvals", "eigh", "lfilter", "gammaln", "rgamma",
+           "chdtri", "sosfilt", "sosfilt_zi"]
 
 
 def _lazy(module: str, name: str) -> Callable[..., Any]:
@@ -36,3 +37,6 @@ eigh = _lazy("scipy.linalg", "eigh")
 lfilter = _lazy("scipy.signal", "lfilter")
 gammaln = _lazy("scipy.special", "gammaln")
 rgamma = _lazy("scipy.special", "rgamma")
+chdtri = _lazy("scipy.special", "chdtri")
+sosfilt = _lazy("scipy.signal", "sosfilt")
+sosfilt_zi = _lazy("scipy.signal", "sosfilt_zi")

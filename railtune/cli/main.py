@@ -9,6 +9,7 @@
     railtune describe [KIND] [--controller FAMILY]     # vehicles, scenarios, families, their parameters
     railtune describe --markdown                       # all of them as Markdown (docs/parameters.md)
     railtune plugins                                   # installed plugins (entry points railtune.plugins)
+    railtune comfort RUN.csv --time t --x ax --y ay --z az [--json] [--out DIR]   # EN 12299 of measured data
     railtune --no-plugins ...                          # do not load plugins (also RAILTUNE_DISABLE_PLUGIN_AUTOLOAD=1)
 
 Bad input exits with status 2 and one line naming the parameter, its value and the valid range.
@@ -23,6 +24,7 @@ import os
 import sys
 from collections.abc import Sequence
 
+from railtune.cli.comfort import add_comfort_parser
 from railtune.errors import ParameterError, RailtuneError
 
 __all__ = ["main", "parse_assignments"]
@@ -100,6 +102,7 @@ def _build_parser() -> _Parser:
     d.add_argument("--markdown", action="store_true",
                    help="every vehicle, scenario, family and metric as Markdown (docs/parameters.md)")
     sub.add_parser("plugins", help="list the plugins loaded from installed packages")
+    add_comfort_parser(sub)
     return p
 
 
@@ -142,6 +145,25 @@ def _assess(args: argparse.Namespace) -> int:
     return 0
 
 
+def _comfort(args: argparse.Namespace) -> int:
+    from railtune.cli.comfort import comfort_command
+
+    results, written = comfort_command(args)
+    if args.json:
+        print(json.dumps(results[0] if len(results) == 1 else results))
+    else:
+        for r in results:
+            print(f"{r['file']}: N_MV {r['n_mv']:.3f} ({r['classification']})"
+                  + "".join(f", {k} {r[k]:.3f}" for k in ("n_vd", "n_va", "cc_x_max", "cc_y_max", "cc_z_max",
+                                                          "p_de_max") if isinstance(r[k], float))
+                  + (f", P_CT standing {r['p_ct']['standing']:.2f} %" if r["p_ct"] else ""))
+            for w in r["warnings"]:
+                print(f"  note: {w}")
+    for path in written:
+        print(f"wrote {path}", file=sys.stderr if args.json else sys.stdout)
+    return 0
+
+
 def _reproduce(args: argparse.Namespace) -> int:
     from railtune.studies.registry import reproduce
 
@@ -177,6 +199,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _reproduce(args)
         if args.command == "compare-scorecards":
             return _compare(args)
+        if args.command == "comfort":
+            return _comfort(args)
         if args.command == "sweep":
             from railtune.cli.sweep import sweep_command
 

@@ -36,9 +36,11 @@ import numpy as np
 
 from railtune.errors import check_choice
 from railtune.lti import StateSpace
+from railtune.lti.discretise import discretise_sections, section_polynomials
 
 __all__ = ["sperling_bz", "sperling_by", "sperling_magnitude", "en12299_weighting", "en12299_magnitude",
-           "EN12299_PARAMETERS", "WEIGHTINGS", "weighting_filter"]
+           "en12299_sections", "EN12299_PARAMETERS", "WEIGHTINGS", "weighting_filter", "weighting_sections",
+           "weighting_sos"]
 
 # Sperling constants (comfort-and-track.md): 0.588 sqrt[(a f² + (b f²)²)/((1 − c2 f²)² + (c1 f − c3 f³)²)]
 _SP_K, _SP_A, _SP_B = 0.588, 1.911, 0.25
@@ -58,13 +60,17 @@ def sperling_magnitude(f_hz: np.ndarray, direction: str = "lateral") -> np.ndarr
     return k * np.sqrt(num / den)
 
 
-def _sperling(k: float) -> StateSpace:
+def _sperling_zpk(k: float) -> tuple[np.ndarray, np.ndarray, float]:
     w = 2.0 * np.pi
     # numerator  k (√a s/w + b s²/w²),  denominator 1 + c1 s/w + c2 s²/w² + c3 s³/w³  (descending powers)
     num = np.array([_SP_B / w ** 2, np.sqrt(_SP_A) / w, 0.0])
     den = np.array([_SP_C3 / w ** 3, _SP_C2 / w ** 2, _SP_C1 / w, 1.0])
-    zeros = np.roots(num[np.flatnonzero(num)[0]:])
-    return StateSpace.from_zpk(zeros, np.roots(den), k * num[0] / den[0], input="a", output="a_w")
+    return np.roots(num[np.flatnonzero(num)[0]:]), np.roots(den), k * num[0] / den[0]
+
+
+def _sperling(k: float) -> StateSpace:
+    zeros, poles, gain = _sperling_zpk(k)
+    return StateSpace.from_zpk(zeros, poles, gain, input="a", output="a_w")
 
 
 def sperling_bz() -> StateSpace:
@@ -84,14 +90,27 @@ EN12299_PARAMETERS: dict[str, dict[str, float | None]] = {
            "Q6": 0.8, "K": 0.4},
     "wp": {"f1": None, "f2": 100.0, "f3": 2.0, "f4": 2.0, "Q4": 0.63, "f5": None, "Q5": None, "f6": None,
            "Q6": None, "K": 1.0},
+    "wc": {"f1": 0.4, "f2": 100.0, "f3": 8.0, "f4": 8.0, "Q4": 0.63, "f5": None, "Q5": None, "f6": None,
+           "Q6": None, "K": 1.0},
+    "wb_iso": {"f1": 0.4, "f2": 100.0, "f3": 16.0, "f4": 16.0, "Q4": 0.55, "f5": 2.5, "Q5": 0.90, "f6": 4.0,
+               "Q6": 0.95, "K": 0.4},
+    "wk": {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "Q4": 0.63, "f5": 2.37, "Q5": 0.91, "f6": 3.35,
+           "Q6": 0.91, "K": (2.37 / 3.35) ** 2},
 }
-"""EN 12299 weighting constants [Hz] (``None``: the factor is absent; W_p has no 0.4 Hz high pass)."""
+"""Weighting constants [Hz] (``None``: the factor is absent; W_p has no 0.4 Hz high pass).
+
+``wb`` is the W_b of the EN-labelled codes (comfpy, PyRidy, MoniRail: Q 0.63/0.8/0.8), the default for EN 12299;
+``wb_iso`` is ISO 2631-4 / ISO 8041-1's W_b (Q 0.55/0.90/0.95), which matches the 37 rows of ISO 8041-1 Annex B
+Table B.1 — which set EN 12299:2009 prints is unconfirmed (``shared/reference/en12299.md`` §1), so the variant
+is an option. ``wc`` (seat back, x) and ``wk`` (ISO 2631-1 vertical, not used by EN 12299; K = (f5/f6)² =
+0.50050 is ISO's unit gain in this K(1 + s/(Q5ω5) + s²/ω5²)/(…) form — the rounded 0.5005 misses Table B.8 at
+2 Hz) match ISO 8041-1 Annex B Tables B.2 and B.8."""
 
 _Q1 = 1.0 / np.sqrt(2.0)
 
 
 def en12299_magnitude(f_hz: np.ndarray, name: str) -> np.ndarray:
-    """|H(j2πf)| of the EN 12299 weighting ``name`` (``"wb"``, ``"wd"``, ``"wp"``) from the factor formulas.
+    """|H(j2πf)| of the weighting ``name`` (a key of :data:`EN12299_PARAMETERS`) from the factor formulas.
 
     |H_h| = f²/√((f1² − f²)² + (f f1/Q1)²), |H_l| = f2²/√((f2² − f²)² + (f f2/Q1)²),
     |H_t| = √(1 + (f/f3)²)/√((1 − (f/f4)²)² + (f/(Q4 f4))²),
@@ -118,36 +137,47 @@ def _quad_roots(w: float, q: float) -> list[complex]:
     return list(np.roots([1.0, w / q, w * w]).astype(complex))
 
 
-def en12299_weighting(name: str) -> StateSpace:
-    """EN 12299 weighting ``"wb"``, ``"wd"`` or ``"wp"`` as a StateSpace (module docstring)."""
+def en12299_sections(name: str) -> list[tuple[list[complex], list[complex], float]]:
+    """The factors H_h, H_l, H_t, H_s of the weighting ``name`` as (zeros, poles, gain) sections [rad/s]."""
     p = EN12299_PARAMETERS[check_choice("name", name, tuple(EN12299_PARAMETERS))]
     w = {k: (2.0 * np.pi * v if (k.startswith("f") and v is not None) else v) for k, v in p.items()}
-    zeros: list[complex] = []
-    poles: list[complex] = []
-    gain = 1.0
+    sections: list[tuple[list[complex], list[complex], float]] = []
     if w["f1"] is not None:                                  # s²/(s² + ω1 s/Q1 + ω1²)
-        zeros += [0.0, 0.0]
-        poles += _quad_roots(w["f1"], _Q1)
-    poles += _quad_roots(w["f2"], _Q1)                       # ω2²/(…)
-    gain *= w["f2"] ** 2
-    zeros += [-w["f3"]]                                      # (1 + s/ω3)/(1 + s/(Q4ω4) + s²/ω4²)
-    poles += _quad_roots(w["f4"], w["Q4"])
-    gain *= w["f4"] ** 2 / w["f3"]
+        sections.append(([0.0, 0.0], _quad_roots(w["f1"], _Q1), 1.0))
+    sections.append(([], _quad_roots(w["f2"], _Q1), w["f2"] ** 2))           # ω2²/(…)
+    # (1 + s/ω3)/(1 + s/(Q4ω4) + s²/ω4²)
+    sections.append(([-w["f3"]], _quad_roots(w["f4"], w["Q4"]), w["f4"] ** 2 / w["f3"]))
     if w["f5"] is not None:                                  # K (1 + s/(Q5ω5) + s²/ω5²)/(…ω6…)
-        zeros += _quad_roots(w["f5"], w["Q5"])
-        poles += _quad_roots(w["f6"], w["Q6"])
-        gain *= w["f6"] ** 2 / w["f5"] ** 2
-    gain *= w["K"]
-    return StateSpace.from_zpk(np.array(zeros, complex), np.array(poles, complex), gain, input="a", output="a_w")
+        sections.append((_quad_roots(w["f5"], w["Q5"]), _quad_roots(w["f6"], w["Q6"]),
+                         w["K"] * w["f6"] ** 2 / w["f5"] ** 2))
+    elif w["K"] != 1.0:
+        z, pl, g = sections[-1]
+        sections[-1] = (z, pl, g * w["K"])
+    return sections
 
 
-#: Names accepted by :func:`weighting_filter`.
-WEIGHTINGS = ("none", "sperling", "sperling_by", "sperling_bz", "en12299_wd", "en12299_wb", "en12299_wp")
+def en12299_weighting(name: str) -> StateSpace:
+    """EN 12299 / ISO 8041 weighting ``name`` (:data:`EN12299_PARAMETERS`) as a StateSpace (module docstring)."""
+    sections = en12299_sections(name)
+    zeros = np.array([z for sec in sections for z in sec[0]], complex)
+    poles = np.array([p for sec in sections for p in sec[1]], complex)
+    gain = float(np.prod([sec[2] for sec in sections]))
+    return StateSpace.from_zpk(zeros, poles, gain, input="a", output="a_w")
+
+
+#: Names accepted by :func:`weighting_filter` and :func:`weighting_sos`.
+WEIGHTINGS = ("none", "sperling", "sperling_by", "sperling_bz", "en12299_wd", "en12299_wb", "en12299_wp",
+              "en12299_wc", "en12299_wb_iso", "iso2631_wk")
+
+
+def _en_name(name: str) -> str:
+    return name.removeprefix("en12299_").removeprefix("iso2631_")
 
 
 def weighting_filter(name: str) -> StateSpace:
     """Weighting by name: ``"none"`` (unit gain), ``"sperling"``/``"sperling_by"`` (lateral B_y),
-    ``"sperling_bz"``, ``"en12299_wd"``, ``"en12299_wb"``, ``"en12299_wp"``."""
+    ``"sperling_bz"``, ``"en12299_wd"``, ``"en12299_wb"``, ``"en12299_wp"``, ``"en12299_wc"``,
+    ``"en12299_wb_iso"`` (ISO 2631-4/8041 Q values), ``"iso2631_wk"``."""
     name = check_choice("weighting", name, WEIGHTINGS)
     if name == "none":
         return StateSpace.gain(1.0, inputs=("a",), outputs=("a_w",))
@@ -155,4 +185,29 @@ def weighting_filter(name: str) -> StateSpace:
         return sperling_by()
     if name == "sperling_bz":
         return sperling_bz()
-    return en12299_weighting(name.split("_")[1])
+    return en12299_weighting(_en_name(name))
+
+
+def weighting_sections(name: str) -> list[tuple[list[complex], list[complex], float]]:
+    """The weighting ``name`` (:data:`WEIGHTINGS`) as analogue (zeros, poles, gain) sections of order ≤ 2."""
+    name = check_choice("weighting", name, WEIGHTINGS)
+    if name == "none":
+        return []
+    if name.startswith("sperling"):
+        k = _SP_K * (1.0 if name == "sperling_bz" else SPERLING_LATERAL_FACTOR)
+        zeros, poles, gain = _sperling_zpk(k)
+        real = [p for p in poles if abs(p.imag) == 0.0]
+        pair = [p for p in poles if abs(p.imag) > 0.0]
+        return [(list(zeros), pair, gain), ([], real, 1.0)]
+    return en12299_sections(_en_name(name))
+
+
+def weighting_sos(name: str, fs: float, method: str = "matched") -> np.ndarray:
+    """Digital weighting ``name`` at sampling rate ``fs`` [Hz] as an (n, 6) SOS array for
+    ``scipy.signal.sosfilt`` (causal: never ``filtfilt``, which would apply |H|²). ``method``: ``"matched"``
+    (default; magnitude within 0.3 % of the analogue one up to 80 Hz at fs = 1 kHz, see docs/conventions.md) or
+    ``"bilinear"`` (Tustin, per-section prewarping) — :mod:`railtune.lti.discretise`."""
+    sections = [section_polynomials(z, p, g) for z, p, g in weighting_sections(name)]
+    if not sections:
+        return np.array([[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]])
+    return discretise_sections(sections, fs, method)
