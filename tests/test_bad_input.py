@@ -20,6 +20,9 @@ import pytest
 from scipy import signal
 
 from railtune.cli.main import main
+from railtune.comfort.en12299 import comfort_class
+from railtune.comfort.time_history import ComfortAccumulator
+from railtune.comfort.weighting import weighting_sos
 from railtune.controllers import (
     PID,
     Approximation,
@@ -65,7 +68,7 @@ from railtune.models import QuarterCar, TiltEndView
 from railtune.models.side_view import SideView
 from railtune.parallel import get_executor
 from railtune.report import atomic_output_dir, build_manifest, printed_tolerance, write_text_atomic
-from railtune.track import CurveProfile, GradientProfile, LateralIrregularity, VerticalIrregularity
+from railtune.track import CurveProfile, GradientProfile, LateralIrregularity, TrackSpectrum, VerticalIrregularity
 
 NAN, INF = float("nan"), float("inf")
 PE, PTE = ParameterError, ParameterTypeError
@@ -376,6 +379,36 @@ def _check_message(exc: BaseException, cls: type, name: str, value: str, valid: 
     assert exc.name == name
 
 
+# ---- issue 14: track catalogue, EN 12299 weightings and indices
+API_CASES += [
+    ("track-unknown", lambda: VerticalIrregularity(track="ore-b176-medium"), PE, "track", "'ore-b176-medium'",
+     "one of ar-n2, ore-b176-low"),
+    ("track-sidedness-unknown", lambda: VerticalIrregularity(track_sidedness="both"), PE, "track_sidedness",
+     "'both'", "one of one, two"),
+    ("lateral-track-vertical-only", lambda: LateralIrregularity(track="ar-n2"), PE, "track", "'ar-n2'",
+     "one of omega-l-n3"),
+    ("track-realisation-coarse", lambda: TrackSpectrum("ore-b176-low").realisation(1, 1000.0, 0.6, 1.0, 100.0), PE,
+     "ds_m", "0.6", "< lambda_min_m/2"),
+    ("track-realisation-short", lambda: TrackSpectrum().realisation(1, 50.0, 0.1, 1.0, 100.0), PE, "lambda_max_m",
+     "100.0", "<= length_m"),
+    ("track-band-inverted", lambda: TrackSpectrum().band_variance(100.0, 1.0), PE, "lambda_max_m", "1.0",
+     "> lambda_min_m"),
+    ("held-sequence-coloured-track", lambda: VerticalIrregularity(track="fra-class-2").velocity_sequence(1, 10, 0.01),
+     PE, "track", "'fra-class-2'", "ar-n2 for held white velocity sequences"),
+    ("weighting-sos-unknown", lambda: weighting_sos("wb", 1000.0), PE, "weighting", "'wb'", "one of none"),
+    ("weighting-sos-method", lambda: weighting_sos("en12299_wb", 1000.0, "tustin"), PE, "method", "'tustin'",
+     "one of matched, bilinear"),
+    ("weighting-sos-fs-zero", lambda: weighting_sos("en12299_wd", 0.0), PE, "fs", "0.0", "> 0 Hz"),
+    ("comfort-fs-low", lambda: ComfortAccumulator(20, ["zp"]), PE, "fs", "20", ">= 40"),
+    ("comfort-channel-unknown", lambda: ComfortAccumulator(200, ["zz"]), PE, "channel", "'zz'", "one of xp"),
+    ("comfort-percentile-rule", lambda: ComfortAccumulator(200, ["zp"], percentile_method="median"), PE,
+     "percentile_method", "'median'", "one of linear"),
+    ("comfort-transition-inverted", lambda: ComfortAccumulator(200, ["yp"], transitions=[(5.0, 2.0)]), PE,
+     "transition", "'5:2'", "END > START"),
+    ("comfort-class-negative", lambda: comfort_class(-0.5), PE, "N", "-0.5", ">= 0"),
+]
+
+
 @pytest.mark.parametrize("case", [pytest.param(c, id=c[0]) for c in API_CASES] + KNOWN_BUG_CASES)
 def test_api_bad_input(case):
     _, call, cls, name, value, valid = case
@@ -456,6 +489,16 @@ CLI_CASES: list[tuple[str, list[str], str]] = [
      "weighting='wz' is invalid: expected one of none"),
     ("unknown-study", ["reproduce", "nope"], "study='nope' is invalid: expected one of all, fo-skyhook-2018"),
     ("seed-not-integer", ["reproduce", "fo-skyhook-2018", "--seed", "abc"], "--seed: invalid int value: 'abc'"),
+    ("track-unknown-cli", QC + ["skyhook", "--set", "c_t=190e3", "track=fra-class-9"],
+     "track='fra-class-9' is invalid: expected one of ar-n2"),
+    ("track-exact-fractional", QC + ["fo-skyhook", "--set", "k_t=42286.7", "n=1.14", "spectrum=ore-b176-low"],
+     "track='ore-b176-low' is invalid: expected ar-n2 for exact fractional evaluation"),
+    ("tilt-track-unknown", TILT + ["td=0.1", "track=fra-class-0"], "track='fra-class-0' is invalid"),
+    ("comfort-missing-file", ["comfort", "no-such-file.csv", "--time", "t", "--z", "az"],
+     "file='no-such-file.csv' is invalid: expected an existing CSV file"),
+    ("comfort-no-axis", ["comfort", "no-such-file.csv", "--time", "t"], "channels='none' is invalid"),
+    ("comfort-wb-variant", ["comfort", "x.csv", "--time", "t", "--z", "az", "--wb", "bs6841"],
+     "--wb='bs6841' is invalid: expected en or iso"),
 ]
 KNOWN_BUG_CLI_CASES = [
     pytest.param(("seed-negative", ["reproduce", "fo-skyhook-2018", "--seed", "-1", "--quick", "--out",

@@ -122,14 +122,14 @@ def comfort_from_csv(path: str | os.PathLike[str], time: str, channels: Mapping[
     ``channels`` maps channel names (:data:`~railtune.comfort.time_history.CHANNELS`: ``xp``, ``yp``, ``zp``,
     ``ya``, ``za``, ``xd``) to column names; ``options`` go to :class:`ComfortAccumulator` (``transitions``,
     ``wb``, ``method``, ``percentile_method``, ``pde_constants``, ``lateral_prefilter``)."""
-    p = Path(path)
-    if not p.is_file():
-        raise ParameterError("file", str(p), "an existing CSV file")
+    if not channels:
+        raise ParameterError("channels", "none", "at least one of --x, --y, --z")
     if units is not None:
         units = check_choice("--units", units, ACCEL_UNITS)
     roll_units = check_choice("--roll-units", roll_units, ROLL_UNITS)
-    if not channels:
-        raise ParameterError("channels", "none", "at least one of --x, --y, --z")
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError("file", str(p), "an existing CSV file")
     try:
         header = list(pd.read_csv(p, nrows=0).columns)
     except (pd.errors.EmptyDataError, UnicodeDecodeError) as exc:

@@ -152,6 +152,7 @@ def assess_fractional_exact_batch(vehicle_params: Mapping[str, np.ndarray] | Qua
     N = m.size
     gradient = gradient or GradientProfile()
     irregularity = irregularity or VerticalIrregularity()
+    irregularity.require_white("exact fractional evaluation")
     # every point validated as one design point would be (bounds, n > 0.5 for the argument principle)
     approximant_batch(family, p, DEFLECTION_SEQUENCES[family][0]) if N else None
     if N and np.any(1.0 / p["n"] >= 2.0):

@@ -39,6 +39,7 @@ from railtune.lti.batched import (
     peak_abs_output_batch,
     sensitivity_peak_batch,
 )
+from railtune.lti.shaping import shape_inputs
 from railtune.metrics.quarter_car import METRIC_KEYS
 from railtune.models.quarter_car import QUARTER_CAR_DEFAULTS, QuarterCar
 from railtune.models.quarter_car_batch import (
@@ -183,7 +184,12 @@ def _metrics(cl: ClosedLoopBatch, shape: tuple[int, ...], gradient: GradientProf
     N = cl.A.shape[0]
     modal = modal_batch(cl.A)
     stable = modal.stable
-    h2 = h2_squared_batch(cl.A, cl.B, cl.C_acc, modal=modal)
+    shaping = irregularity.velocity_shaping
+    if shaping is None:
+        h2 = h2_squared_batch(cl.A, cl.B, cl.C_acc, modal=modal)
+    else:      # a coloured track: its shaping filter in series with the loop (exact, railtune.lti.shaping)
+        A2, B2, C2 = shape_inputs(cl.A, cl.B[:, :, None], cl.C_acc[:, None, :], shaping)
+        h2 = h2_squared_batch(A2, B2[:, :, 0], C2[:, 0, :])
     rq = 100.0 / GRAVITY * np.sqrt(irregularity.velocity_psd_level / 2.0 * h2.h2sq)
     t_knots, u_knots = gradient.velocity_knots()
     pk = peak_abs_output_batch(cl.A, cl.B, cl.C_defl, None, t_knots, u_knots[:, 0], modal=modal)

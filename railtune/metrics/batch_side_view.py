@@ -23,6 +23,7 @@ from railtune.comfort.ride_quality import to_pct_g
 from railtune.lti.batched import modal_batch, peak_abs_output_batch, sensitivity_peak_batch
 from railtune.lti.batched.modal import _take, min_damping_batch
 from railtune.lti.delayed import delayed_knots, delayed_variances
+from railtune.lti.shaping import shape_inputs
 from railtune.metrics.quarter_car_metrics import STABILITY_MARGIN_RAD_S
 from railtune.models.base import controller_realisation
 from railtune.models.side_view import SideView
@@ -201,7 +202,8 @@ def assess_side_view_batch(vehicles: list[SideView], controllers: list[Any], sce
     if rows.size == 0:
         return out
     delays = np.stack([v.wheelset_delays(scenario.speed) for v in vehicles])
-    psd = scenario.irregularity().velocity_psd_level
+    irregularity = scenario.irregularity()
+    psd, shaping = irregularity.velocity_psd_level, irregularity.velocity_shaping
     if "min_damping_pct" in out:
         out["min_damping_pct"][rows] = 100.0 * min_damping_batch(modal.lam[rows])
     # delays are a vehicle property: group the rows by vehicle geometry (one group for a controller grid)
@@ -215,7 +217,7 @@ def assess_side_view_batch(vehicles: list[SideView], controllers: list[Any], sce
         if any(k in out for k in (*_RQ_KEYS, "actuator_force_rms_kn")):
             if np.any(D[np.ix_(g, var_rows)] != 0):
                 return None
-            var, _ = delayed_variances(A[g], B[g], C[g][:, var_rows], np.array(tau))
+            var, _ = delayed_variances(*shape_inputs(A[g], B[g], C[g][:, var_rows], shaping), np.array(tau))
             sigma = np.sqrt(np.maximum(var, 0.0) * psd / 2.0)
             for col, key in enumerate(_RQ_KEYS):
                 if key in out:

@@ -53,6 +53,7 @@ def assess_quarter_car(vehicle: Vehicle, controller, gradient: GradientProfile |
                                  "fractional evaluation is written out for the quarter car)")
         if band_hz is not None:
             raise ParameterError("rq_band", band_hz, "no band in exact fractional mode (the quadrature is unbounded)")
+        irregularity.require_white("exact fractional evaluation")
         return assess_exact(vehicle, controller, gradient, irregularity, only=only)[0]
     loop = vehicle.close(controller)
     if not closed_loop_is_stable(loop):
@@ -60,7 +61,8 @@ def assess_quarter_car(vehicle: Vehicle, controller, gradient: GradientProfile |
     want = only or frozenset(METRIC_KEYS)
     rq = defl = zeta = ms = None
     if "ride_quality_pct_g" in want:
-        rq = float(ride_quality(loop, irregularity.velocity_psd_level, band_hz=band_hz).pct_g)
+        rq = float(ride_quality(loop, irregularity.velocity_psd_level, band_hz=band_hz,
+                                shaping=irregularity.velocity_shaping).pct_g)
     lobes = None
     if "max_deflection_mm" in want or LOBES in want:
         t_knots, u_knots = gradient.velocity_knots()

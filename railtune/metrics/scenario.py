@@ -71,6 +71,8 @@ class VerticalScenario:
     accel_limit: float = param_field(GradientProfile, "accel_limit")
     rq_band: tuple[float, float] | None = _band_param(None, "ride-quality band LO:HI (default: unbounded, exact H2)",
                                                       "railtune")
+    track: str = param_field(VerticalIrregularity, "track")
+    track_sidedness: str = param_field(VerticalIrregularity, "track_sidedness")
 
     def __post_init__(self) -> None:
         band = self.rq_band
@@ -86,7 +88,8 @@ class VerticalScenario:
         return GradientProfile(gradient=self.gradient, accel_limit=self.accel_limit, speed=self.speed)
 
     def irregularity(self) -> VerticalIrregularity:
-        return VerticalIrregularity(A_r=self.A_r, speed=self.speed)
+        return VerticalIrregularity(A_r=self.A_r, speed=self.speed, track=self.track,
+                                    track_sidedness=self.track_sidedness)
 
 
 @dataclass(frozen=True)
@@ -102,6 +105,8 @@ class TiltScenario:
     straight_after_m: float = param_field(CurveProfile, "straight_after_m")
     corner_rounding_m: float = param_field(CurveProfile, "corner_rounding_m")
     omega_l: float = param_field(LateralIrregularity, "omega_l")
+    track: str = param_field(LateralIrregularity, "track")
+    track_sidedness: str = param_field(LateralIrregularity, "track_sidedness")
     rq_band: tuple[float, float] = _band_param("0.1:20", "ride-quality band LO:HI of the lateral irregularity",
                                                "railtune (lateral.py: body modes to bogie roll)")
     weighting: str = param("sperling", "-", "weighting of the passenger acceleration for ride quality",
@@ -132,4 +137,5 @@ class TiltScenario:
                             speed=self.speed, g=g)
 
     def irregularity(self) -> LateralIrregularity:
-        return LateralIrregularity(omega_l=self.omega_l, speed=self.speed, band_hz=self.rq_band)
+        return LateralIrregularity(omega_l=self.omega_l, speed=self.speed, band_hz=self.rq_band, track=self.track,
+                                   track_sidedness=self.track_sidedness)

@@ -31,6 +31,7 @@ from railtune.controllers.registry import family as family_of
 from railtune.errors import ParameterError, check_positive
 from railtune.lti import StateSpace, default_omega, min_damping
 from railtune.lti.delayed import delayed_freqresp, delayed_variances
+from railtune.lti.shaping import shape_inputs
 from railtune.lti.statespace import connect
 from railtune.lti.timeresp import modal_form, siso_response
 from railtune.metrics.batch_side_view import assess_side_view_batch, loop_deflections_mm
@@ -121,7 +122,9 @@ class SideViewEvaluator:
         self.vehicle = vehicle or SideView()
         self.scenario = scenario or SideViewScenario()
         self.delays = self.vehicle.wheelset_delays(self.scenario.speed)
-        self.psd_level = self.scenario.irregularity().velocity_psd_level
+        self.irregularity = self.scenario.irregularity()
+        self.psd_level = self.irregularity.velocity_psd_level
+        self.shaping = self.irregularity.velocity_shaping          # None: the white A_r/n² track
 
     @classmethod
     def from_scenario(cls, vehicle: SideView | None, scenario: SideViewScenario) -> SideViewEvaluator:
@@ -147,7 +150,7 @@ class SideViewEvaluator:
             if np.any(np.abs(sys.D) > 0):
                 var = np.where(np.any(np.abs(sys.D) > 0, axis=1), np.inf, 0.0)
             else:
-                var, _ = delayed_variances(sys.A, sys.B, sys.C, self.delays)
+                var, _ = delayed_variances(*shape_inputs(sys.A, sys.B, sys.C, self.shaping), self.delays)
             sigma = np.sqrt(np.maximum(var, 0.0) * self.psd_level / 2.0)
             return {k: to_pct_g(float(s)) for k, s in zip(keys, sigma)}, 0.0
         sigma, err = self._band_rms(sys, band)
@@ -157,7 +160,13 @@ class SideViewEvaluator:
         """(σ, error estimate) per output over ``band`` [Hz]: Gauss–Legendre panels (:func:`panel_edges`; 20 nodes,
         error from the 10-node rule)."""
         edges = panel_edges(*band, sys.poles(), self.delays)
-        var, var10 = band_variances(edges, _response_function(sys), self.delays, self.psd_level)
+        white = _response_function(sys)
+        shaping = self.shaping
+
+        def response(w: np.ndarray) -> np.ndarray:      # the coloured track exactly: H_track(jω) on every input
+            return white(w) if shaping is None else white(w) * shaping.freqresp(w)
+
+        var, var10 = band_variances(edges, response, self.delays, self.psd_level)
         sigma = np.sqrt(var)
         err = np.abs(var - var10) / np.maximum(2 * sigma, 1e-300)
         return sigma, err
@@ -176,6 +185,7 @@ class SideViewEvaluator:
         active = controller is not None and controller != "passive"
         want = set(only) if only else set(SIDE_VIEW_METRIC_KEYS) | set(SIDE_VIEW_EXTRA_KEYS)
         if active and not getattr(controller, "is_rational", True):
+            self.irregularity.require_white("exact fractional evaluation")
             exact = ExactSideView(self, controller).assess(want)
             return UNSTABLE if exact is None else SideViewMetrics(exact, True)
         loop = self.vehicle.close(controller if active else None)
@@ -197,7 +207,7 @@ class SideViewEvaluator:
             if want & {"actuator_force_rms_kn", "actuator_force_rms_front_kn", "actuator_force_rms_rear_kn"}:
                 f = loop.select(outputs=["f_a_front", "f_a_rear"])
                 var = (np.full(2, np.inf) if np.any(np.abs(f.D) > 0)
-                       else delayed_variances(f.A, f.B, f.C, self.delays)[0])
+                       else delayed_variances(*shape_inputs(f.A, f.B, f.C, self.shaping), self.delays)[0])
                 rms = np.sqrt(var * self.psd_level / 2.0) / 1e3
                 values["actuator_force_rms_front_kn"], values["actuator_force_rms_rear_kn"] = map(float, rms)
                 values["actuator_force_rms_kn"] = float(np.max(rms))
@@ -238,7 +248,7 @@ class SideViewEvaluator:
         pitch = (H[:, 1] - rigid_c - float(self.vehicle.phi(lc)) * bend_q) / lc   # θ̈_c
         rigid = rigid_c + x * pitch
         bending = float(self.vehicle.phi(x)) * bend_q
-        S = self.psd_level
+        S = self.irregularity.velocity_psd(f)
         return {"f_hz": f, "total": np.abs(rigid + bending) ** 2 * S, "rigid": np.abs(rigid) ** 2 * S,
                 "bending": np.abs(bending) ** 2 * S}
 

@@ -26,8 +26,12 @@ import numpy as np
 
 from railtune.errors import ParameterError, ParameterTypeError, check_choice, check_int, check_positive
 from railtune.params import param, validate_fields
+from railtune.track.spectra import SIDEDNESS, TRACK_SPECTRA, TrackSpectrum
 
-__all__ = ["LateralIrregularity", "LateralRealisation"]
+__all__ = ["LateralIrregularity", "LateralRealisation", "LATERAL_TRACKS"]
+
+#: The paper's Ω_l/n³ alignment (default) and the catalogue's alignment spectra (railtune.track.spectra).
+LATERAL_TRACKS = ("omega-l-n3", *(name for name, spec in TRACK_SPECTRA.items() if spec.get("alignment")))
 
 
 class LateralRealisation(NamedTuple):
@@ -47,12 +51,20 @@ class LateralIrregularity:
     omega_l : roughness factor Ω_l [m], > 0 (paper 0.33e-8 m).
     speed : vehicle speed v [m/s], > 0 (58 m/s).
     band_hz : (f_lo, f_hi) temporal band [Hz], 0 < f_lo < f_hi (default 0.1–20 Hz, module docstring).
+    track : ``"omega-l-n3"`` (the paper's spectrum, default) or an alignment spectrum of the catalogue
+        (``ore-b176-low``, ``fra-class-4``, …: :mod:`railtune.track.spectra`; ``omega_l`` is then unused).
+    track_sidedness : ``"one"`` or ``"two"`` (a catalogue spectrum read as two-sided: G = 2S).
     """
 
     omega_l: float = param(0.33e-8, "m", "roughness factor of Omega_l/n^3 (medium-quality track)",
                            source="tilt-pid-2017 Table 2", low=0.0, low_open=True)
     speed: float = param(58.0, "m/s", "vehicle speed", source="tilt-pid-2017 Table 2", low=0.0, low_open=True)
     band_hz: tuple[float, float] = (0.1, 20.0)
+    track: str = param("omega-l-n3", "-", "lateral track spectrum (the paper's Omega_l/n^3, or a catalogue "
+                       "alignment spectrum)", source="tilt-pid-2017 Table 2; track-spectra.md", kind="choice",
+                       choices=LATERAL_TRACKS, aliases=("spectrum",))
+    track_sidedness: str = param("one", "-", "reading of a catalogue track spectrum: one-sided G or two-sided S",
+                                 source="track-spectra.md §0", kind="choice", choices=SIDEDNESS)
 
     def __post_init__(self) -> None:
         validate_fields(self)
@@ -66,20 +78,37 @@ class LateralIrregularity:
         object.__setattr__(self, "band_hz", (lo, hi))
 
     # ------------------------------------------------------------------ spectra (one-sided)
+    @property
+    def spectrum(self) -> TrackSpectrum | None:
+        """The catalogue spectrum (alignment), or None for the paper's Ω_l/n³."""
+        return None if self.track == "omega-l-n3" else TrackSpectrum(self.track, "alignment", self.track_sidedness)
+
     def spatial_psd(self, n_cycle_per_m: np.ndarray) -> np.ndarray:
-        """S_T(n) = Ω_l / n³ [m²/(cycle/m)] (Table 2)."""
+        """S_T(n) = Ω_l / n³ [m²/(cycle/m)] (Table 2), or the catalogue spectrum's G_n."""
         n = np.asarray(n_cycle_per_m, float)
-        return self.omega_l / n ** 3
+        spec = self.spectrum
+        return self.omega_l / n ** 3 if spec is None else spec.psd_n(n)
 
     def displacement_psd(self, f_hz: np.ndarray) -> np.ndarray:
         """S_y0(f) = Ω_l v² / f³ [m²/Hz] (S_T(f/v)/v)."""
         f = np.asarray(f_hz, float)
-        return self.omega_l * self.speed ** 2 / f ** 3
+        spec = self.spectrum
+        return self.omega_l * self.speed ** 2 / f ** 3 if spec is None else spec.displacement_psd(f, self.speed)
 
     def velocity_psd(self, f_hz: np.ndarray) -> np.ndarray:
         """S_ẏ0(f) = (2π)² Ω_l v² / f [(m/s)²/Hz] — eq. (5)."""
         f = np.asarray(f_hz, float)
+        if self.spectrum is not None:
+            return (2.0 * np.pi * f) ** 2 * self.displacement_psd(f)
         return (2.0 * np.pi) ** 2 * self.omega_l * self.speed ** 2 / f
+
+    def _bin_variance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """∫_a^b S_y0 df [m²] over frequency bins [a, b] (exact: closed forms)."""
+        spec = self.spectrum
+        if spec is None:
+            return self.omega_l * self.speed ** 2 * (a ** -2 - b ** -2) / 2.0
+        v = self.speed
+        return np.array([spec.band_variance(v / hi, v / lo) for lo, hi in zip(a, b)])
 
     def in_band(self, f_hz: np.ndarray) -> np.ndarray:
         """Boolean mask f_lo <= f <= f_hi."""
@@ -90,13 +119,22 @@ class LateralIrregularity:
     def rms_displacement(self) -> float:
         """r.m.s. of y0 over the band [m]: sqrt(Ω_l v² (f_lo⁻² − f_hi⁻²)/2)."""
         lo, hi = self.band_hz
-        return float(np.sqrt(self.omega_l * self.speed ** 2 * (lo ** -2 - hi ** -2) / 2.0))
+        return float(np.sqrt(self._bin_variance(np.array([lo]), np.array([hi]))[0]))
 
     @property
     def rms_velocity(self) -> float:
-        """r.m.s. of ẏ0 over the band [m/s]: sqrt((2π)² Ω_l v² ln(f_hi/f_lo))."""
+        """r.m.s. of ẏ0 over the band [m/s]: sqrt((2π)² Ω_l v² ln(f_hi/f_lo)) (a catalogue spectrum: 64-point
+        Gauss–Legendre in log f per decade)."""
         lo, hi = self.band_hz
-        return float(2.0 * np.pi * self.speed * np.sqrt(self.omega_l * np.log(hi / lo)))
+        if self.spectrum is None:
+            return float(2.0 * np.pi * self.speed * np.sqrt(self.omega_l * np.log(hi / lo)))
+        x, w = np.polynomial.legendre.leggauss(64)
+        edges = np.log(np.geomspace(lo, hi, max(2, int(np.ceil(np.log10(hi / lo))) + 1)))
+        total = 0.0
+        for u0, u1 in zip(edges[:-1], edges[1:]):
+            f = np.exp(0.5 * (u1 - u0) * x + 0.5 * (u1 + u0))
+            total += 0.5 * (u1 - u0) * float(np.sum(w * f * self.velocity_psd(f)))
+        return float(np.sqrt(total))
 
     # ------------------------------------------------------------------ realisations
     def realisation(self, seed: int | np.random.Generator, length_m: float = 1200.0, dt: float | None = None,
@@ -140,7 +178,7 @@ class LateralIrregularity:
             raise ParameterError("length_m", length_m, f"a run long enough to hold a harmonic in {self.band_hz} Hz",
                                  f"harmonic spacing v/L = {df:g} Hz")
         var = np.zeros(len(f))
-        var[keep] = self.omega_l * self.speed ** 2 * (a[keep] ** -2 - b[keep] ** -2)   # E|c_k|² = 2∫S_y0 df
+        var[keep] = 2.0 * self._bin_variance(a[keep], b[keep])   # E|c_k|² = 2∫S_y0 df
         if amplitudes == "gaussian":
             c = (rng.standard_normal(len(f)) + 1j * rng.standard_normal(len(f))) * np.sqrt(var / 2.0)
         else:
