@@ -11,6 +11,8 @@ import pytest
 from railtune.cli.main import main
 
 KEYS = ["ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak", "stable"]
+#: added by issue 14 after the first wave's keys (the order of those is kept)
+EXTRA_KEYS = ["n_mv"]
 
 
 def run(capsys, *args):
@@ -23,8 +25,9 @@ def test_json_keys_and_values(capsys):
     code, out, _ = run(capsys, "--controller", "self-zero-skyhook", "--set", "c_t=79.61e3", "w_fc=1.59", "--json")
     assert code == 0
     data = json.loads(out)
-    assert list(data) == KEYS
+    assert list(data) == KEYS + EXTRA_KEYS
     assert data["stable"] is True
+    assert data["n_mv"] == pytest.approx(0.5866, abs=5e-4)
     assert data["ride_quality_pct_g"] == pytest.approx(1.8440, abs=5e-4)
     assert data["max_deflection_mm"] == pytest.approx(59.97, abs=0.01)
 
@@ -38,7 +41,7 @@ def test_passive_has_null_sensitivity_peak(capsys):
 def test_unstable_design_is_an_answer(capsys):
     code, out, _ = run(capsys, "--controller", "self-zero-skyhook", "--set", "w_fc=3.2", "--json")
     assert code == 0
-    assert json.loads(out) == dict.fromkeys(KEYS[:-1]) | {"stable": False}
+    assert json.loads(out) == dict.fromkeys(KEYS[:-1]) | {"stable": False} | dict.fromkeys(EXTRA_KEYS)
     assert "NaN" not in out
 
 

@@ -17,6 +17,7 @@ KEYS = ["gain_margin_db", "phase_margin_deg", "bandwidth_rad_s", "sensitivity_pe
         "peak_lateral_accel_pct_g", "rms_lateral_deviation_pct_g", "peak_roll_rate_rad_s", "rms_roll_deviation_rad_s",
         "peak_jerk_pct_g_s", "pct_standing", "pct_seated", "ride_quality_pct_g", "ride_quality_degradation_pct",
         "itae", "iae", "stable"]         # itae, iae: added by issue 12 (ITAE/IAE are metrics like the others)
+EXTRA_KEYS = ["n_mv"]                   # added by issue 14 (EN 12299 N_MV), after the contract's keys
 CF8 = PID.from_transfer_function(*TABLE4_CONTROLLERS["CF8"])
 
 
@@ -38,7 +39,7 @@ def test_pid_json_keys_and_values(capsys):
     code, out, err = run(capsys, "--controller", "pid", "--set", *pid_args(CF8), "--json")
     assert code == 0 and err == ""
     data = json.loads(out)
-    assert list(data) == KEYS and data["stable"] is True
+    assert list(data) == KEYS + EXTRA_KEYS and data["stable"] is True
     assert data["gain_margin_db"] == pytest.approx(6.074, abs=2e-3)            # Table 6 CF8 (paper 6.01)
     assert data["phase_margin_deg"] == pytest.approx(89.94, abs=0.02)
     assert data["robust_stability_peak"] == pytest.approx(0.992, abs=2e-3)     # the CF8 constraint
@@ -100,7 +101,7 @@ def test_table5_scenario_from_the_command_line(capsys):
 def test_unstable_loop_is_an_answer(capsys):
     code, out, err = run(capsys, "--controller", "pid", "--set", "kp=2", "ti=0.2", "td=0.1", "--json")
     assert code == 0 and err == ""
-    assert json.loads(out) == dict.fromkeys(KEYS[:-1]) | {"stable": False}
+    assert json.loads(out) == dict.fromkeys(KEYS[:-1]) | {"stable": False} | dict.fromkeys(EXTRA_KEYS)
     assert "NaN" not in out and "Infinity" not in out
 
 
@@ -114,7 +115,7 @@ def test_readable_table(capsys):
     code, out, _ = run(capsys, "--controller", "table4", "--set", "row=CF7")
     assert code == 0
     lines = out.strip().splitlines()
-    assert [ln.split()[0] for ln in lines] == KEYS and lines[-1].split()[1] == "true"
+    assert [ln.split()[0] for ln in lines] == KEYS + EXTRA_KEYS and lines[-2].split()[1] == "true"
 
 
 @pytest.mark.parametrize(

@@ -64,7 +64,9 @@ def test_assess_on_the_plugin_vehicle_matches_the_python_api(site, tmp_path):
     assert proc.returncode == 0, proc.stderr
     got = json.loads(proc.stdout)
     ev = VerticalEvaluator.from_scenario(BodyBogie(m_b=35e3), VerticalScenario(speed=60.0))
-    want = ev.assess(make_controller("self-zero-skyhook", {"c_t": 150e3, "w_fc": 1.2})).as_dict()
+    ctrl = make_controller("self-zero-skyhook", {"c_t": 150e3, "w_fc": 1.2})
+    want = ev.assess(ctrl).as_dict()
+    want["n_mv"] = ev.assess(ctrl, only=frozenset({"n_mv"})).n_mv     # EN 12299: computed when asked
     for key, value in want.items():
         assert got[key] == pytest.approx(value, rel=1e-12), key
 

@@ -96,7 +96,7 @@ def test_unstable_self_zero_above_routh_hurwitz_bound():
     above = assess_quarter_car(car, SelfZeroSkyhook(190e3, 1.01 * wmax, 0.707))
     assert below.stable and not above.stable
     assert above.as_dict() == {"ride_quality_pct_g": None, "max_deflection_mm": None, "min_damping_pct": None,
-                               "sensitivity_peak": None, "stable": False}
+                               "sensitivity_peak": None, "stable": False, "n_mv": None}
 
 
 def test_pure_skyhook_steady_deflection_and_damping_closed_form():

@@ -124,7 +124,7 @@ def _fractional_points(family: str, mode: str, n: int, seed: int):
 
 
 def _check_quarter_car(m: dict, deflection_may_be_unbounded: bool = False) -> None:
-    assert list(m) == list(METRIC_KEYS)
+    assert list(m) == [*METRIC_KEYS, "n_mv"]          # n_mv (issue 14): computed when asked, else None
     if m["stable"]:
         for k in METRICS:
             if k == "max_deflection_mm" and m[k] is None and deflection_may_be_unbounded:
@@ -156,7 +156,7 @@ def test_tilt_pid_random_points():
     for _ in range(60):
         kp, ti, td = rng.uniform(1e-3, 1.0), rng.uniform(1e-3, 5.0), rng.uniform(1e-3, 2.0)
         m = assess_tilt(PID(kp, ti, td)).as_dict()
-        assert list(m) == list(TILT_METRIC_KEYS)
+        assert list(m) == [*TILT_METRIC_KEYS, "n_mv"]
         if m["stable"]:
             for k in TILT_METRIC_KEYS[:-1]:
                 # margins may legitimately be None (no crossover: inf), every other metric is a number

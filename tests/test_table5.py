@@ -83,7 +83,7 @@ def test_uniform_modal_response_equals_foh():
 
 def test_contract_keys_and_loop_metrics(metrics):
     m = metrics["CF6"]
-    assert tuple(m.as_dict()) == TILT_METRIC_KEYS and m.stable
+    assert tuple(m.as_dict()) == (*TILT_METRIC_KEYS, "n_mv") and m.stable      # n_mv: issue 14, after the contract
     lm = tilt_loop_metrics(PIDS["CF6"])
     for k in ("gain_margin_db", "phase_margin_deg", "bandwidth_rad_s", "sensitivity_peak", "robust_stability_peak"):
         assert m.as_dict()[k] == pytest.approx(lm[k], rel=1e-6)

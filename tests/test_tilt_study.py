@@ -18,7 +18,7 @@ from railtune.studies.papers.tilt_pid_2017.run import run_study
 COLUMNS = "table,row,quantity,unit,paper,ours,deviation,tolerance,status,note"
 SEED = 7
 FIGURES = ("fig4", "fig5ab", "fig5c", "fig6", "fig7ace", "fig7bdf", "fig12", "fig13", "ranking", "fig14", "fig15")
-TABLES = ("table4", "table5", "table6", "table8", "table9", "cf_designs")
+TABLES = ("table4", "table5", "table6", "table8", "table9", "cf_designs", "comfort")
 ERRATA = {("CF1", "gain margin GM"), ("CF2", "gain margin GM"), ("CF2", "phase margin PM"),
           ("CF2", "sensitivity peak ||S||inf")}
 

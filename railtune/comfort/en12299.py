@@ -36,7 +36,7 @@ from railtune.errors import ParameterError, check_choice, check_nonnegative, che
 
 __all__ = ["WINDOW_S", "ZONE_WINDOWS", "COMFORT_SCALE", "PDE_CONSTANTS", "PERCENTILE_METHODS", "comfort_class",
            "n_mv", "n_va", "n_vd", "p_de", "window_percentile", "gaussian_rms_percentile",
-           "autocorrelation_from_psd"]
+           "autocorrelation_from_psd", "chi2_rms_percentile", "N_MV_GRID_HZ", "n_mv_from_psd"]
 
 #: Length of one r.m.s. window [s] (EN 12299 standard method).
 WINDOW_S = 5.0
@@ -94,6 +94,17 @@ def window_percentile(values: np.ndarray, q: float, method: str = "linear") -> f
     return float(np.percentile(v, q, method=method))
 
 
+def chi2_rms_percentile(variance: float, mean_square_variance: float, q: float = 95.0) -> float:
+    """The ``q``-th percentile of window r.m.s. values when the window mean square is a scaled χ²_ν with mean
+    ``variance`` (σ²) and variance ``mean_square_variance`` (Satterthwaite: ν = 2σ⁴/Var): σ √(χ²_ν(q)/ν)."""
+    if variance <= 0.0:
+        return 0.0
+    if mean_square_variance <= 0.0:
+        return float(np.sqrt(variance))
+    nu = 2.0 * variance ** 2 / mean_square_variance
+    return float(np.sqrt(variance) * np.sqrt(chdtri(nu, 1.0 - q / 100.0) / nu))   # χ²_ν quantile q
+
+
 def autocorrelation_from_psd(f_hz: np.ndarray, psd: np.ndarray, lags_s: np.ndarray) -> np.ndarray:
     """R(τ) = ∫₀^∞ G(f) cos(2πfτ) df for a one-sided PSD G sampled at ``f_hz`` (trapezoidal rule on the given
     grid; the grid must resolve G and reach where it has decayed)."""
@@ -106,22 +117,57 @@ def autocorrelation_from_psd(f_hz: np.ndarray, psd: np.ndarray, lags_s: np.ndarr
     return np.cos(2.0 * np.pi * np.outer(np.asarray(lags_s, float), f)) @ (w * G)
 
 
+def _uniform_from_zero(f: np.ndarray) -> bool:
+    d = np.diff(f)
+    return f.size > 2 and f[0] == 0.0 and bool(np.all(np.abs(d - d[0]) <= 1e-9 * d[0]))
+
+
 def gaussian_rms_percentile(f_hz: np.ndarray, psd: np.ndarray, q: float = 95.0, window_s: float = WINDOW_S,
                             rule: str = "chi2") -> float:
     """Expected ``q``-th percentile [unit of √G·√Hz] of the ``window_s`` r.m.s. values of a stationary Gaussian
-    signal with one-sided PSD G(f) (module docstring). ``rule="rms"``: σ = √∫G df."""
+    signal with one-sided PSD G(f) (module docstring). ``rule="rms"``: σ = √∫G df.
+
+    On a uniform grid from f = 0 (spacing Δf < 1/(2T)) R(τ) comes from one real FFT of the trapezoid weights (the
+    same trapezoidal rule, R periodic in 1/Δf); on any other grid from the direct cosine sum at 401 lags."""
     rule = check_choice("rule", rule, ("chi2", "rms"))
     T = check_positive("window_s", window_s, "s")
-    lags = np.linspace(0.0, T, 401)
-    R = autocorrelation_from_psd(f_hz, psd, lags)
+    f = np.asarray(f_hz, float)
+    G = np.asarray(psd, float)
+    if _uniform_from_zero(f) and (f[1] - f[0]) < 1.0 / (2.0 * T):
+        df = f[1] - f[0]
+        w = G * df
+        w[0] /= 2.0
+        w[-1] /= 2.0
+        M = 1 << int(np.ceil(np.log2(2 * f.size)))
+        X = np.zeros(M // 2 + 1)
+        X[:f.size] = w
+        X[0] *= 2.0
+        R_all = np.fft.irfft(X, n=M) * (M / 2.0)            # R(k/(M Δf)) = w_0 + Σ_i w_i cos(2π i k/M)
+        lags = np.arange(M) / (M * df)
+        keep = lags <= T + 1e-12
+        lags, R = lags[keep], R_all[keep]
+    else:
+        lags = np.linspace(0.0, T, 401)
+        R = autocorrelation_from_psd(f, G, lags)
     var = float(R[0])
     if var <= 0.0:
         return 0.0
-    sigma = np.sqrt(var)
     if rule == "rms":
-        return float(sigma)
+        return float(np.sqrt(var))
     # Var[mean square over T] = (2/T) ∫_{−T}^{T} (1 − |τ|/T) R² dτ = (4/T) ∫_0^T (1 − τ/T) R² dτ
     integrand = (1.0 - lags / T) * R ** 2
     var_ms = 4.0 / T * float(np.sum((integrand[1:] + integrand[:-1]) / 2.0 * np.diff(lags)))
-    nu = 2.0 * var ** 2 / var_ms
-    return float(sigma * np.sqrt(chdtri(nu, 1.0 - q / 100.0) / nu))  # χ²_ν quantile q
+    return chi2_rms_percentile(var, var_ms, q)
+
+
+#: The uniform frequency grid [Hz] of spectral N_MV: 0–100 Hz (the weightings' band limit), Δf = 0.005 Hz
+#: (R(τ) periodic in 200 s ≫ 5 s; resonances down to 2ζf = 0.05 Hz resolved by ten points).
+N_MV_GRID_HZ = np.linspace(0.0, 100.0, 20001)
+
+
+def n_mv_from_psd(f_hz: np.ndarray, x: np.ndarray | None = None, y: np.ndarray | None = None,
+                  z: np.ndarray | None = None, rule: str = "chi2") -> float:
+    """N_MV from the one-sided PSDs [(m/s²)²/Hz] of the *weighted* floor accelerations on ``f_hz`` (x, y with
+    W_d, z with W_b; a missing axis counts as zero): each axis's 5-s P95 by :func:`gaussian_rms_percentile`."""
+    p95 = [0.0 if G is None else gaussian_rms_percentile(f_hz, G, rule=rule) for G in (x, y, z)]
+    return n_mv(*p95)

@@ -91,10 +91,10 @@ class QuarterCarProblem:
         if self.family not in FAMILIES or not FAMILIES[self.family].fits_vehicle(self.vehicle):
             raise ParameterError("controller", self.family, "one of " + ", ".join(fitting)
                                  + f" (the families for a {self.vehicle.kind} vehicle)")
-        keys = METRIC_KEYS
-        if self.scenario is not None:
-            keys = evaluation_of(self.vehicle).metric_keys
-        public = sorted(set(keys) - {"stable"})
+        evaluation = evaluation_of(self.vehicle)
+        keys = METRIC_KEYS if self.scenario is None else evaluation.metric_keys
+        # every declared metric (N_MV too: single points only, so not among the sweep columns)
+        public = sorted((set(keys) | {m.key for m in evaluation.metrics}) - {"stable"})
         for name in [self.objective] + [c.metric for c in self.constraints]:
             if name not in public and name not in ("rh_slack", LOBES):
                 raise ParameterError("metric", name, "one of " + ", ".join(public))

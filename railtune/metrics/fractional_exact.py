@@ -30,7 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from railtune.comfort.en12299 import N_MV_GRID_HZ, n_mv_from_psd
 from railtune.comfort.ride_quality import to_pct_g
+from railtune.comfort.weighting import weighting_filter
 from railtune.controllers.fractional_skyhook import Approximation
 from railtune.errors import ParameterError
 from railtune.lti import peak_abs_output
@@ -96,6 +98,16 @@ def rhp_zero_count(vehicle: QuarterCar, controller, w_lo: float = 1e-6, w_hi: fl
     delta = ph[-1] - ph[0]
     z = 1.0 - delta / np.pi
     return int(round(z))
+
+
+def exact_n_mv(vehicle: QuarterCar, controller, psd_level: float, wb: str = "en12299_wb") -> float:
+    """EN 12299 N_MV of the body vertical acceleration from the exact fractional response z̈_m/ż_r = k_s jω/χ(jω)
+    on the uniform grid :data:`~railtune.comfort.en12299.N_MV_GRID_HZ` (χ² rule for the 5-s P95)."""
+    f = N_MV_GRID_HZ[1:]
+    w = 2 * np.pi * f
+    G = psd_level * np.abs(vehicle.k_s * 1j * w / _chi_jw(vehicle, controller, w)) ** 2 \
+        * np.abs(weighting_filter(wb).freqresp(w)[:, 0, 0]) ** 2
+    return n_mv_from_psd(N_MV_GRID_HZ, z=np.concatenate([[0.0], G]))
 
 
 def exact_ride_quality(vehicle: QuarterCar, controller, psd_level: float, f_lo: float = 1e-4,
@@ -221,10 +233,12 @@ def assess_exact(vehicle: QuarterCar, controller, gradient: GradientProfile, irr
     z = rhp_zero_count(vehicle, controller)
     if z != 0:
         return UNSTABLE, ExactDiagnostics(z, float("nan"), float("nan"), ())
-    rq = rq_err = defl = defl_err = zeta = ms = None
+    rq = rq_err = defl = defl_err = zeta = ms = nmv = None
     poles = np.zeros(0, complex)
     if "ride_quality_pct_g" in want:
         rq, rq_err = exact_ride_quality(vehicle, controller, irregularity.velocity_psd_level)
+    if "n_mv" in want:
+        nmv = exact_n_mv(vehicle, controller, irregularity.velocity_psd_level)
     lobes = None
     # |H_def(jω)| growing without bound as ω → 0: the response to the gradient's step in track velocity grows
     # like a power of t (e.g. t^(1/n − 1) for tpCsky with n < 1), so the max deflection is infinite
@@ -246,7 +260,7 @@ def assess_exact(vehicle: QuarterCar, controller, gradient: GradientProfile, irr
         ms = response_peak(vehicle.sensitivity(controller), w, limits=(1.0, 1.0))[0]
     nan = float("nan")
     diag = ExactDiagnostics(z, nan if rq_err is None else rq_err, nan if defl_err is None else defl_err, tuple(poles))
-    return QuarterCarMetrics(rq, defl, zeta, ms, True, lobes), diag
+    return QuarterCarMetrics(rq, defl, zeta, ms, True, lobes, nmv), diag
 
 
 def exact_time_history(vehicle: QuarterCar, controller, gradient: GradientProfile, t: np.ndarray,

@@ -12,9 +12,13 @@ from __future__ import annotations
 import numpy as np
 
 from railtune.comfort import ride_quality
+from railtune.comfort.en12299 import WINDOW_S, chi2_rms_percentile, n_mv
+from railtune.comfort.weighting import weighting_filter
 from railtune.errors import ParameterError
-from railtune.lti import default_omega, min_damping, peak_abs_output
+from railtune.lti import StateSpace, default_omega, min_damping, peak_abs_output, series
+from railtune.lti.norms import window_mean_square_moments
 from railtune.lti.peaks import response_peak, sensitivity_peak_of
+from railtune.lti.shaping import shape_inputs
 from railtune.metrics.fractional_exact import assess_exact
 from railtune.metrics.quarter_car_metrics import (
     LOBES,
@@ -58,8 +62,9 @@ def assess_quarter_car(vehicle: Vehicle, controller, gradient: GradientProfile |
     loop = vehicle.close(controller)
     if not closed_loop_is_stable(loop):
         return UNSTABLE
+    # N_MV only when asked (railtune assess and designs ask; sweeps and the paper tables do not pay for it)
     want = only or frozenset(METRIC_KEYS)
-    rq = defl = zeta = ms = None
+    rq = defl = zeta = ms = nmv = None
     if "ride_quality_pct_g" in want:
         rq = float(ride_quality(loop, irregularity.velocity_psd_level, band_hz=band_hz,
                                 shaping=irregularity.velocity_shaping).pct_g)
@@ -78,7 +83,21 @@ def assess_quarter_car(vehicle: Vehicle, controller, gradient: GradientProfile |
             ms = response_peak(vehicle.sensitivity(controller), w, limits=(1.0, 1.0))[0]
         else:
             ms = _sensitivity_peak(vehicle, controller, w)
-    return QuarterCarMetrics(rq, defl, zeta, ms, True, lobes)
+    if "n_mv" in want:
+        nmv = vertical_n_mv(loop, irregularity)
+    return QuarterCarMetrics(rq, defl, zeta, ms, True, lobes, nmv)
+
+
+def vertical_n_mv(loop: StateSpace, irregularity: VerticalIrregularity, wb: str = "en12299_wb") -> float:
+    """EN 12299 N_MV = 6 a_ZP95^Wb of the body vertical acceleration ``zm_ddot`` (no lateral or longitudinal
+    motion in a vertical model), from its spectrum: the track's shaping filter, the loop and W_b in series, the
+    5-s mean square's first two moments exact (:func:`railtune.lti.norms.window_mean_square_moments`) and its
+    95th percentile by the χ² rule (:func:`railtune.comfort.en12299.chi2_rms_percentile`)."""
+    sys = series(loop.select(inputs="zr_dot", outputs="zm_ddot"), weighting_filter(wb))
+    A, B, C = shape_inputs(sys.A, sys.B, sys.C, irregularity.velocity_shaping)
+    var, var_ms = window_mean_square_moments(A, B, C, WINDOW_S)
+    half = irregularity.velocity_psd_level / 2.0          # one-sided level S₀ = two-sided intensity 2·(S₀/2)
+    return n_mv(0.0, 0.0, chi2_rms_percentile(var * half, var_ms * half * half))
 
 
 def _sensitivity_peak(vehicle: Vehicle, controller, w: np.ndarray) -> float:

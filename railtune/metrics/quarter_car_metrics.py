@@ -16,13 +16,16 @@ import numpy as np
 
 from railtune.lti import StateSpace
 
-__all__ = ["QuarterCarMetrics", "METRIC_KEYS", "LOBES", "UNSTABLE", "STABILITY_MARGIN_RAD_S", "closed_loop_is_stable"]
+__all__ = ["QuarterCarMetrics", "METRIC_KEYS", "VERTICAL_EXTRA_KEYS", "LOBES", "UNSTABLE", "STABILITY_MARGIN_RAD_S",
+           "closed_loop_is_stable"]
 
 #: Internal metric name: the lobes of |deflection| within 1 % of its peak, for smooth peak constraints.
 LOBES = "deflection_lobes_mm"
 
 #: Public JSON keys of ``railtune assess quarter-car --json`` (a contract).
 METRIC_KEYS = ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak", "stable")
+#: Further keys of ``assess --json`` (single design points; not computed by the batched sweep kernels).
+VERTICAL_EXTRA_KEYS = ("n_mv",)
 
 
 @dataclass(frozen=True)
@@ -36,10 +39,12 @@ class QuarterCarMetrics:
     stable: bool
     #: not part of the JSON contract: the deflection lobes within 1 % of the peak [mm] (for optimisers)
     deflection_lobes_mm: tuple[float, ...] | None = None
+    #: EN 12299 mean comfort N_MV of the body vertical acceleration (W_b; Gaussian χ² rule, docs/conventions.md)
+    n_mv: float | None = None
 
     def as_dict(self) -> dict[str, float | bool | None]:
         out: dict[str, float | bool | None] = {}
-        for key in METRIC_KEYS:
+        for key in (*METRIC_KEYS, *VERTICAL_EXTRA_KEYS):
             v = getattr(self, key)
             if isinstance(v, float) and not math.isfinite(v):
                 v = None

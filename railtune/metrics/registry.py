@@ -24,11 +24,17 @@ from typing import Any
 from railtune.metrics.quarter_car_evaluator import VerticalEvaluator
 from railtune.metrics.quarter_car_metrics import METRIC_KEYS
 from railtune.metrics.scenario import TiltScenario, VerticalScenario
-from railtune.metrics.side_view import SIDE_VIEW_EXTRA_KEYS, SIDE_VIEW_METRIC_KEYS, SideViewEvaluator, SideViewScenario
+from railtune.metrics.side_view import (
+    SIDE_VIEW_EXTRA_KEYS,
+    SIDE_VIEW_METRIC_KEYS,
+    SideViewEvaluator,
+    SideViewScenario,
+)
 from railtune.metrics.tilt_evaluator import TILT_METRIC_KEYS, TiltEvaluator
 from railtune.registry import Registry
 
-__all__ = ["Evaluation", "Metric", "EVALUATIONS", "METRICS", "register_evaluation", "evaluation_of", "evaluator_for"]
+__all__ = ["Evaluation", "Metric", "EVALUATIONS", "METRICS", "COMFORT_KEYS", "register_evaluation", "evaluation_of",
+           "evaluator_for"]
 
 
 @dataclass(frozen=True)
@@ -64,12 +70,17 @@ def _tilt(vehicle: Any, scenario: TiltScenario) -> TiltEvaluator:
                      scenario.dt, scenario.compensation, scenario.pct_transition)
 
 
+#: EN 12299 comfort metrics: computed for single points when asked (``only``), never by default.
+COMFORT_KEYS = frozenset({"n_mv", "n_mv_front", "n_mv_rear"})
+
 METRICS: dict[str, tuple[Metric, ...]] = {
     "vertical": (
         Metric("ride_quality_pct_g", "%g", "r.m.s. body acceleration on the A_r/n^2 track (exact H2)"),
         Metric("max_deflection_mm", "mm", "largest suspension deflection on the gradient (exact response)"),
         Metric("min_damping_pct", "%", "smallest modal damping ratio of the closed loop", "higher"),
         Metric("sensitivity_peak", "-", "‖S‖∞ of the loop S = 1/(1 + K G)"),
+        Metric("n_mv", "-", "EN 12299 mean comfort N_MV of the body vertical acceleration (W_b, Gaussian χ² P95; "
+               "single points and designs, not sweeps)"),
     ),
     "side-view": (
         Metric("ride_quality_pct_g", "%g", "r.m.s. floor acceleration at the body centre (delays exact)"),
@@ -91,6 +102,9 @@ METRICS: dict[str, tuple[Metric, ...]] = {
         Metric("actuator_force_rms_rear_kn", "kN", "r.m.s. rear actuator force"),
         Metric("ride_quality_abs_error_pct_g", "%g", "quadrature error estimate of ride quality (0: exact form)"),
         Metric("max_deflection_abs_error_mm", "mm", "exact fractional loops: the approximant sequence's difference"),
+        Metric("n_mv", "-", "EN 12299 N_MV (W_b, χ² P95) of the floor at the body centre (single points, designs)"),
+        Metric("n_mv_front", "-", "EN 12299 N_MV of the floor above the front bogie"),
+        Metric("n_mv_rear", "-", "EN 12299 N_MV of the floor above the rear bogie"),
     ),
     "tilt": (
         Metric("gain_margin_db", "dB", "gain margin of L = K G (loop plant)", "higher"),

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from railtune._scipy_lazy import lfilter
+from railtune.comfort.en12299 import N_MV_GRID_HZ, n_mv_from_psd
 from railtune.comfort.ride_quality import to_pct_g
 from railtune.comfort.weighting import WEIGHTINGS, weighting_filter
 from railtune.controllers.registry import family as family_of
@@ -42,7 +43,7 @@ from railtune.models.side_view import SideView
 from railtune.params import param
 
 __all__ = ["SideViewScenario", "SideViewMetrics", "SideViewEvaluator", "SIDE_VIEW_METRIC_KEYS",
-           "SIDE_VIEW_EXTRA_KEYS"]
+           "SIDE_VIEW_EXTRA_KEYS", "SIDE_VIEW_COMFORT_KEYS"]
 
 #: Public JSON keys of ``railtune assess side-view --json`` (a contract; issue 13).
 SIDE_VIEW_METRIC_KEYS = ("ride_quality_pct_g", "ride_quality_front_pct_g", "ride_quality_rear_pct_g",
@@ -53,6 +54,8 @@ SIDE_VIEW_EXTRA_KEYS = ("max_deflection_mm", "ride_quality_bending_pct_g", "sens
                         "sensitivity_peak_rear", "gain_margin_db", "phase_margin_deg", "disk_margin_alpha",
                         "actuator_force_rms_front_kn", "actuator_force_rms_rear_kn", "ride_quality_abs_error_pct_g",
                         "max_deflection_abs_error_mm")
+#: EN 12299 comfort of single points (assess, designs); sweeps compute them only when asked (``only``).
+SIDE_VIEW_COMFORT_KEYS = ("n_mv", "n_mv_front", "n_mv_rear")
 _RQ_OUTPUTS = {"ride_quality_pct_g": "accel_centre", "ride_quality_front_pct_g": "accel_front",
                "ride_quality_rear_pct_g": "accel_rear", "ride_quality_bending_pct_g": "accel_centre_bending"}
 
@@ -74,13 +77,13 @@ class SideViewMetrics:
     stable: bool
 
     def __getattr__(self, name: str) -> Any:
-        if name in SIDE_VIEW_METRIC_KEYS or name in SIDE_VIEW_EXTRA_KEYS:
+        if name in SIDE_VIEW_METRIC_KEYS or name in SIDE_VIEW_EXTRA_KEYS or name in SIDE_VIEW_COMFORT_KEYS:
             return self.values.get(name)
         raise AttributeError(name)
 
     def as_dict(self) -> dict[str, float | bool | None]:
         out: dict[str, float | bool | None] = {}
-        for key in (*SIDE_VIEW_METRIC_KEYS, *SIDE_VIEW_EXTRA_KEYS):
+        for key in (*SIDE_VIEW_METRIC_KEYS, *SIDE_VIEW_EXTRA_KEYS, *SIDE_VIEW_COMFORT_KEYS):
             if key == "stable":
                 out[key] = self.stable
                 continue
@@ -183,10 +186,14 @@ class SideViewEvaluator:
         to some keys (optimisers)."""
         self._check_controller(controller)
         active = controller is not None and controller != "passive"
+        # N_MV only when asked (railtune assess and designs ask; sweeps and tables do not pay for it)
         want = set(only) if only else set(SIDE_VIEW_METRIC_KEYS) | set(SIDE_VIEW_EXTRA_KEYS)
+        comfort = bool(want & set(SIDE_VIEW_COMFORT_KEYS))
         if active and not getattr(controller, "is_rational", True):
             self.irregularity.require_white("exact fractional evaluation")
             exact = ExactSideView(self, controller).assess(want)
+            if exact is not None and comfort:
+                exact.update(self.n_mv(controller))
             return UNSTABLE if exact is None else SideViewMetrics(exact, True)
         loop = self.vehicle.close(controller if active else None)
         if not closed_loop_is_stable(loop):
@@ -215,6 +222,8 @@ class SideViewEvaluator:
                          "phase_margin_deg", "disk_margin_alpha"}
             if want & loop_keys:
                 values.update(self.loop_metrics(controller, default_omega(loop.poles())))
+        if comfort:
+            values.update(self.n_mv(controller if active else None))
         return SideViewMetrics(values, True)
 
     def evaluate(self, controller: Any, only: frozenset[str] | None = None) -> dict[str, Any] | None:
@@ -224,15 +233,10 @@ class SideViewEvaluator:
             return None
         return {k: float(v) for k, v in m.values.items() if v is not None}
 
-    def psd(self, controller: Any, f_hz: np.ndarray, position: str | float = "centre") -> dict[str, np.ndarray]:
-        """One-sided PSDs [(m/s²)²/Hz] of the floor acceleration at ``position`` (``centre``, ``front``,
-        ``rear`` or x [m]) on the frequencies ``f_hz``: ``total``, its ``rigid`` part (z̈_c + x θ̈_c) and its
-        ``bending`` part (φ(x) q̈), delays exact, unweighted."""
-        self._check_controller(controller)
-        x = self.vehicle.position_x(position)
+    def _floor_responses(self, controller: Any, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(z̈_c, θ̈_c, q̈) per unit white track velocity at ω [rad/s]: the centre's rigid acceleration, the pitch
+        acceleration and the bending coordinate's, delays exact; the floor at x is z̈_c + x θ̈_c + φ(x) q̈."""
         active = controller is not None and controller != "passive"
-        f = np.asarray(f_hz, float)
-        w = 2 * np.pi * f
         # the floor acceleration at x is a combination of the centre's rigid part, pitch and bending
         names = ["accel_centre", "accel_front", "accel_centre_bending"]
         if active and not getattr(controller, "is_rational", True):
@@ -246,11 +250,37 @@ class SideViewEvaluator:
         bend_q = H[:, 2] / phi0 if phi0 != 0 else np.zeros_like(H[:, 2])        # q̈
         rigid_c = H[:, 0] - H[:, 2]                                           # z̈_c
         pitch = (H[:, 1] - rigid_c - float(self.vehicle.phi(lc)) * bend_q) / lc   # θ̈_c
+        return rigid_c, pitch, bend_q
+
+    def psd(self, controller: Any, f_hz: np.ndarray, position: str | float = "centre") -> dict[str, np.ndarray]:
+        """One-sided PSDs [(m/s²)²/Hz] of the floor acceleration at ``position`` (``centre``, ``front``,
+        ``rear`` or x [m]) on the frequencies ``f_hz``: ``total``, its ``rigid`` part (z̈_c + x θ̈_c) and its
+        ``bending`` part (φ(x) q̈), delays exact, unweighted."""
+        self._check_controller(controller)
+        x = self.vehicle.position_x(position)
+        f = np.asarray(f_hz, float)
+        rigid_c, pitch, bend_q = self._floor_responses(controller, 2 * np.pi * f)
         rigid = rigid_c + x * pitch
         bending = float(self.vehicle.phi(x)) * bend_q
         S = self.irregularity.velocity_psd(f)
         return {"f_hz": f, "total": np.abs(rigid + bending) ** 2 * S, "rigid": np.abs(rigid) ** 2 * S,
                 "bending": np.abs(bending) ** 2 * S}
+
+    def n_mv(self, controller: Any, wb: str = "en12299_wb") -> dict[str, float]:
+        """EN 12299 N_MV = 6 a_ZP95^Wb (vertical only) at the body centre and over each bogie, from the delayed
+        floor spectra on a uniform grid 0–100 Hz (Δf = 0.005 Hz) and the χ² rule for the 5-s P95
+        (:func:`railtune.comfort.en12299.n_mv_from_psd`)."""
+        f = N_MV_GRID_HZ
+        w = 2 * np.pi * f[1:]                 # f = 0 carries nothing (W_b(0) = 0) and is singular for s^-α
+        rigid_c, pitch, bend_q = self._floor_responses(controller, w)
+        S = self.irregularity.velocity_psd(f[1:])
+        W2 = np.abs(weighting_filter(wb).freqresp(w)[:, 0, 0]) ** 2
+        out = {}
+        for key, position in (("n_mv", "centre"), ("n_mv_front", "front"), ("n_mv_rear", "rear")):
+            x = self.vehicle.position_x(position)
+            a = rigid_c + x * pitch + float(self.vehicle.phi(x)) * bend_q
+            out[key] = n_mv_from_psd(f, z=np.concatenate([[0.0], np.abs(a) ** 2 * S * W2]))   # W_b(0) = 0
+        return out
 
     # ------------------------------------------------------------------ time domain
     def simulate(self, controller: Any, seed: int, duration_s: float, dt_s: float = 2.5e-3,

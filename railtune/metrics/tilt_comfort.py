@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from railtune.comfort.en12299 import N_MV_GRID_HZ, n_mv_from_psd
 from railtune.comfort.ride_quality import G, to_pct_g
 from railtune.comfort.weighting import weighting_filter
 from railtune.errors import ParameterError, check_int
@@ -24,7 +25,7 @@ from railtune.track.curve import CurveProfile
 from railtune.track.lateral import LateralIrregularity
 
 __all__ = ["spectral_ride_quality", "nontilting_ride_quality", "RealisationRideQuality", "ride_quality_realisations",
-           "consistent_inputs"]
+           "consistent_inputs", "LateralNmv"]
 
 
 def consistent_inputs(vehicle: TiltEndView, curve: CurveProfile | None,
@@ -185,3 +186,26 @@ def ride_quality_realisations(controller: Any, vehicle: TiltEndView | None = Non
         out.append(100.0 * np.sqrt(np.trapezoid(Y ** 2, t, axis=0) / (t[-1] - t[0])) / G)
     rq_t, rq_n = out
     return RealisationRideQuality(seeds, rq_t, rq_n, 100.0 * (rq_t / rq_n - 1.0))
+
+
+class LateralNmv:
+    """EN 12299 N_MV = 6 a_YP95^Wd of the passenger lateral acceleration on the lateral irregularity (the
+    stochastic part only: the curve's quasi-static acceleration is P_CT's business), from its spectrum on
+    :data:`~railtune.comfort.en12299.N_MV_GRID_HZ` and the χ² rule for the 5-s P95. The tilting model's responses
+    y0, δ_ti → y_ecd, accel_passenger are computed once; a call closes the loop for ω ↦ K(jω) on the grid:
+    H = P_a,y0 − P_a,δ K P_e,y0 / (1 + K P_e,δ)."""
+
+    def __init__(self, vehicle: TiltEndView, irregularity: LateralIrregularity) -> None:
+        f = N_MV_GRID_HZ[1:]
+        self.w = 2.0 * np.pi * f
+        P = vehicle.state_space(tilting=True)
+        H = P.select(inputs=["y0", "delta_ti"], outputs=["y_ecd", "accel_passenger"]).freqresp(self.w)
+        self.P = (H[:, 0, 0], H[:, 0, 1], H[:, 1, 0], H[:, 1, 1])
+        self.weight = irregularity.displacement_psd(f) * np.abs(
+            weighting_filter("en12299_wd").freqresp(self.w)[:, 0, 0]) ** 2
+
+    def __call__(self, k_resp: Any) -> float:
+        P_ey, P_eu, P_ay, P_au = self.P
+        Kw = k_resp(self.w)
+        Ha = P_ay - P_au * Kw * P_ey / (1.0 + Kw * P_eu)
+        return n_mv_from_psd(N_MV_GRID_HZ, y=np.concatenate([[0.0], self.weight * np.abs(Ha) ** 2]))

@@ -53,7 +53,7 @@ from railtune.lti.plant import as_siso_plant
 from railtune.lti.pwl_uniform import itae_iae, refined_peak, uniform_pwl_response
 from railtune.lti.timeresp import ModalForm
 from railtune.metrics.scenario import TiltScenario
-from railtune.metrics.tilt_comfort import _gl_panels, consistent_inputs, nontilting_ride_quality
+from railtune.metrics.tilt_comfort import LateralNmv, _gl_panels, consistent_inputs, nontilting_ride_quality
 from railtune.models.base import controller_realisation, controller_response
 from railtune.models.tilt import TiltEndView, w_delta_zpk
 from railtune.params import parameters_of
@@ -79,6 +79,7 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "ms": ("sensitivity_peak",),
     "rs": ("robust_stability_peak",),
     "bw": ("bandwidth_rad_s",),
+    "comfort": ("n_mv",),
 }
 #: Every metric an evaluation gives (objective or constraint names of a tilt design).
 DESIGN_METRICS: tuple[str, ...] = tuple(m for ms in GROUPS.values() for m in ms)
@@ -93,6 +94,8 @@ TILT_METRIC_KEYS = (
     "rms_roll_deviation_rad_s", "peak_jerk_pct_g_s", "pct_standing", "pct_seated", "ride_quality_pct_g",
     "ride_quality_degradation_pct", "itae", "iae", "stable",
 )
+#: Further keys of ``railtune assess tilt --json`` (issue 14), after the contract's.
+TILT_EXTRA_KEYS = ("n_mv",)
 
 @dataclass(frozen=True)
 class TiltMetrics:
@@ -121,11 +124,13 @@ class TiltMetrics:
     itae: float | None = None
     iae: float | None = None
     details: dict[str, Any] = field(default_factory=dict, compare=False)
+    #: EN 12299 N_MV of the passenger lateral acceleration (W_d, Gaussian χ² P95; the stochastic part)
+    n_mv: float | None = None
 
     def as_dict(self) -> dict[str, float | bool | None]:
-        """Exactly :data:`TILT_METRIC_KEYS`; non-finite numbers become ``None``."""
+        """:data:`TILT_METRIC_KEYS` then :data:`TILT_EXTRA_KEYS`; non-finite numbers become ``None``."""
         out: dict[str, float | bool | None] = {}
-        for key in TILT_METRIC_KEYS:
+        for key in (*TILT_METRIC_KEYS, *TILT_EXTRA_KEYS):
             v = getattr(self, key)
             if isinstance(v, float) and not math.isfinite(v):
                 v = None
@@ -365,6 +370,13 @@ class TiltEvaluator:
         coarse = to_pct_g(math.sqrt(max(float(np.sum(self.rq_weight[:k] * np.abs(Ha[:k]) ** 2)), 0.0)))
         return rq, abs(rq - coarse), 100.0 * (rq / self.rq0 - 1.0)
 
+    def n_mv(self, k_resp: Any) -> float:
+        """EN 12299 N_MV of the passenger lateral acceleration (:class:`~railtune.metrics.tilt_comfort.LateralNmv`,
+        its plant responses computed once per evaluator)."""
+        if not hasattr(self, "_nmv"):
+            self._nmv = LateralNmv(self.vehicle, self.irregularity)
+        return self._nmv(k_resp)
+
     def loop_grid(self, K_poles: np.ndarray) -> np.ndarray:
         return default_omega(np.concatenate([K_poles, self.grid_roots]), points_per_decade=80)
 
@@ -396,6 +408,8 @@ class TiltEvaluator:
             if details is not None:
                 details.update(cd)
                 details["time_method"] = method
+        if "comfort" in groups:
+            out["n_mv"] = self.n_mv(k_resp)
         if "rq" in groups:
             rq, rq_err, rqd = self.ride_quality(k_resp)
             out["ride_quality_pct_g"], out["ride_quality_degradation_pct"] = rq, rqd
@@ -432,7 +446,7 @@ class TiltEvaluator:
                         "ride_quality_nontilting_abs_error_pct_g": self.rq0_err, "dt": self.h,
                         "design_plant_closed_loop_stable": out.pop("_loop_plant_stable"),
                         "itae": out["itae"], "iae": out["iae"]})
-        keys = [k for k in TILT_METRIC_KEYS if k != "stable"]
+        keys = [k for k in (*TILT_METRIC_KEYS, *TILT_EXTRA_KEYS) if k != "stable"]
         return TiltMetrics(**{k: out.get(k) for k in keys}, stable=True, details=details)
 
 

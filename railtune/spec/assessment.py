@@ -30,7 +30,7 @@ from typing import Any
 from railtune.controllers.family import Family
 from railtune.controllers.registry import FAMILIES
 from railtune.errors import ParameterError, ParameterTypeError
-from railtune.metrics.registry import Evaluation, evaluation_of
+from railtune.metrics.registry import COMFORT_KEYS, Evaluation, evaluation_of
 from railtune.models.base import Vehicle
 from railtune.models.registry import vehicle_class
 from railtune.params import Param, parameters_of, suggest
@@ -156,8 +156,13 @@ class Assessment:
         return self.evaluation.make(self.vehicle, self.scenario)
 
     def assess(self) -> Any:
-        """The metrics of the design point (an object with ``as_dict()``: the JSON of ``railtune assess``)."""
-        return self.evaluator().assess(self.controller)
+        """The metrics of the design point (an object with ``as_dict()``: the JSON of ``railtune assess``): every
+        metric the evaluation declares, EN 12299 N_MV included (evaluators skip it unless asked)."""
+        ev = evaluation_of(vehicle_class(self.kind))
+        keys = frozenset({*ev.metric_keys, *(m.key for m in ev.metrics)})
+        if not keys & COMFORT_KEYS:
+            return self.evaluator().assess(self.controller)
+        return self.evaluator().assess(self.controller, only=keys)
 
     def replace(self, **controller_params: Any) -> Assessment:
         """The same vehicle and scenario with other controller parameters."""

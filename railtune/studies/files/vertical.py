@@ -62,7 +62,8 @@ def normalise(data: Mapping[str, Any], ck: Checker, kind: str) -> dict[str, Any]
     if fam is not None:
         params = params_section(ck, "controller", ct, fam.params, extra=("family",),
                                 what=f"[controller] of family {family}")
-    metrics = [k for k in evaluation.metric_keys if k != "stable"]
+    metrics = list(dict.fromkeys([*(k for k in evaluation.metric_keys if k != "stable"),
+                                  *(m.key for m in evaluation.metrics)]))
     design = _design(data, ck, numeric, metrics)
     sweep = _sweep(data, ck, numeric, [p.name for p in veh_params])
     complete = False

@@ -36,6 +36,7 @@ from railtune.studies.papers.fo_skyhook_2018 import fractional as fo
 from railtune.studies.papers.fo_skyhook_2018 import fractional_figures as fofigs
 from railtune.studies.papers.fo_skyhook_2018 import grid_figures as gfigs
 from railtune.studies.papers.fo_skyhook_2018 import grids
+from railtune.studies.papers.fo_skyhook_2018.comfort import DESIGNED, comfort_table
 from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
 from railtune.studies.papers.fo_skyhook_2018.data import ROBUSTNESS_PAPER
 from railtune.studies.papers.fo_skyhook_2018.designs import Designs, icsky_manual_wfc, optim_problems, pcsky_ct60
@@ -83,6 +84,8 @@ class Computed:
     vehicles: list
     approximation: pd.DataFrame
     controllers: dict
+    #: beyond the paper: N_MV beside ride quality for every scheme (issue 14)
+    comfort: pd.DataFrame | None = None
 
 
 def _best_controller(problem, result):
@@ -255,6 +258,7 @@ def _compute(cfg: StudyConfig, quick: bool, map_fn, draw: bool, slots: int | Non
         fo_jobs = {name: go(scheme_rows, name) for name in fo.FO_SCHEMES}
         approx_job = go(lambda: approximation_table(cfg, {k: controller(k) for k in ("tpCsky", "tiCsky", "tifCsky")},
                                                     map_fn=gate.at(DESIGNS)))
+        comfort_job = go(lambda: comfort_table(cfg, designs_job.result(), {k: controller(k) for k in DESIGNED}))
         figure_jobs = _figure_jobs(cfg, quick, go, gate.at(REST), designs_job, controller, grid_jobs, cf_job,
                                    vehicles, mc_jobs) if draw else {}
 
@@ -286,7 +290,7 @@ def _compute(cfg: StudyConfig, quick: bool, map_fn, draw: bool, slots: int | Non
                 rob.append(compare("Section 7", name, "plants with max deflection <= 60 mm", "count", paper, ours,
                                    tol, note=note))
         computed = Computed(cfg, d, fo_designs, t2, t3, Scorecard(rob), frame, vehicles, approx_job.result(),
-                            controllers)
+                            controllers, comfort_job.result())
         return _Everything(computed, {k: j.result() for k, j in grid_jobs.items()}, cf_job.result(),
                            {k: j.result() for k, j in figure_jobs.items()})
 
@@ -361,6 +365,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         c.table2.write_csv(tmp / "tables" / "table2.csv")
         c.table3.write_csv(tmp / "tables" / "table3.csv")
         c.robustness.write_csv(tmp / "tables" / "robustness.csv")
+        (tmp / "tables" / "comfort.csv").write_text(c.comfort.to_csv(index=False, float_format="%.10g"))
         written = {}
         for key, names in FIGURE_FILES.items():
             written[key] = [write_bytes_atomic(fig_dir / n, data) for n, data in zip(names, everything.figures[key])]
@@ -411,6 +416,11 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
             Section("Table 2 — basic skyhook schemes", [ScorecardBlock(c.table2, "Table 2")]),
             Section("Table 3 — practical skyhook schemes", [ScorecardBlock(c.table3, "Table 3")]),
             Section("Section 7 — plant uncertainty", [ScorecardBlock(c.robustness, "plants within 60 mm")]),
+            Section("Beyond the paper — EN 12299 comfort", [
+                Paragraph("EN 12299 mean comfort N_MV of every scheme beside the paper's ride quality: the body "
+                          "acceleration weighted by W_b, the 95th percentile of 5-s r.m.s. values from the spectrum "
+                          "(Gaussian, chi-square rule); N < 1 is 'very comfortable'. Not part of any scorecard."),
+                TableBlock(c.comfort, "tables/comfort.csv", float_format=".4g")]),
             Section("Approximation: exact vs rational approximants", [
                 Paragraph("Every fractional design evaluated exactly and through Oustaloup approximants of orders "
                           "3, 5, 7 (and refined Oustaloup) on the paper's band; error = approximant - exact."),

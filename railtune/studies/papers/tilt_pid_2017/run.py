@@ -25,6 +25,7 @@ from railtune.report import (
     write_reports,
 )
 from railtune.studies.papers.tilt_pid_2017 import figures as figs
+from railtune.studies.papers.tilt_pid_2017.comfort import comfort_frame
 from railtune.studies.papers.tilt_pid_2017.compute import StudyResults, compute
 from railtune.studies.papers.tilt_pid_2017.config import NAME, StudyConfig
 from railtune.studies.papers.tilt_pid_2017.data import TABLE3_CONSTRAINTS
@@ -141,6 +142,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         (tmp / "figures").mkdir()
         t5.write_csv(tmp / "tables" / "table5.csv")
         t6.write_csv(tmp / "tables" / "table6.csv")
+        (tmp / "tables" / "comfort.csv").write_text(comfort_frame(res).to_csv(index=False, float_format="%.10g"))
         for key, fname in (("Table 4", "table4.csv"), ("CF designs", "cf_designs.csv"), ("Table 8", "table8.csv"),
                            ("Table 9", "table9.csv")):
             dtables[key].write_csv(tmp / "tables" / fname)
@@ -267,6 +269,11 @@ def _sections(res: StudyResults, t5, t6, rk: dict, manifest: dict, figure_blocks
             f"Table 6: {_summary(t6_only)}. Section 4.1: {_summary(t6[len(t6_only):])}. Table 5: {_summary(t5)}.")]),
         Section("Table 6 - stability margins (and section 4.1 Z-N data)", [ScorecardBlock(t6, "tables/table6.csv")]),
         Section("Table 5 - tilt performance on the full model", [ScorecardBlock(t5, "tables/table5.csv")]),
+        Section("Beyond the paper - EN 12299 comfort", [
+            Paragraph("EN 12299 mean comfort N_MV of every controller beside the paper's ride quality: the passenger "
+                      "lateral acceleration on the irregularity weighted by W_d, the 95th percentile of 5-s r.m.s. "
+                      "values from the spectrum (Gaussian, chi-square rule). Not part of any scorecard."),
+            TableBlock(comfort_frame(res), "tables/comfort.csv", float_format=".4g")]),
         Section("Ride-quality degradation: ranking comparison", [
             Paragraph("The stochastic cells cannot be matched digit for digit (see Conventions). What can be compared "
                       "is the order in which the controllers degrade ride quality: Spearman rank correlation of our "
