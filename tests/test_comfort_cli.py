@@ -159,3 +159,33 @@ def test_memory_is_bounded_by_the_block_size(tmp_path) -> None:
         peaks.append(tracemalloc.get_traced_memory()[1])
         tracemalloc.stop()
     assert peaks[1] < 1.5 * peaks[0], peaks
+
+
+# ---- a vehicle model instead of a file ----------------------------------------------------------------------
+
+
+def test_model_run_gives_the_same_indices_and_the_spectral_value(tmp_path, capsys) -> None:
+    """railtune comfort --model: a seeded run through the same pipeline; its N_MV near the spectral one (one 5-min
+    zone of a Gaussian run scatters by ≈ 4 %, hence 10 %), the same JSON keys as a measured file."""
+    code, out, _ = _run(capsys, "--model", "quarter-car", "--controller", "self-zero-skyhook", "--set", "c_t=79.61e3",
+                        "w_fc=1.59", "--duration", "300", "--seed", "4", "--json", "--out", str(tmp_path / "qc"))
+    assert code == 0
+    data = json.loads(out)
+    assert all(k in data for k in KEYS) and data["position"] == "body"
+    assert data["n_mv"] == pytest.approx(data["n_mv_spectral"], rel=0.10)
+    assert json.loads((tmp_path / "qc" / "comfort.json").read_text())["n_mv_spectral"] == data["n_mv_spectral"]
+    code, out, _ = _run(capsys, "--model", "side-view", "--set", "track=ore-b176-low", "--duration", "60", "--json")
+    assert code == 0 and [d["position"] for d in json.loads(out)] == ["centre", "front", "rear"]
+
+
+def test_model_run_bad_requests(capsys, tmp_path) -> None:
+    f = _write(tmp_path / "a.csv", _signals(200 * 10, 200.0))
+    for argv, needle in ((["--model", "tilt", "--controller", "pid", "--set", "kp=0.2", "ti=0.2", "td=0.1"],
+                          "--model='tilt' is invalid: expected a vertical vehicle"),
+                         ([str(f), "--model", "quarter-car"], "no files with --model"),
+                         ([], "one or more CSV files, or --model KIND"),
+                         ([str(f), "--z", "az"], "--time=None is invalid"),
+                         (["--model", "quarter-car", "--duration", "-5"], "duration_s=-5.0 is invalid"),
+                         (["--model", "quarter-car", "--controller", "fo-skyhook"], "approx='exact' is invalid")):
+        code, _, err = _run(capsys, *argv)
+        assert code == 2 and len(err.strip().splitlines()) == 1 and needle in err, (argv, err)

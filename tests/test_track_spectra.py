@@ -219,14 +219,12 @@ def test_tilt_ride_quality_on_a_catalogue_alignment_spectrum() -> None:
 
 def test_paths_without_a_coloured_track_say_so() -> None:
     from railtune.cli.assess import assess_command
-    from railtune.controllers import SelfZeroSkyhook
-    from railtune.metrics.side_view import SideViewEvaluator, SideViewScenario
+    from railtune.track import VerticalIrregularity
 
     with pytest.raises(ParameterError, match="track='ore-b176-low'.*exact fractional"):
         assess_command("quarter-car", "fo-skyhook", {"k_t": 42286.7, "n": 1.14, "track": "ore-b176-low"})
-    with pytest.raises(ParameterError, match="held white velocity sequences"):
-        SideViewEvaluator(scenario=SideViewScenario(track="fra-class-3")).simulate(
-            SelfZeroSkyhook(c_t=79.61e3, w_fc=1.59), seed=1, duration_s=5.0)
+    with pytest.raises(ParameterError, match="held white velocity sequences"):   # the track itself is not white
+        VerticalIrregularity(track="fra-class-3").velocity_sequence(1, 100, 0.01)
     with pytest.raises(ParameterError, match="track"):
         assess_command("quarter-car", "skyhook", {"c_t": 190e3, "track": "fra-class-9"})
 
@@ -241,3 +239,21 @@ def test_study_file_track_section_takes_the_spectrum(tmp_path) -> None:
     assert written
     text = " ".join(p.read_text(errors="ignore") for p in written if p.suffix in (".json", ".csv"))
     assert "fra-class-4" in text
+
+
+def test_time_runs_on_a_coloured_track() -> None:
+    """The shaping filter stepped with the vehicle: the run's variance follows the held input's expected one
+    (side view, FRA class 5, 200 s: within 12 %, the statistical error of 200 s being ≈ 5 %); the quarter car's
+    run agrees with its exact ride quality the same way."""
+    from railtune.controllers import SelfZeroSkyhook
+    from railtune.metrics.quarter_car_evaluator import VerticalEvaluator
+    from railtune.metrics.side_view import SideViewEvaluator, SideViewScenario
+    from railtune.track import VerticalIrregularity
+
+    ctrl = SelfZeroSkyhook(c_t=79.61e3, w_fc=1.59)
+    run = SideViewEvaluator(scenario=SideViewScenario(track="fra-class-5")).simulate(ctrl, seed=2, duration_s=200.0)
+    for key in ("accel_centre", "accel_front", "deflection_rear"):
+        assert np.var(run[key]) == pytest.approx(run["expected_var"][key], rel=0.12), key
+    ev = VerticalEvaluator(irregularity=VerticalIrregularity(track="ore-b176-high"))
+    r = ev.simulate(ctrl, seed=3, duration_s=600.0)
+    assert 100 * np.std(r["zm_ddot"]) / 9.81 == pytest.approx(ev.assess(ctrl).ride_quality_pct_g, rel=0.06)

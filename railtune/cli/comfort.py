@@ -1,8 +1,11 @@
-"""``railtune comfort FILE.csv [FILE.csv ...] --time t --x ax --y ay --z az [...] [--json] [--out DIR]``.
+"""``railtune comfort FILE.csv [FILE.csv ...] --time t --x ax --y ay --z az [...] [--json] [--out DIR]``, and
+``railtune comfort --model KIND --controller FAMILY --set ... --duration S --seed N [--json] [--out DIR]``.
 
 Parses the command line and hands over: :func:`railtune.comfort.measured.comfort_from_csv` reads and checks
-each file and computes the EN 12299 indices; :func:`railtune.studies.comfort_outputs.write_comfort_outputs`
-writes a results folder (one sub-folder per file when several are given).
+each file and computes the EN 12299 indices; a model run is built by the spec layer
+(:func:`railtune.spec.assessment`) and run by :func:`railtune.metrics.simulated_comfort.simulated_comfort`;
+:func:`railtune.studies.comfort_outputs.write_comfort_outputs` writes a results folder (one sub-folder per file
+or floor position when there are several).
 """
 
 from __future__ import annotations
@@ -21,8 +24,16 @@ CHANNEL_FLAGS = {"x": "xp", "y": "yp", "z": "zp", "seat_y": "ya", "seat_z": "za"
 def add_comfort_parser(sub) -> None:
     c = sub.add_parser("comfort", help="EN 12299 comfort indices (N_MV, N_VA, N_VD, C_C, P_DE, P_CT) of measured "
                        "accelerations in CSV files")
-    c.add_argument("files", nargs="+", metavar="FILE.csv", help="CSV file(s) with a header row")
-    c.add_argument("--time", required=True, metavar="COL", help="time column [s]")
+    c.add_argument("files", nargs="*", metavar="FILE.csv", help="CSV file(s) with a header row")
+    c.add_argument("--time", metavar="COL", help="time column [s] (measured files)")
+    c.add_argument("--model", metavar="KIND", help="instead of files: a seeded time-domain run of a vehicle model "
+                   "(quarter-car, side-view)")
+    c.add_argument("--controller", default="passive", help="with --model: the controller family (default passive)")
+    c.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE",
+                   help="with --model: model, track and controller parameters, as railtune assess")
+    c.add_argument("--duration", type=float, default=300.0, help="with --model: run length [s] (default 300)")
+    c.add_argument("--seed", type=int, default=1, help="with --model: seed of the track realisation (default 1)")
+    c.add_argument("--dt", type=float, default=2e-3, help="with --model: time step [s] (default 0.002)")
     c.add_argument("--x", metavar="COL", help="floor longitudinal acceleration (W_d)")
     c.add_argument("--y", metavar="COL", help="floor lateral acceleration (W_d)")
     c.add_argument("--z", metavar="COL", help="floor vertical acceleration (W_b)")
@@ -51,8 +62,35 @@ def _transition(text: str) -> tuple[float, float]:
     return a, b
 
 
+def _model_command(args: argparse.Namespace, options: dict) -> tuple[list[dict], list[Path]]:
+    from railtune.cli.args import parse_assignments
+    from railtune.metrics.simulated_comfort import simulated_comfort
+    from railtune.spec import assessment
+    from railtune.studies.comfort_outputs import comfort_json, write_comfort_outputs
+
+    if args.files:
+        raise ParameterError("files", ", ".join(args.files), "no files with --model (a model run or measured files)")
+    a = assessment(args.model, args.controller, parse_assignments(args.set), source="cli")
+    if a.evaluation.name not in ("vertical", "side-view"):
+        raise ParameterError("--model", args.model, "a vertical vehicle (quarter-car, side-view or a plugin's) for a "
+                             "time-domain comfort run; the tilt end view gives n_mv spectrally (railtune assess tilt)")
+    opts = {k: v for k, v in options.items() if k in ("wb", "method", "percentile_method")}
+    runs = simulated_comfort(a.evaluator(), a.controller, args.seed, args.duration, args.dt, **opts)
+    results, written = [], []
+    for position, (res, spectral) in runs.items():
+        source = f"{args.model}/{args.controller} {position} (seed {args.seed}, {args.duration:g} s)"
+        data = {**comfort_json(res, source), "model": args.model, "position": position, "n_mv_spectral": spectral}
+        results.append(data)
+        if args.out:
+            out = Path(args.out) / position if len(runs) > 1 else Path(args.out)
+            config = {"model": args.model, "controller": args.controller, "set": list(args.set), "seed": args.seed,
+                      "duration_s": args.duration, "dt_s": args.dt, "position": position, **opts}
+            written += write_comfort_outputs(res, out, source, config, extra={"n_mv_spectral": spectral})
+    return results, written
+
+
 def comfort_command(args: argparse.Namespace) -> tuple[list[dict], list[Path]]:
-    """(one JSON object per file, files written)."""
+    """(one JSON object per file or floor position, files written)."""
     from railtune.comfort.en12299 import PDE_CONSTANTS
     from railtune.comfort.measured import comfort_from_csv
     from railtune.studies.comfort_outputs import comfort_json, write_comfort_outputs
@@ -64,6 +102,12 @@ def comfort_command(args: argparse.Namespace) -> tuple[list[dict], list[Path]]:
     options = {"wb": wb, "method": args.weighting_method, "percentile_method": args.percentile,
                "pde_constants": tuple(args.pde_constants) if args.pde_constants else PDE_CONSTANTS,
                "transitions": [_transition(t) for t in args.transition]}
+    if args.model:
+        return _model_command(args, options)
+    if not args.files:
+        raise ParameterError("files", "none", "one or more CSV files, or --model KIND")
+    if not args.time:
+        raise ParameterError("--time", None, "the time column of the files")
     results, written = [], []
     several = len(args.files) > 1
     stems = [Path(f).stem for f in args.files]

@@ -10,6 +10,7 @@
     railtune describe --markdown                       # all of them as Markdown (docs/parameters.md)
     railtune plugins                                   # installed plugins (entry points railtune.plugins)
     railtune comfort RUN.csv --time t --x ax --y ay --z az [--json] [--out DIR]   # EN 12299 of measured data
+    railtune comfort --model side-view --controller skyhook --set c_t=190e3 --duration 600 --seed 1   # of a model
     railtune --no-plugins ...                          # do not load plugins (also RAILTUNE_DISABLE_PLUGIN_AUTOLOAD=1)
 
 Bad input exits with status 2 and one line naming the parameter, its value and the valid range.
@@ -24,8 +25,9 @@ import os
 import sys
 from collections.abc import Sequence
 
+from railtune.cli.args import parse_assignments
 from railtune.cli.comfort import add_comfort_parser
-from railtune.errors import ParameterError, RailtuneError
+from railtune.errors import RailtuneError
 
 __all__ = ["main", "parse_assignments"]
 
@@ -39,25 +41,6 @@ class _Parser(argparse.ArgumentParser):
 
 class _UsageError(Exception):
     pass
-
-
-def parse_assignments(items: Sequence[str]) -> dict[str, float | str]:
-    """``["m=30e3", "band=0.1:100"]`` → ``{"m": 30000.0, "band": "0.1:100"}`` (numbers parsed, validated)."""
-    out: dict[str, float | str] = {}
-    for item in items:
-        if "=" not in item:
-            raise ParameterError("--set", item, "NAME=VALUE")
-        name, _, text = item.partition("=")
-        name = name.strip()
-        if not name:
-            raise ParameterError("--set", item, "NAME=VALUE with a non-empty NAME")
-        text = text.strip()
-        try:
-            value: float | str = float(text)
-        except ValueError:
-            value = text
-        out[name] = value
-    return out
 
 
 def _build_parser() -> _Parser:
@@ -156,7 +139,8 @@ def _comfort(args: argparse.Namespace) -> int:
             print(f"{r['file']}: N_MV {r['n_mv']:.3f} ({r['classification']})"
                   + "".join(f", {k} {r[k]:.3f}" for k in ("n_vd", "n_va", "cc_x_max", "cc_y_max", "cc_z_max",
                                                           "p_de_max") if isinstance(r[k], float))
-                  + (f", P_CT standing {r['p_ct']['standing']:.2f} %" if r["p_ct"] else ""))
+                  + (f", P_CT standing {r['p_ct']['standing']:.2f} %" if r["p_ct"] else "")
+                  + (f", spectral N_MV {r['n_mv_spectral']:.3f}" if isinstance(r.get("n_mv_spectral"), float) else ""))
             for w in r["warnings"]:
                 print(f"  note: {w}")
     for path in written:

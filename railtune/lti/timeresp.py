@@ -20,12 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune._scipy_lazy import expm, matrix_balance, minimize_scalar
+from railtune._scipy_lazy import expm, lfilter, matrix_balance, minimize_scalar
 from railtune.errors import ParameterError, check_int
 from railtune.lti.statespace import StateSpace
 
 __all__ = ["siso_response", "foh_matrices", "pwl_response", "pwl_response_modal", "peak_abs_output", "PeakResult",
-           "ModalForm", "modal_form"]
+           "ModalForm", "modal_form", "held_input_response"]
 
 EIGVEC_COND_LIMIT = 1e7   # Frobenius estimate; modal round-off ~ cond·eps stays below 1e-9
 #: lobes of |y| refined (and reported) when their sampled value is within this fraction of the peak
@@ -151,6 +151,21 @@ def modal_form_from_eig(B: np.ndarray, C: np.ndarray, D: np.ndarray, lam: np.nda
     if not np.isfinite(cond) or cond > EIGVEC_COND_LIMIT:
         return None
     return ModalForm(lam, Vi @ B.astype(complex), C @ V, D, cond)
+
+
+def held_input_response(mf: ModalForm, u: np.ndarray, dt: float) -> np.ndarray:
+    """Outputs (n, p) at t_k = k Δt of the system in modal form ``mf`` from rest, its inputs ``u`` (n, m) held
+    constant over each step (zero-order hold): the exact recursion z_{k+1} = e^{λΔt} z_k + (e^{λΔt} − 1)/λ b u_k
+    per mode, run by ``scipy.signal.lfilter`` (y_k = Re Σ c z_k + D u_k; y_0 from rest)."""
+    u = np.asarray(u, float).reshape(len(u), -1)
+    e = np.exp(mf.lam * dt)
+    gain = (e - 1.0) / mf.lam
+    y = u @ np.asarray(mf.D, float).T
+    for j in range(u.shape[1]):
+        for i in range(len(mf.lam)):
+            z = lfilter([0.0, gain[i] * mf.Bt[i, j]], [1.0, -e[i]], u[:, j])
+            y += np.real(np.outer(z, mf.Ct[:, i]))
+    return y
 
 
 def slope_changes(t_knots: np.ndarray, u_knots: np.ndarray) -> np.ndarray:

@@ -27,12 +27,16 @@ import numpy as np
 
 from railtune.controllers.registry import family as family_of
 from railtune.controllers.registry import make_controller
+from railtune.errors import ParameterError, check_positive
+from railtune.lti import StateSpace
+from railtune.lti.shaping import shape_inputs
+from railtune.lti.timeresp import held_input_response, modal_form
 from railtune.metrics.batch_fractional import assess_fractional_batch
 from railtune.metrics.batch_fractional_exact import FAMILIES as EXACT_FAMILIES
 from railtune.metrics.batch_fractional_exact import assess_fractional_exact_batch
 from railtune.metrics.batch_quarter_car import assess_quarter_car_batch, batch_family
 from railtune.metrics.quarter_car import assess_quarter_car
-from railtune.metrics.quarter_car_metrics import LOBES, METRIC_KEYS
+from railtune.metrics.quarter_car_metrics import LOBES, METRIC_KEYS, closed_loop_is_stable
 from railtune.metrics.scenario import VerticalScenario
 from railtune.models.base import Vehicle
 from railtune.models.quarter_car import QUARTER_CAR_DEFAULTS, QuarterCar
@@ -87,6 +91,32 @@ class VerticalEvaluator:
         if m.deflection_lobes_mm is not None:
             out[LOBES] = m.deflection_lobes_mm
         return out
+
+    # ------------------------------------------------------------------ time domain
+    def simulate(self, controller: Any, seed: int, duration_s: float, dt_s: float = 2e-3,
+                 outputs: tuple[str, ...] = ("zm_ddot", "deflection")) -> dict[str, Any]:
+        """A seeded time-domain run on the stochastic track: white noise of level S₀ held over Δt = ``dt_s``
+        (:meth:`VerticalIrregularity.white_sequence`; the track velocity itself for ``ar-n2``, else through the
+        track's shaping filter, stepped with the loop), the closed loop (rational: an approximant for a fractional
+        family) stepped exactly (modal ZOH). Returns ``t`` [s], each output's history and ``dt``."""
+        if controller is not None and controller != "passive" and not getattr(controller, "is_rational", True):
+            raise ParameterError("approx", "exact", "a rational approximant (oustaloup) for a time-domain run")
+        duration_s = check_positive("duration_s", duration_s, "s")
+        dt = check_positive("dt_s", dt_s, "s")
+        loop = self.vehicle.close(None if controller == "passive" else controller)
+        if not closed_loop_is_stable(loop):
+            raise ParameterError("controller", controller, "a stable closed loop for a time-domain run")
+        sys = loop.select(inputs="zr_dot", outputs=list(outputs))
+        shaping = self.irregularity.velocity_shaping
+        if shaping is not None:
+            A, B, C = shape_inputs(sys.A, sys.B, sys.C, shaping)
+            sys = StateSpace(A, B, C, sys.D * float(shaping.D[0, 0]), sys.inputs, sys.outputs)
+        mf = modal_form(sys)
+        if mf is None:
+            raise ParameterError("controller", controller, "a closed loop with a diagonalisable A (modal stepping)")
+        n = int(np.ceil(duration_s / dt))
+        y = held_input_response(mf, self.irregularity.white_sequence(seed, n, dt)[:, None], dt)
+        return {"t": np.arange(n) * dt, **{o: y[:, k] for k, o in enumerate(outputs)}, "dt": dt}
 
     # ------------------------------------------------------------------ many points
     def assess_points(self, family: str, columns: Mapping[str, np.ndarray], fixed: Mapping[str, Any] | None = None,

@@ -24,7 +24,6 @@ from typing import Any
 
 import numpy as np
 
-from railtune._scipy_lazy import lfilter
 from railtune.comfort.en12299 import N_MV_GRID_HZ, n_mv_from_psd
 from railtune.comfort.ride_quality import to_pct_g
 from railtune.comfort.weighting import WEIGHTINGS, weighting_filter
@@ -34,7 +33,7 @@ from railtune.lti import StateSpace, default_omega, min_damping
 from railtune.lti.delayed import delayed_freqresp, delayed_variances
 from railtune.lti.shaping import shape_inputs
 from railtune.lti.statespace import connect
-from railtune.lti.timeresp import modal_form, siso_response
+from railtune.lti.timeresp import held_input_response, modal_form, siso_response
 from railtune.metrics.batch_side_view import assess_side_view_batch, loop_deflections_mm
 from railtune.metrics.quarter_car_metrics import closed_loop_is_stable
 from railtune.metrics.scenario import VerticalScenario
@@ -317,18 +316,16 @@ class SideViewEvaluator:
         if not closed_loop_is_stable(loop):
             raise ParameterError("controller", controller, "a stable closed loop for a time-domain run")
         sys = loop.select(outputs=list(outputs))
-        u = self.scenario.irregularity().velocity_sequence(seed, n + int(lags.max()), dt)
+        if self.shaping is not None:      # a coloured track: its shaping filter before every wheelset, stepped too
+            A, B, C = shape_inputs(sys.A, sys.B, sys.C, self.shaping)
+            sys = StateSpace(A, B, C, sys.D * float(self.shaping.D[0, 0]), sys.inputs, sys.outputs)
+        u = self.irregularity.white_sequence(seed, n + int(lags.max()), dt)
         mf = modal_form(sys)
         if mf is None:
             raise ParameterError("controller", controller, "a closed loop with a diagonalisable A (modal stepping)")
-        y = np.zeros((n, sys.noutputs))
-        e = np.exp(mf.lam * dt)
-        gain = (e - 1.0) / mf.lam
-        for j, lag in enumerate(lags):
-            uj = u[lags.max() - lag: lags.max() - lag + n]          # wheelset j sees the sequence lag steps later
-            for i in range(len(mf.lam)):
-                z = lfilter([0.0, gain[i] * mf.Bt[i, j]], [1.0, -e[i]], uj)
-                y += np.real(np.outer(z, mf.Ct[:, i]))
+        # wheelset j sees the sequence lag_j steps later
+        U = np.stack([u[lags.max() - lag: lags.max() - lag + n] for lag in lags], axis=1)
+        y = held_input_response(mf, U, dt)
         f = np.linspace(1e-4, 0.5 / dt, 100_001)
         w = 2 * np.pi * f
         Y = delayed_freqresp(_response_function(sys)(w), w, self.delays)

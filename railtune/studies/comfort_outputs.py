@@ -108,10 +108,11 @@ def _figures(result: ComfortResult, out: Path) -> list[tuple[str, str]]:
 
 
 def write_comfort_outputs(result: ComfortResult, out: str | os.PathLike[str], source: str,
-                          config: Mapping[str, Any]) -> list[Path]:
-    """Write the results folder ``out`` (module docstring) atomically; returns the files written."""
+                          config: Mapping[str, Any], extra: Mapping[str, Any] | None = None) -> list[Path]:
+    """Write the results folder ``out`` (module docstring) atomically; returns the files written. ``extra``
+    (e.g. a model's spectral N_MV) is added to ``comfort.json`` and the verdict."""
     final = Path(out)
-    data = comfort_json(result, source)
+    data = {**comfort_json(result, source), **_json_safe(dict(extra or {}))}
     with atomic_output_dir(final) as tmp:
         (tmp / "comfort.json").write_text(json.dumps(data, indent=2) + "\n")
         n_win = result.window_start_s.size
@@ -134,7 +135,7 @@ def write_comfort_outputs(result: ComfortResult, out: str | os.PathLike[str], so
                                            **{f"{ch}_psd_m2_s4_hz": G for ch, G in result.psd.items()}}))
         figs = _figures(result, tmp)
         indices = {k: data[k] for k in ("n_mv", "classification", "n_va", "n_vd", "cc_x_max", "cc_y_max",
-                                        "cc_z_max", "p_de_max", "p_ct", "duration_s", "fs_hz")}
+                                        "cc_z_max", "p_de_max", "p_ct", "duration_s", "fs_hz", *(extra or {}))}
         verdict = (f"N_MV = {result.n_mv:.2f} ({data['classification']}) over {len(result.zones)} zone(s) of up "
                    f"to 5 min, {result.duration_s:.1f} s sampled at {result.fs_hz:g} Hz.")
         sections = [

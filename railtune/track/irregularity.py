@@ -80,16 +80,23 @@ class VerticalIrregularity:
             raise ParameterError("track", self.track, f"ar-n2 for {what} (other tracks: a rational approximant, "
                                  "approx=oustaloup, or the frequency-domain metrics)")
 
+    def white_sequence(self, seed: int | np.random.Generator, n: int, dt: float) -> np.ndarray:
+        """``n`` samples of the white noise behind the track velocity (one-sided level :attr:`velocity_psd_level`),
+        each held over ``dt`` [s]: independent normal values of variance S₀/(2 dt). For ``ar-n2`` this *is* the
+        track velocity; another track's velocity is this sequence through :attr:`velocity_shaping` (time runs
+        put the filter in series with the vehicle and step both exactly). ``seed``: an int or a Generator."""
+        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(check_int("seed", seed, 0))
+        n = check_int("n", n, 1)
+        dt = check_positive("dt", dt, "s")
+        return rng.standard_normal(n) * np.sqrt(self.velocity_psd_level / (2.0 * dt))
+
     def velocity_sequence(self, seed: int | np.random.Generator, n: int, dt: float) -> np.ndarray:
         """``n`` samples of the track velocity [m/s], each held over ``dt`` [s] (zero-order hold): independent
         normal values of variance S₀/(2 dt), so the held signal's one-sided PSD is S₀ sinc²(f dt) — the white
         4π² A_r v up to the hold's roll-off (the profile is piecewise linear in x with steps v dt: A_r/n² at
         wavelengths much longer than v dt). ``seed``: an int or a :class:`numpy.random.Generator`."""
         self.require_white("held white velocity sequences")
-        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(check_int("seed", seed, 0))
-        n = check_int("n", n, 1)
-        dt = check_positive("dt", dt, "s")
-        return rng.standard_normal(n) * np.sqrt(self.velocity_psd_level / (2.0 * dt))
+        return self.white_sequence(seed, n, dt)
 
     def displacement_psd(self, f_hz: np.ndarray) -> np.ndarray:
         """One-sided temporal displacement PSD [m²/Hz] (A_r v / f² for ar-n2)."""
