@@ -189,3 +189,25 @@ def test_model_run_bad_requests(capsys, tmp_path) -> None:
                          (["--model", "quarter-car", "--controller", "fo-skyhook"], "approx='exact' is invalid")):
         code, _, err = _run(capsys, *argv)
         assert code == 2 and len(err.strip().splitlines()) == 1 and needle in err, (argv, err)
+
+
+def test_model_run_on_a_measured_track_geometry(tmp_path, capsys) -> None:
+    """A measured track (here a seeded ORE B176 low realisation written as distance [m], z [mm]) drives the model
+    instead of the spectrum: its N_MV near the model's spectral N_MV on ORE B176 low (10 %), and a run longer
+    than the track is refused with the track's length named."""
+    from railtune.track import TrackSpectrum
+
+    r = TrackSpectrum("ore-b176-low").realisation(7, 20000.0, 0.25, 1.0, 200.0)
+    path = tmp_path / "track.csv"
+    pd.DataFrame({"s": r.x_m, "zmm": 1e3 * r.z_m}).to_csv(path, index=False)
+    common = ["--model", "quarter-car", "--controller", "self-zero-skyhook", "--set", "c_t=79.61e3", "w_fc=1.59",
+              "track=ore-b176-low", "--track-file", str(path), "--track-distance", "s", "--track-z", "zmm"]
+    code, out, _ = _run(capsys, *common, "--duration", "300", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["n_mv"] == pytest.approx(data["n_mv_spectral"], rel=0.10)
+    code, out, err = _run(capsys, "--model", "side-view", "--track-file", str(path), "--track-distance", "s",
+                          "--track-z", "zmm", "--duration", "120", "--json")
+    assert code == 0 and len(json.loads(out)) == 3, err
+    code, _, err = _run(capsys, *common, "--duration", "400")
+    assert code == 2 and "duration_s=" in err and "the measured track's" in err

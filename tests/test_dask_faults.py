@@ -54,10 +54,12 @@ class KillingMap:
 
 def test_sweep_survives_a_killed_worker(cluster):
     axes = [parse_grid("c_t=40e3:300e3:8"), parse_grid("w_fc=0.3:3:6"), parse_grid("zeta=0.5:1.0:3")]
-    local = evaluate_grid("self-zero-skyhook", axes, chunk=4, map_fn=SerialExecutor().map)
+    local = evaluate_grid("self-zero-skyhook", axes, chunk=1, map_fn=SerialExecutor().map)
     with DaskExecutor(cluster.scheduler_address) as ex:
         kill = KillingMap(ex, after=1)
-        remote = evaluate_grid("self-zero-skyhook", axes, chunk=4, map_fn=kill)
+        # one point per task (144 tasks): with 4-point tasks a loaded machine sometimes finished all 36 before the
+        # kill, leaving nothing for the dead worker to lose
+        remote = evaluate_grid("self-zero-skyhook", axes, chunk=1, map_fn=kill)
     assert kill.killed and kill.killed[0][1] > 0            # a worker died with tasks still to do
     pd.testing.assert_frame_equal(local, remote)
 

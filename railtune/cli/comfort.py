@@ -34,6 +34,10 @@ def add_comfort_parser(sub) -> None:
     c.add_argument("--duration", type=float, default=300.0, help="with --model: run length [s] (default 300)")
     c.add_argument("--seed", type=int, default=1, help="with --model: seed of the track realisation (default 1)")
     c.add_argument("--dt", type=float, default=2e-3, help="with --model: time step [s] (default 0.002)")
+    c.add_argument("--track-file", metavar="CSV", help="with --model: measured track geometry instead of the spectrum")
+    c.add_argument("--track-distance", default="distance", metavar="COL", help="its distance column [m]")
+    c.add_argument("--track-z", default="z", metavar="COL", help="its vertical irregularity column")
+    c.add_argument("--track-units", default="mm", help="mm (default) or m")
     c.add_argument("--x", metavar="COL", help="floor longitudinal acceleration (W_d)")
     c.add_argument("--y", metavar="COL", help="floor lateral acceleration (W_d)")
     c.add_argument("--z", metavar="COL", help="floor vertical acceleration (W_b)")
@@ -67,6 +71,7 @@ def _model_command(args: argparse.Namespace, options: dict) -> tuple[list[dict],
     from railtune.metrics.simulated_comfort import simulated_comfort
     from railtune.spec import assessment
     from railtune.studies.comfort_outputs import comfort_json, write_comfort_outputs
+    from railtune.track import MeasuredTrack
 
     if args.files:
         raise ParameterError("files", ", ".join(args.files), "no files with --model (a model run or measured files)")
@@ -75,15 +80,19 @@ def _model_command(args: argparse.Namespace, options: dict) -> tuple[list[dict],
         raise ParameterError("--model", args.model, "a vertical vehicle (quarter-car, side-view or a plugin's) for a "
                              "time-domain comfort run; the tilt end view gives n_mv spectrally (railtune assess tilt)")
     opts = {k: v for k, v in options.items() if k in ("wb", "method", "percentile_method")}
-    runs = simulated_comfort(a.evaluator(), a.controller, args.seed, args.duration, args.dt, **opts)
+    track = (MeasuredTrack.from_csv(args.track_file, args.track_distance, args.track_z, units=args.track_units)
+             if args.track_file else None)
+    runs = simulated_comfort(a.evaluator(), a.controller, args.seed, args.duration, args.dt, track=track, **opts)
     results, written = [], []
     for position, (res, spectral) in runs.items():
-        source = f"{args.model}/{args.controller} {position} (seed {args.seed}, {args.duration:g} s)"
+        how = f"track {args.track_file}" if track is not None else f"seed {args.seed}"
+        source = f"{args.model}/{args.controller} {position} ({how}, {args.duration:g} s)"
         data = {**comfort_json(res, source), "model": args.model, "position": position, "n_mv_spectral": spectral}
         results.append(data)
         if args.out:
             out = Path(args.out) / position if len(runs) > 1 else Path(args.out)
             config = {"model": args.model, "controller": args.controller, "set": list(args.set), "seed": args.seed,
+                      "track_file": args.track_file,
                       "duration_s": args.duration, "dt_s": args.dt, "position": position, **opts}
             written += write_comfort_outputs(res, out, source, config, extra={"n_mv_spectral": spectral})
     return results, written

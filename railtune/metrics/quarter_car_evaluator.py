@@ -40,7 +40,7 @@ from railtune.metrics.quarter_car_metrics import LOBES, METRIC_KEYS, closed_loop
 from railtune.metrics.scenario import VerticalScenario
 from railtune.models.base import Vehicle
 from railtune.models.quarter_car import QUARTER_CAR_DEFAULTS, QuarterCar
-from railtune.track import GradientProfile, VerticalIrregularity
+from railtune.track import GradientProfile, MeasuredTrack, VerticalIrregularity
 
 __all__ = ["VerticalEvaluator", "QuarterCarEvaluator", "VEHICLE_PARAMETERS", "batched_method"]
 
@@ -94,11 +94,13 @@ class VerticalEvaluator:
 
     # ------------------------------------------------------------------ time domain
     def simulate(self, controller: Any, seed: int, duration_s: float, dt_s: float = 2e-3,
-                 outputs: tuple[str, ...] = ("zm_ddot", "deflection")) -> dict[str, Any]:
+                 outputs: tuple[str, ...] = ("zm_ddot", "deflection"), track: MeasuredTrack | None = None
+                 ) -> dict[str, Any]:
         """A seeded time-domain run on the stochastic track: white noise of level S₀ held over Δt = ``dt_s``
         (:meth:`VerticalIrregularity.white_sequence`; the track velocity itself for ``ar-n2``, else through the
         track's shaping filter, stepped with the loop), the closed loop (rational: an approximant for a fractional
-        family) stepped exactly (modal ZOH). Returns ``t`` [s], each output's history and ``dt``."""
+        family) stepped exactly (modal ZOH). ``track``: a measured geometry instead (its velocity at the
+        scenario's speed, held over Δt; ``seed`` unused). Returns ``t`` [s], each output's history and ``dt``."""
         if controller is not None and controller != "passive" and not getattr(controller, "is_rational", True):
             raise ParameterError("approx", "exact", "a rational approximant (oustaloup) for a time-domain run")
         duration_s = check_positive("duration_s", duration_s, "s")
@@ -107,7 +109,7 @@ class VerticalEvaluator:
         if not closed_loop_is_stable(loop):
             raise ParameterError("controller", controller, "a stable closed loop for a time-domain run")
         sys = loop.select(inputs="zr_dot", outputs=list(outputs))
-        shaping = self.irregularity.velocity_shaping
+        shaping = self.irregularity.velocity_shaping if track is None else None
         if shaping is not None:
             A, B, C = shape_inputs(sys.A, sys.B, sys.C, shaping)
             sys = StateSpace(A, B, C, sys.D * float(shaping.D[0, 0]), sys.inputs, sys.outputs)
@@ -115,7 +117,9 @@ class VerticalEvaluator:
         if mf is None:
             raise ParameterError("controller", controller, "a closed loop with a diagonalisable A (modal stepping)")
         n = int(np.ceil(duration_s / dt))
-        y = held_input_response(mf, self.irregularity.white_sequence(seed, n, dt)[:, None], dt)
+        u = (self.irregularity.white_sequence(seed, n, dt) if track is None
+             else track.velocity_sequence(self.irregularity.speed, n, dt))
+        y = held_input_response(mf, u[:, None], dt)
         return {"t": np.arange(n) * dt, **{o: y[:, k] for k, o in enumerate(outputs)}, "dt": dt}
 
     # ------------------------------------------------------------------ many points

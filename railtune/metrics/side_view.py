@@ -40,6 +40,7 @@ from railtune.metrics.scenario import VerticalScenario
 from railtune.metrics.side_view_exact import ExactSideView, band_variances, loop_set_metrics, panel_edges
 from railtune.models.side_view import SideView
 from railtune.params import param
+from railtune.track import MeasuredTrack
 
 __all__ = ["SideViewScenario", "SideViewMetrics", "SideViewEvaluator", "SIDE_VIEW_METRIC_KEYS",
            "SIDE_VIEW_EXTRA_KEYS", "SIDE_VIEW_COMFORT_KEYS"]
@@ -284,7 +285,7 @@ class SideViewEvaluator:
     # ------------------------------------------------------------------ time domain
     def simulate(self, controller: Any, seed: int, duration_s: float, dt_s: float = 2.5e-3,
                  outputs: tuple[str, ...] = ("accel_centre", "accel_front", "accel_rear", "deflection_front",
-                                             "deflection_rear")) -> dict[str, Any]:
+                                             "deflection_rear"), track: MeasuredTrack | None = None) -> dict[str, Any]:
         """A seeded time-domain run on a track realisation, the wheelbase delays exact (no rational delay model).
 
         The track velocity is white and held over the step Δt (:meth:`VerticalIrregularity.velocity_sequence`);
@@ -294,7 +295,8 @@ class SideViewEvaluator:
         stepped exactly for that held input (modal ZOH recursion). Returns ``t`` [s], each output's history,
         ``dt``, the ``lags`` (steps) and, per output, ``expected_var`` — the variance this held input produces,
         ∫ S₀ sinc²(fΔt) |Σ_j H_j e^{−jωτ_j}|² df — and ``white_var``, the exact variance for the white track
-        (their ratio is the hold's error)."""
+        (their ratio is the hold's error). ``track``: a measured geometry instead of the spectrum (``seed`` unused;
+        the rearmost wheelset starts at its first sample; no expected variances)."""
         self._check_controller(controller)
         active = controller is not None and controller != "passive"
         if active and not getattr(controller, "is_rational", True):
@@ -316,16 +318,19 @@ class SideViewEvaluator:
         if not closed_loop_is_stable(loop):
             raise ParameterError("controller", controller, "a stable closed loop for a time-domain run")
         sys = loop.select(outputs=list(outputs))
-        if self.shaping is not None:      # a coloured track: its shaping filter before every wheelset, stepped too
+        if self.shaping is not None and track is None:   # a coloured track: its filter before every wheelset
             A, B, C = shape_inputs(sys.A, sys.B, sys.C, self.shaping)
             sys = StateSpace(A, B, C, sys.D * float(self.shaping.D[0, 0]), sys.inputs, sys.outputs)
-        u = self.irregularity.white_sequence(seed, n + int(lags.max()), dt)
+        u = (self.irregularity.white_sequence(seed, n + int(lags.max()), dt) if track is None
+             else track.velocity_sequence(v, n + int(lags.max()), dt))
         mf = modal_form(sys)
         if mf is None:
             raise ParameterError("controller", controller, "a closed loop with a diagonalisable A (modal stepping)")
         # wheelset j sees the sequence lag_j steps later
         U = np.stack([u[lags.max() - lag: lags.max() - lag + n] for lag in lags], axis=1)
         y = held_input_response(mf, U, dt)
+        if track is not None:
+            return {"t": np.arange(n) * dt, **{o: y[:, k] for k, o in enumerate(outputs)}, "dt": dt, "lags": lags}
         f = np.linspace(1e-4, 0.5 / dt, 100_001)
         w = 2 * np.pi * f
         Y = delayed_freqresp(_response_function(sys)(w), w, self.delays)

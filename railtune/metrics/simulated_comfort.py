@@ -17,6 +17,7 @@ from railtune.comfort.time_history import ComfortAccumulator, ComfortResult
 from railtune.errors import ParameterError, check_int
 from railtune.metrics.quarter_car_evaluator import VerticalEvaluator
 from railtune.metrics.side_view import SideViewEvaluator
+from railtune.track import MeasuredTrack
 
 __all__ = ["SimulatedComfort", "simulated_comfort"]
 
@@ -41,20 +42,21 @@ def _accumulate(signal: np.ndarray, dt: float, **options: Any) -> ComfortResult:
 
 
 def simulated_comfort(evaluator: Any, controller: Any, seed: int, duration_s: float, dt_s: float = 2e-3,
-                      **options: Any) -> SimulatedComfort:
-    """The EN 12299 indices of each floor position of the model from one seeded run (module docstring);
+                      track: MeasuredTrack | None = None, **options: Any) -> SimulatedComfort:
+    """The EN 12299 indices of each floor position of the model from one seeded run (module docstring), or from
+    a run over a measured track geometry (``track``; the spectral N_MV is then the model's on its spectrum);
     ``options`` go to :class:`ComfortAccumulator` (``wb``, ``method``, ``percentile_method``)."""
     seed = check_int("seed", seed, 0)
     out = SimulatedComfort()
     if isinstance(evaluator, SideViewEvaluator):
         run = evaluator.simulate(controller, seed, duration_s, dt_s,
-                                 outputs=tuple(sig for sig, _ in _POSITIONS.values()))
+                                 outputs=tuple(sig for sig, _ in _POSITIONS.values()), track=track)
         spectral = evaluator.assess(controller, only=frozenset(k for _, k in _POSITIONS.values()))
         for position, (sig, key) in _POSITIONS.items():
             out[position] = (_accumulate(run[sig], run["dt"], **options), spectral.values.get(key))
         return out
     if isinstance(evaluator, VerticalEvaluator):
-        run = evaluator.simulate(controller, seed, duration_s, dt_s, outputs=("zm_ddot",))
+        run = evaluator.simulate(controller, seed, duration_s, dt_s, outputs=("zm_ddot",), track=track)
         spectral = evaluator.assess(controller, only=frozenset({"n_mv"})).n_mv
         out["body"] = (_accumulate(run["zm_ddot"], run["dt"], **options), spectral)
         return out

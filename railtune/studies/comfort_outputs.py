@@ -76,7 +76,10 @@ def _figures(result: ComfortResult, out: Path) -> list[tuple[str, str]]:
         fig, ax = new_figure(figsize=(7.0, 3.2), layout=None)
         fig.subplots_adjust(left=0.12, right=0.98, bottom=0.15, top=0.96)
         f = result.psd_f_hz
-        keep = (f > 0) & (f <= min(80.0, result.fs_hz / 2))
+        keep = np.flatnonzero((f >= 0.1) & (f <= min(80.0, result.fs_hz / 2)))   # below 0.1 Hz: window leakage
+        # ~1 500 log-spaced of the Welch bins are plenty on a log axis (drawing all of them costs a second)
+        keep = np.unique(keep[np.searchsorted(f[keep], np.geomspace(f[keep[0]], f[keep[-1]], 1500))
+                              .clip(0, keep.size - 1)]) if keep.size > 1500 else keep
         for ch, G in result.psd.items():
             ax.loglog(f[keep], np.maximum(G[keep], 1e-30), lw=1.0, label=_LABEL[ch])
         ax.set_xlabel("frequency [Hz]")

@@ -260,3 +260,14 @@ class MeasuredTrack:
         """(t [s], ż [m/s]) at ``speed`` [m/s]: central differences of z on the grid, times v."""
         v = check_positive("speed", speed, "m/s")
         return self.x_m / v, v * np.gradient(self.z_m, self.x_m)
+
+    def velocity_sequence(self, speed: float, n: int, dt: float) -> np.ndarray:
+        """ż at t_k = k Δt, k = 0 … n − 1 (linear between the grid's samples), for a time run held over Δt; the
+        track must be long enough: n Δt ≤ its length / v."""
+        t, zd = self.velocity(speed)
+        n = check_int("n", n, 1)
+        dt = check_positive("dt", dt, "s")
+        if (n - 1) * dt > t[-1] + 1e-9:
+            raise ParameterError("duration_s", round(n * dt, 6), f"at most {t[-1]:g} s: the measured track's "
+                                 f"{self.x_m[-1]:g} m at {speed:g} m/s (the side view also needs its wheelbase)")
+        return np.interp(np.arange(n) * dt, t, zd)
