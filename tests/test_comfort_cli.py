@@ -180,8 +180,9 @@ def test_model_run_gives_the_same_indices_and_the_spectral_value(tmp_path, capsy
 
 def test_model_run_bad_requests(capsys, tmp_path) -> None:
     f = _write(tmp_path / "a.csv", _signals(200 * 10, 200.0))
-    for argv, needle in ((["--model", "tilt", "--controller", "pid", "--set", "kp=0.2", "ti=0.2", "td=0.1"],
-                          "--model='tilt' is invalid: expected a vertical vehicle"),
+    for argv, needle in ((["--model", "tilt", "--controller", "pid", "--set", "kp=0.2", "ti=0.2", "td=0.1",
+                           "--track-file", str(f), "--track-distance", "t", "--track-z", "az"],
+                          "track='a measured vertical geometry' is invalid"),
                          ([str(f), "--model", "quarter-car"], "no files with --model"),
                          ([], "one or more CSV files, or --model KIND"),
                          ([str(f), "--z", "az"], "--time=None is invalid"),
@@ -211,3 +212,15 @@ def test_model_run_on_a_measured_track_geometry(tmp_path, capsys) -> None:
     assert code == 0 and len(json.loads(out)) == 3, err
     code, _, err = _run(capsys, *common, "--duration", "400")
     assert code == 2 and "duration_s=" in err and "the measured track's" in err
+
+
+def test_tilt_model_run_gives_lateral_indices(capsys) -> None:
+    """The end view: one Gaussian realisation of the lateral irregularity (300 s), the passenger lateral acceleration
+    through W_d: N_MV within 10 % of the spectral value (one 5-min zone), C_C(y) and P_DE present, no z axis."""
+    code, out, err = _run(capsys, "--model", "tilt", "--controller", "pid", "--set", "kp=0.1947", "ti=0.2064",
+                          "td=0.1032", "--duration", "300", "--seed", "2", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["position"] == "passenger" and data["cc_y_max"] is not None and data["cc_z_max"] is None
+    assert data["p_de_max"] is not None
+    assert data["n_mv"] == pytest.approx(data["n_mv_spectral"], rel=0.10)

@@ -27,7 +27,7 @@ def add_comfort_parser(sub) -> None:
     c.add_argument("files", nargs="*", metavar="FILE.csv", help="CSV file(s) with a header row")
     c.add_argument("--time", metavar="COL", help="time column [s] (measured files)")
     c.add_argument("--model", metavar="KIND", help="instead of files: a seeded time-domain run of a vehicle model "
-                   "(quarter-car, side-view)")
+                   "(quarter-car, side-view, tilt)")
     c.add_argument("--controller", default="passive", help="with --model: the controller family (default passive)")
     c.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE",
                    help="with --model: model, track and controller parameters, as railtune assess")
@@ -76,9 +76,6 @@ def _model_command(args: argparse.Namespace, options: dict) -> tuple[list[dict],
     if args.files:
         raise ParameterError("files", ", ".join(args.files), "no files with --model (a model run or measured files)")
     a = assessment(args.model, args.controller, parse_assignments(args.set), source="cli")
-    if a.evaluation.name not in ("vertical", "side-view"):
-        raise ParameterError("--model", args.model, "a vertical vehicle (quarter-car, side-view or a plugin's) for a "
-                             "time-domain comfort run; the tilt end view gives n_mv spectrally (railtune assess tilt)")
     opts = {k: v for k, v in options.items() if k in ("wb", "method", "percentile_method")}
     track = (MeasuredTrack.from_csv(args.track_file, args.track_distance, args.track_z, units=args.track_units)
              if args.track_file else None)

@@ -3,8 +3,10 @@ measured data (:class:`~railtune.comfort.time_history.ComfortAccumulator`), besi
 
 The vertical models give the floor vertical acceleration (channel ``zp``, W_b): the quarter car's body
 (position ``body``), the side view's floor at the centre and over each bogie (``centre``, ``front``, ``rear``;
-wheelbase delays exact). The run's accelerations are sampled at 1/Δt; a rate that is not a whole number of Hz is
-resampled (linear interpolation) onto the next lower integer rate.
+wheelbase delays exact). The tilt end view gives the passenger lateral acceleration (channel ``yp``, W_d;
+position ``passenger``) on one Gaussian realisation of the lateral irregularity
+(:func:`railtune.metrics.tilt_comfort.lateral_run`). The run's accelerations are sampled at 1/Δt; a rate that is
+not a whole number of Hz is resampled (linear interpolation) onto the next lower integer rate.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ from railtune.comfort.time_history import ComfortAccumulator, ComfortResult
 from railtune.errors import ParameterError, check_int
 from railtune.metrics.quarter_car_evaluator import VerticalEvaluator
 from railtune.metrics.side_view import SideViewEvaluator
+from railtune.metrics.tilt_comfort import lateral_run
+from railtune.metrics.tilt_evaluator import TiltEvaluator
 from railtune.track import MeasuredTrack
 
 __all__ = ["SimulatedComfort", "simulated_comfort"]
@@ -29,15 +33,15 @@ class SimulatedComfort(dict):
     """position → (ComfortResult of the run, spectral N_MV at that position)."""
 
 
-def _accumulate(signal: np.ndarray, dt: float, **options: Any) -> ComfortResult:
+def _accumulate(signal: np.ndarray, dt: float, channel: str = "zp", **options: Any) -> ComfortResult:
     rate = 1.0 / dt
     fs = int(round(rate))
     if abs(fs * dt - 1.0) > 1e-9:                 # not a whole number of Hz: onto the next lower integer rate
         fs = int(np.floor(rate))
         t = np.arange(signal.size) * dt
         signal = np.interp(np.arange(int(t[-1] * fs) + 1) / fs, t, signal)
-    acc = ComfortAccumulator(fs, ["zp"], **options)
-    acc.feed({"zp": signal})
+    acc = ComfortAccumulator(fs, [channel], **options)
+    acc.feed({channel: signal})
     return acc.result()
 
 
@@ -60,6 +64,13 @@ def simulated_comfort(evaluator: Any, controller: Any, seed: int, duration_s: fl
         spectral = evaluator.assess(controller, only=frozenset({"n_mv"})).n_mv
         out["body"] = (_accumulate(run["zm_ddot"], run["dt"], **options), spectral)
         return out
-    raise ParameterError("--model", type(evaluator).__name__, "a vertical vehicle (quarter-car, side-view or a "
-                         "plugin's) for a time-domain comfort run; the tilt end view gives n_mv spectrally "
-                         "(railtune assess tilt)")
+    if isinstance(evaluator, TiltEvaluator):
+        if track is not None:
+            raise ParameterError("track", "a measured vertical geometry", "none for the tilt end view (lateral)")
+        run = lateral_run(evaluator.vehicle, controller, evaluator.irregularity, seed, duration_s, dt_s)
+        spectral = evaluator.evaluate(controller, ("comfort",))
+        out["passenger"] = (_accumulate(run["accel_passenger"], run["dt"], "yp", **options),
+                            None if spectral is None else spectral["n_mv"])
+        return out
+    raise ParameterError("--model", type(evaluator).__name__, "a vehicle with a time-domain comfort run "
+                         "(quarter-car, side-view, tilt or a plugin's vertical vehicle)")

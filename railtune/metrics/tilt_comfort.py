@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 from typing import Any
@@ -18,14 +19,14 @@ import numpy as np
 from railtune.comfort.en12299 import N_MV_GRID_HZ, n_mv_from_psd
 from railtune.comfort.ride_quality import G, to_pct_g
 from railtune.comfort.weighting import weighting_filter
-from railtune.errors import ParameterError, check_int
+from railtune.errors import ParameterError, check_int, check_positive
 from railtune.lti import StateSpace, connect, foh_matrices
 from railtune.models.tilt import TiltEndView
 from railtune.track.curve import CurveProfile
 from railtune.track.lateral import LateralIrregularity
 
 __all__ = ["spectral_ride_quality", "nontilting_ride_quality", "RealisationRideQuality", "ride_quality_realisations",
-           "consistent_inputs", "LateralNmv"]
+           "consistent_inputs", "LateralNmv", "lateral_run"]
 
 
 def consistent_inputs(vehicle: TiltEndView, curve: CurveProfile | None,
@@ -186,6 +187,24 @@ def ride_quality_realisations(controller: Any, vehicle: TiltEndView | None = Non
         out.append(100.0 * np.sqrt(np.trapezoid(Y ** 2, t, axis=0) / (t[-1] - t[0])) / G)
     rq_t, rq_n = out
     return RealisationRideQuality(seeds, rq_t, rq_n, 100.0 * (rq_t / rq_n - 1.0))
+
+
+def lateral_run(vehicle: TiltEndView, controller: Any, irregularity: LateralIrregularity, seed: int,
+                duration_s: float, dt_s: float = 5e-3) -> dict[str, Any]:
+    """A seeded time-domain run of the passenger lateral acceleration on the lateral irregularity (one Gaussian
+    realisation, :meth:`LateralIrregularity.realisation`, over v·T metres and the band 0.05 Hz – min(40 Hz,
+    Nyquist/2): wider than the ride-quality band, as EN 12299's W_d weighs it), the closed loop stepped exactly
+    (first-order hold). Returns ``t`` [s], ``accel_passenger`` [m/s²] and ``dt``."""
+    duration_s = check_positive("duration_s", duration_s, "s")
+    dt_s = check_positive("dt_s", dt_s, "s")
+    band = (0.05, min(40.0, 0.25 / dt_s))
+    irr = dataclasses.replace(irregularity, band_hz=band)
+    loop = vehicle.close(controller)
+    if not loop.is_stable():
+        raise ParameterError("controller", repr(controller), "a controller giving a stable closed loop")
+    real = irr.realisation(seed, length_m=vehicle.speed * duration_s, dt=dt_s, amplitudes="gaussian")
+    y = _simulate_many(loop.select(inputs="y0", outputs="accel_passenger"), real.t, real.y0[:, None])[:, 0]
+    return {"t": real.t, "accel_passenger": y, "dt": float(real.t[1] - real.t[0]), "band_hz": band}
 
 
 class LateralNmv:
