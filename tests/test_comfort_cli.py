@@ -181,8 +181,8 @@ def test_model_run_gives_the_same_indices_and_the_spectral_value(tmp_path, capsy
 def test_model_run_bad_requests(capsys, tmp_path) -> None:
     f = _write(tmp_path / "a.csv", _signals(200 * 10, 200.0))
     for argv, needle in ((["--model", "tilt", "--controller", "pid", "--set", "kp=0.2", "ti=0.2", "td=0.1",
-                           "--track-file", str(f), "--track-distance", "t", "--track-z", "az"],
-                          "track='a measured vertical geometry' is invalid"),
+                           "--track-file", str(f), "--track-distance", "t", "--track-z", "az", "--duration", "60"],
+                          "duration_s=60.0 is invalid: expected at most"),
                          ([str(f), "--model", "quarter-car"], "no files with --model"),
                          ([], "one or more CSV files, or --model KIND"),
                          ([str(f), "--z", "az"], "--time=None is invalid"),
@@ -223,4 +223,19 @@ def test_tilt_model_run_gives_lateral_indices(capsys) -> None:
     data = json.loads(out)
     assert data["position"] == "passenger" and data["cc_y_max"] is not None and data["cc_z_max"] is None
     assert data["p_de_max"] is not None
+    assert data["n_mv"] == pytest.approx(data["n_mv_spectral"], rel=0.10)
+
+
+def test_tilt_model_run_on_a_measured_alignment(tmp_path, capsys) -> None:
+    """A measured lateral alignment (a seeded ORE B176 low alignment realisation, mm) drives the end view; the same
+    end view on the ORE spectrum gives the spectral N_MV it is compared with (10 %, one 5-min zone)."""
+    from railtune.track import TrackSpectrum
+
+    r = TrackSpectrum("ore-b176-low", "alignment").realisation(11, 20000.0, 0.25, 1.0, 200.0)
+    path = tmp_path / "alignment.csv"
+    pd.DataFrame({"distance": r.x_m, "z": 1e3 * r.z_m}).to_csv(path, index=False)
+    code, out, err = _run(capsys, "--model", "tilt", "--controller", "pid", "--set", "kp=0.1947", "ti=0.2064",
+                          "td=0.1032", "track=ore-b176-low", "--track-file", str(path), "--duration", "300", "--json")
+    assert code == 0, err
+    data = json.loads(out)
     assert data["n_mv"] == pytest.approx(data["n_mv_spectral"], rel=0.10)

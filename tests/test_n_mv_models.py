@@ -108,3 +108,17 @@ def test_n_mv_is_a_design_objective(tmp_path) -> None:
     optima = pd.read_csv(tmp_path / "out" / "nmv" / "tables" / "optima.csv")
     start = assess_command("quarter-car", "self-zero-skyhook", {"c_t": 79.61e3, "w_fc": 1.59})["n_mv"]
     assert bool(optima["feasible"].iloc[0]) and optima["objective"].iloc[0] < start
+
+
+def test_tilt_n_mv_is_a_design_objective_and_constraint() -> None:
+    """N_MV is among the tilt designs' objectives and constraints (its own metric group, computed only then)."""
+    from railtune.controllers import PID
+    from railtune.design.multistart import Constraint
+    from railtune.design.tilt import TiltDesignProblem
+
+    p = TiltDesignProblem(objective="n_mv", constraints=(Constraint("gain_margin", lower=1.2),
+                                                         Constraint("n_mv", upper=3.0)))
+    assert set(p.groups) == {"margins", "comfort"}
+    m = p.evaluator().evaluate(PID(kp=0.1947, ti=0.2064, td=0.1032), p.groups)
+    assert m["n_mv"] == pytest.approx(assess_command("tilt", "pid", {"kp": 0.1947, "ti": 0.2064,
+                                                                     "td": 0.1032})["n_mv"], rel=1e-12)

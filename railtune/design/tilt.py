@@ -62,7 +62,7 @@ __all__ = [
 ]
 
 #: Objectives accepted by :class:`TiltDesignProblem` (Table 3's f(x): ITAE, IAE, P_CT standing).
-OBJECTIVES: tuple[str, ...] = ("itae", "iae", "pct_standing", "pct_seated")
+OBJECTIVES: tuple[str, ...] = ("itae", "iae", "pct_standing", "pct_seated", "n_mv")   # n_mv: EN 12299 (issue 14)
 #: Value reported for an infinite gain margin (absolute) / phase margin (deg) — no crossover.
 MARGIN_CAP = 1.0e3
 
@@ -140,7 +140,7 @@ class TiltDesignProblem:
 
     Parameters
     ----------
-    objective : one of :data:`OBJECTIVES` ("itae", "iae", "pct_standing", "pct_seated").
+    objective : one of :data:`OBJECTIVES` ("itae", "iae", "pct_standing", "pct_seated", "n_mv").
     constraints : :class:`Constraint` s on any metric of :data:`DESIGN_METRICS` (``gain_margin`` absolute).
     controller_family : a tilt family of the registry: "pid" (eq. (10)) or "fopid" (:mod:`railtune.controllers.fopid`).
     variables : design variables (:class:`railtune.design.quarter_car.Variable`, name = parameter) with

@@ -65,9 +65,7 @@ def simulated_comfort(evaluator: Any, controller: Any, seed: int, duration_s: fl
         out["body"] = (_accumulate(run["zm_ddot"], run["dt"], **options), spectral)
         return out
     if isinstance(evaluator, TiltEvaluator):
-        if track is not None:
-            raise ParameterError("track", "a measured vertical geometry", "none for the tilt end view (lateral)")
-        run = lateral_run(evaluator.vehicle, controller, evaluator.irregularity, seed, duration_s, dt_s)
+        run = lateral_run(evaluator.vehicle, controller, evaluator.irregularity, seed, duration_s, dt_s, track=track)
         spectral = evaluator.evaluate(controller, ("comfort",))
         out["passenger"] = (_accumulate(run["accel_passenger"], run["dt"], "yp", **options),
                             None if spectral is None else spectral["n_mv"])

@@ -24,6 +24,7 @@ from railtune.lti import StateSpace, connect, foh_matrices
 from railtune.models.tilt import TiltEndView
 from railtune.track.curve import CurveProfile
 from railtune.track.lateral import LateralIrregularity
+from railtune.track.spectra import MeasuredTrack
 
 __all__ = ["spectral_ride_quality", "nontilting_ride_quality", "RealisationRideQuality", "ride_quality_realisations",
            "consistent_inputs", "LateralNmv", "lateral_run"]
@@ -190,11 +191,12 @@ def ride_quality_realisations(controller: Any, vehicle: TiltEndView | None = Non
 
 
 def lateral_run(vehicle: TiltEndView, controller: Any, irregularity: LateralIrregularity, seed: int,
-                duration_s: float, dt_s: float = 5e-3) -> dict[str, Any]:
+                duration_s: float, dt_s: float = 5e-3, track: MeasuredTrack | None = None) -> dict[str, Any]:
     """A seeded time-domain run of the passenger lateral acceleration on the lateral irregularity (one Gaussian
     realisation, :meth:`LateralIrregularity.realisation`, over v·T metres and the band 0.05 Hz – min(40 Hz,
     Nyquist/2): wider than the ride-quality band, as EN 12299's W_d weighs it), the closed loop stepped exactly
-    (first-order hold). Returns ``t`` [s], ``accel_passenger`` [m/s²] and ``dt``."""
+    (first-order hold). ``track``: a measured lateral alignment instead (y0(t) = its irregularity at v t, linear
+    between samples; ``seed`` unused). Returns ``t`` [s], ``accel_passenger`` [m/s²] and ``dt``."""
     duration_s = check_positive("duration_s", duration_s, "s")
     dt_s = check_positive("dt_s", dt_s, "s")
     band = (0.05, min(40.0, 0.25 / dt_s))
@@ -202,9 +204,17 @@ def lateral_run(vehicle: TiltEndView, controller: Any, irregularity: LateralIrre
     loop = vehicle.close(controller)
     if not loop.is_stable():
         raise ParameterError("controller", repr(controller), "a controller giving a stable closed loop")
-    real = irr.realisation(seed, length_m=vehicle.speed * duration_s, dt=dt_s, amplitudes="gaussian")
-    y = _simulate_many(loop.select(inputs="y0", outputs="accel_passenger"), real.t, real.y0[:, None])[:, 0]
-    return {"t": real.t, "accel_passenger": y, "dt": float(real.t[1] - real.t[0]), "band_hz": band}
+    if track is None:
+        real = irr.realisation(seed, length_m=vehicle.speed * duration_s, dt=dt_s, amplitudes="gaussian")
+        t, y0 = real.t, real.y0
+    else:
+        t = np.arange(int(np.ceil(duration_s / dt_s)) + 1) * dt_s
+        if vehicle.speed * t[-1] > track.x_m[-1] + 1e-9:
+            raise ParameterError("duration_s", duration_s, f"at most {track.x_m[-1] / vehicle.speed:g} s: the measured "
+                                 f"track's {track.x_m[-1]:g} m at {vehicle.speed:g} m/s")
+        y0, band = np.interp(vehicle.speed * t, track.x_m, track.z_m), None
+    y = _simulate_many(loop.select(inputs="y0", outputs="accel_passenger"), t, y0[:, None])[:, 0]
+    return {"t": t, "accel_passenger": y, "dt": float(t[1] - t[0]), "band_hz": band}
 
 
 class LateralNmv:
