@@ -83,3 +83,15 @@ def test_console_script_no_traceback():
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert "m=0.0 is invalid: expected a finite number > 0 kg" in proc.stderr
+
+
+def test_version_is_printed(capsys):
+    """``railtune --version`` (issue 20): the installed distribution's version, exit status 0."""
+    from importlib import metadata
+
+    from railtune.cli.main import main
+
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out.strip() == f"railtune {metadata.version('railtune')}"

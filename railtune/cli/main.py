@@ -12,6 +12,7 @@
     railtune comfort RUN.csv --time t --x ax --y ay --z az [--json] [--out DIR]   # EN 12299 of measured data
     railtune comfort --model side-view --controller skyhook --set c_t=190e3 --duration 600 --seed 1   # of a model
     railtune --no-plugins ...                          # do not load plugins (also RAILTUNE_DISABLE_PLUGIN_AUTOLOAD=1)
+    railtune --version
 
 Bad input exits with status 2 and one line naming the parameter, its value and the valid range.
 """
@@ -43,8 +44,19 @@ class _UsageError(Exception):
     pass
 
 
+def _version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("railtune")
+    except metadata.PackageNotFoundError:      # pragma: no cover - running from an uninstalled tree
+        return "unknown (not installed)"
+
+
 def _build_parser() -> _Parser:
     p = _Parser(prog="railtune", description="Design, tune and assess active railway suspension controllers.")
+    p.add_argument("--version", action="version", version=f"railtune {_version()}",
+                   help="print the installed railtune version and exit")
     p.add_argument("--no-plugins", action="store_true",
                    help="do not load plugins from installed packages (entry points railtune.plugins)")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
