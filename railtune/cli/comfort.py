@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from railtune.cli.args import parse_assignments
 from railtune.errors import ParameterError
 
 __all__ = ["add_comfort_parser", "comfort_command"]
@@ -67,7 +68,8 @@ def _transition(text: str) -> tuple[float, float]:
 
 
 def _model_command(args: argparse.Namespace, options: dict) -> tuple[list[dict], list[Path]]:
-    from railtune.cli.args import parse_assignments
+    # imported here, not at the top: railtune.cli.main imports this module to add the parser, and these cost
+    # 0.3-0.5 s each (pandas, scipy.signal, matplotlib; measured) that other commands must not pay
     from railtune.metrics.simulated_comfort import simulated_comfort
     from railtune.spec import assessment
     from railtune.studies.comfort_outputs import comfort_json, write_comfort_outputs
@@ -97,6 +99,7 @@ def _model_command(args: argparse.Namespace, options: dict) -> tuple[list[dict],
 
 def comfort_command(args: argparse.Namespace) -> tuple[list[dict], list[Path]]:
     """(one JSON object per file or floor position, files written)."""
+    # imported here for start-up time (see _model_command)
     from railtune.comfort.en12299 import PDE_CONSTANTS
     from railtune.comfort.measured import comfort_from_csv
     from railtune.studies.comfort_outputs import comfort_json, write_comfort_outputs

@@ -48,7 +48,7 @@ def split_unit(header: str) -> tuple[str, str | None]:
     if not m:
         return header.strip(), None
     unit = m.group(2).strip()
-    return m.group(1), _UNIT_ALIASES.get(unit.lower() if unit.lower() != "g" else "g", unit)
+    return m.group(1), _UNIT_ALIASES.get(unit.lower(), unit)
 
 
 @dataclass(frozen=True)
@@ -141,7 +141,7 @@ def comfort_from_csv(path: str | os.PathLike[str], time: str, channels: Mapping[
     warnings: list[str] = []
     chans = [c for c in CHANNELS if c in channels]
     with contextlib.closing(_blocks(p, cols, chunk_rows)) as blocks:   # closes the file when a check fails
-        acc, warnings = _feed_all(p, cols, blocks, chans, options, warnings)
+        acc = _feed_all(p, cols, blocks, chans, options, warnings)
     try:
         return acc.result(warnings=[*notes, *warnings])
     except ParameterError as exc:
@@ -151,7 +151,8 @@ def comfort_from_csv(path: str | os.PathLike[str], time: str, channels: Mapping[
 
 
 def _feed_all(p: Path, cols: _Columns, blocks, chans: list[str], options: dict,
-              warnings: list[str]) -> tuple[ComfortAccumulator, list[str]]:
+              warnings: list[str]) -> ComfortAccumulator:
+    """Check and feed every block; resampling notes are appended to ``warnings``."""
     acc: ComfortAccumulator | None = None
     fs, dt, t_first = 0, 1.0, 0.0
     uniform = True
@@ -203,4 +204,4 @@ def _feed_all(p: Path, cols: _Columns, blocks, chans: list[str], options: dict,
         carry = {k: float(v[-1]) for k, v in block.items()}
     if acc is None:
         raise ParameterError(f"{p.name}: rows", 0, "at least 2 samples")
-    return acc, warnings
+    return acc

@@ -18,7 +18,7 @@ import numpy as np
 
 from railtune.errors import ParameterError, check_positive
 from railtune.lti import StateSpace, h2_norm
-from railtune.lti.shaping import shape_inputs
+from railtune.lti.shaping import shape_system
 
 __all__ = ["G", "RideQuality", "rms_white_h2", "rms_band_quadrature", "to_pct_g", "ride_quality"]
 
@@ -85,9 +85,7 @@ def ride_quality(loop: StateSpace, velocity_psd_level: float, output: str = "zm_
     ``band_hz=None`` gives the exact, unbounded H2 value; a band (LO, HI) [Hz] integrates only there.
     """
     sys = loop.select(inputs=input, outputs=output)
-    if shaping is not None:
-        A, B, C = shape_inputs(sys.A, sys.B, sys.C, shaping)
-        sys = StateSpace(A, B, C, sys.D * float(shaping.D[0, 0]), sys.inputs, sys.outputs)
+    sys = shape_system(sys, shaping)
     if band_hz is None:
         return RideQuality(to_pct_g(rms_white_h2(sys, velocity_psd_level)), "h2", None, 0.0)
     lo, hi = band_hz

@@ -25,6 +25,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 from railtune._scipy_lazy import sosfilt, sosfilt_zi
 from railtune.comfort.en12299 import (
     PDE_CONSTANTS,
+    PERCENTILE_METHODS,
     WINDOW_S,
     ZONE_WINDOWS,
     comfort_class,
@@ -181,8 +182,7 @@ class ComfortAccumulator:
             raise ParameterError("channels", "none", "at least one of " + ", ".join(CHANNELS))
         self.channels = chans
         wb = check_choice("wb", wb, ("en12299_wb", "en12299_wb_iso"))
-        self.percentile_method = check_choice("percentile_method", percentile_method,
-                                              ("linear", "higher", "nearest"))
+        self.percentile_method = check_choice("percentile_method", percentile_method, PERCENTILE_METHODS)
         if len(pde_constants) != 3 or not all(np.isfinite(float(c)) for c in pde_constants):
             raise ParameterError("pde_constants", tuple(pde_constants), "three finite numbers (a, b, c)")
         self.pde_constants = tuple(float(c) for c in pde_constants)

@@ -205,7 +205,8 @@ def weighting_sections(name: str) -> list[tuple[list[complex], list[complex], fl
 def weighting_sos(name: str, fs: float, method: str = "matched") -> np.ndarray:
     """Digital weighting ``name`` at sampling rate ``fs`` [Hz] as an (n, 6) SOS array for
     ``scipy.signal.sosfilt`` (causal: never ``filtfilt``, which would apply |H|²). ``method``: ``"matched"``
-    (default; magnitude within 0.3 % of the analogue one up to 80 Hz at fs = 1 kHz, see docs/conventions.md) or
+    (default; magnitude within 1 % of the analogue one up to 80 Hz at fs = 1 kHz, 0.05 % up to 20 Hz:
+    docs/conventions.md) or
     ``"bilinear"`` (Tustin, per-section prewarping) — :mod:`railtune.lti.discretise`."""
     sections = [section_polynomials(z, p, g) for z, p, g in weighting_sections(name)]
     if not sections:

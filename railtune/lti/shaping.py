@@ -16,7 +16,7 @@ import numpy as np
 
 from railtune.lti.statespace import StateSpace
 
-__all__ = ["shape_inputs"]
+__all__ = ["shape_inputs", "shape_system"]
 
 
 def shape_inputs(A: np.ndarray, B: np.ndarray, C: np.ndarray, H: StateSpace | None
@@ -41,3 +41,11 @@ def shape_inputs(A: np.ndarray, B: np.ndarray, C: np.ndarray, H: StateSpace | No
         B2[..., :n, j] = B[..., :, j] * dh
     C2 = np.concatenate([C, np.zeros((*C.shape[:-1], m * nh))], axis=-1)
     return A2, B2, C2
+
+
+def shape_system(sys: StateSpace, H: StateSpace | None) -> StateSpace:
+    """:func:`shape_inputs` on a StateSpace (same signal names; feedthrough D·d_h); ``H=None`` returns ``sys``."""
+    if H is None:
+        return sys
+    A, B, C = shape_inputs(sys.A, sys.B, sys.C, H)
+    return StateSpace(A, B, C, sys.D * float(H.D[0, 0]), sys.inputs, sys.outputs)

@@ -28,8 +28,7 @@ import numpy as np
 from railtune.controllers.registry import family as family_of
 from railtune.controllers.registry import make_controller
 from railtune.errors import ParameterError, check_positive
-from railtune.lti import StateSpace
-from railtune.lti.shaping import shape_inputs
+from railtune.lti.shaping import shape_system
 from railtune.lti.timeresp import held_input_response, modal_form
 from railtune.metrics.batch_fractional import assess_fractional_batch
 from railtune.metrics.batch_fractional_exact import FAMILIES as EXACT_FAMILIES
@@ -109,10 +108,8 @@ class VerticalEvaluator:
         if not closed_loop_is_stable(loop):
             raise ParameterError("controller", controller, "a stable closed loop for a time-domain run")
         sys = loop.select(inputs="zr_dot", outputs=list(outputs))
-        shaping = self.irregularity.velocity_shaping if track is None else None
-        if shaping is not None:
-            A, B, C = shape_inputs(sys.A, sys.B, sys.C, shaping)
-            sys = StateSpace(A, B, C, sys.D * float(shaping.D[0, 0]), sys.inputs, sys.outputs)
+        if track is None:                 # a coloured track: its shaping filter stepped with the loop
+            sys = shape_system(sys, self.irregularity.velocity_shaping)
         mf = modal_form(sys)
         if mf is None:
             raise ParameterError("controller", controller, "a closed loop with a diagonalisable A (modal stepping)")

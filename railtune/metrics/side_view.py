@@ -31,7 +31,7 @@ from railtune.controllers.registry import family as family_of
 from railtune.errors import ParameterError, check_positive
 from railtune.lti import StateSpace, default_omega, min_damping
 from railtune.lti.delayed import delayed_freqresp, delayed_variances
-from railtune.lti.shaping import shape_inputs
+from railtune.lti.shaping import shape_inputs, shape_system
 from railtune.lti.statespace import connect
 from railtune.lti.timeresp import held_input_response, modal_form, siso_response
 from railtune.metrics.batch_side_view import assess_side_view_batch, loop_deflections_mm
@@ -318,9 +318,8 @@ class SideViewEvaluator:
         if not closed_loop_is_stable(loop):
             raise ParameterError("controller", controller, "a stable closed loop for a time-domain run")
         sys = loop.select(outputs=list(outputs))
-        if self.shaping is not None and track is None:   # a coloured track: its filter before every wheelset
-            A, B, C = shape_inputs(sys.A, sys.B, sys.C, self.shaping)
-            sys = StateSpace(A, B, C, sys.D * float(self.shaping.D[0, 0]), sys.inputs, sys.outputs)
+        if track is None:                 # a coloured track: its filter before every wheelset, stepped too
+            sys = shape_system(sys, self.shaping)
         u = (self.irregularity.white_sequence(seed, n + int(lags.max()), dt) if track is None
              else track.velocity_sequence(v, n + int(lags.max()), dt))
         mf = modal_form(sys)

@@ -59,8 +59,6 @@ class VerticalIrregularity:
     @property
     def velocity_psd_level(self) -> float:
         """One-sided level S₀ [(m/s)²/Hz] of the white noise behind the track velocity (4π² A_r v for ar-n2)."""
-        if self.white:
-            return 4.0 * np.pi ** 2 * self.A_r * self.speed * (2.0 if self.track_sidedness == "two" else 1.0)
         return self.spectrum.velocity_shaping(self.speed)[0]
 
     @property
