@@ -191,6 +191,9 @@ def check_family(fam: Family, vehicle: Vehicle | None = None, point: dict[str, A
             _fail(what, "mimo_state_space() must be a StateSpace from measurements of the vehicle to its actuators "
                   f"{vehicle.signal_names('actuators')}")
         done.append(f"{what}: a MIMO realisation of K(s) from {tuple(K.inputs)} to {tuple(K.outputs)}")
+    elif getattr(ctrl, "command_driven", False):
+        # a command-driven scheme (tilt with precedence) has no K(s): its vehicle's evaluator closes it
+        done.append(f"{what}: a command-driven scheme, evaluated by the {vehicle.kind} evaluator")
     elif getattr(ctrl, "is_rational", True):
         K = controller_realisation(ctrl, vehicle.legacy_sign_convention)
         fr = getattr(ctrl, "freqresp", None)

@@ -34,6 +34,7 @@ from railtune.controllers import (
     routh_hurwitz_wfc_max,
     ziegler_nichols,
 )
+from railtune.controllers.precedence import PrecedenceTilt
 from railtune.controllers.registry import make_controller
 from railtune.design import Constraint, multistart_minimize
 from railtune.design.quarter_car import QuarterCarProblem, Variable
@@ -406,6 +407,12 @@ API_CASES += [
     ("comfort-transition-inverted", lambda: ComfortAccumulator(200, ["yp"], transitions=[(5.0, 2.0)]), PE,
      "transition", "'5:2'", "END > START"),
     ("comfort-class-negative", lambda: comfort_class(-0.5), PE, "N", "-0.5", ">= 0"),
+    ("precedence-preview-negative", lambda: PrecedenceTilt(preview_m=-5.0), PE, "preview_m", "-5.0", "[0, 1000] m"),
+    ("precedence-cutoff-zero", lambda: PrecedenceTilt(cutoff_hz=0.0), PE, "cutoff_hz", "0.0", "(0, 100] Hz"),
+    ("precedence-ratio-zero", lambda: PrecedenceTilt(tilt_ratio=0.0), PE, "tilt_ratio", "0.0", "(0, 1]"),
+    ("precedence-ratio-above-one", lambda: PrecedenceTilt(tilt_ratio=1.01), PE, "tilt_ratio", "1.01", "(0, 1]"),
+    ("precedence-order-five", lambda: PrecedenceTilt(filter_order=5), PE, "filter_order", "5", "[1, 4]"),
+    ("precedence-speed-zero", lambda: PrecedenceTilt().timing(0.0, 0.05), PE, "speed", "0.0", "> 0 m/s"),
 ]
 
 
@@ -494,6 +501,16 @@ CLI_CASES: list[tuple[str, list[str], str]] = [
     ("track-exact-fractional", QC + ["fo-skyhook", "--set", "k_t=42286.7", "n=1.14", "spectrum=ore-b176-low"],
      "track='ore-b176-low' is invalid: expected ar-n2 for exact fractional evaluation"),
     ("tilt-track-unknown", TILT + ["td=0.1", "track=fra-class-0"], "track='fra-class-0' is invalid"),
+    ("precedence-preview-negative-cli", ["assess", "tilt", "--controller", "precedence", "--set", "preview_m=-1"],
+     "preview_m=-1.0 is invalid: expected a number in [0, 1000] m"),
+    ("precedence-cutoff-zero-cli", ["assess", "tilt", "--controller", "precedence", "--set", "cutoff_hz=0"],
+     "cutoff_hz=0.0 is invalid: expected a number in (0, 100] Hz"),
+    ("precedence-ratio-cli", ["assess", "tilt", "--controller", "precedence", "--set", "tilt_ratio=1.5"],
+     "tilt_ratio=1.5 is invalid: expected a number in (0, 1]"),
+    ("precedence-filter-type-cli", ["assess", "tilt", "--controller", "precedence", "--set", "filter_type=bessel"],
+     "filter_type='bessel' is invalid: expected one of butterworth, critical, none"),
+    ("precedence-tilt-speed-zero-cli", ["assess", "tilt", "--controller", "precedence", "--set", "speed=0"],
+     "speed=0.0 is invalid: expected"),
     ("comfort-missing-file", ["comfort", "no-such-file.csv", "--time", "t", "--z", "az"],
      "file='no-such-file.csv' is invalid: expected an existing CSV file"),
     ("comfort-no-axis", ["comfort", "no-such-file.csv", "--time", "t"], "channels='none' is invalid"),

@@ -49,7 +49,8 @@ def test_vertical_family_conforms_on_the_example_vehicle(name):
 
 
 def test_families_for_vehicle_kinds():
-    assert families_for("tilt") == ["pid", "zn-original", "zn-detuned", "table4", "fopid"]
+    assert families_for("tilt") == ["pid", "zn-original", "zn-detuned", "table4", "fopid", "precedence",
+                                    "non-tilting"]
     assert "skyhook" in families_for("quarter-car") and "pid" not in families_for("quarter-car")
 
 

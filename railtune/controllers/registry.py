@@ -3,7 +3,7 @@
     from railtune.controllers.registry import FAMILIES, family, families_for, make_controller
 
     family("self-zero-skyhook").table()            # the parameter table (docs, CLI help)
-    families_for("tilt")                           # ['pid', 'zn-original', 'zn-detuned', 'table4', 'fopid']
+    families_for("tilt")                           # ['pid', 'zn-original', ..., 'fopid', 'precedence', ...]
     make_controller("skyhook", {"c_t": 150e3})     # defaults filled in, names and ranges checked
 
 Built-in families are declared in :func:`_builtin_families` (one entry each); other packages add theirs with
@@ -124,6 +124,16 @@ def _builtin_families() -> None:
     register_family(Family("fopid", "fractional-order PID kp [1 + s^(-lam)/ti + td s^mu N/(s + N)] (Oustaloup)",
                            ("tilt",), parameters_of(fopid.FOPID), lambda p, vehicle=None: fopid.FOPID(**p),
                            reference={"kp": 0.1947, "ti": 0.2064, "td": 0.1032}))
+
+    from railtune.controllers.precedence import PrecedenceTilt
+
+    register_family(Family("precedence", "tilt with precedence: low-passed cant deficiency measured one vehicle "
+                           "ahead, previewed, scaled (kappa) and followed by the local servo loop", ("tilt",),
+                           parameters_of(PrecedenceTilt), lambda p, vehicle=None: PrecedenceTilt(**p),
+                           settings=("filter_type", "leading", "lag_compensation"),
+                           reference={"cutoff_hz": 0.5, "filter_order": 2}, aliases=("tilt-precedence",)))
+    register_family(Family("non-tilting", "the non-tilting vehicle (delta_ti = 0): the reference at its reduced "
+                           "speed", ("tilt",), (), lambda p, vehicle=None: None))
 
 
 #: Every controller family by name (built-ins and plugins).

@@ -258,9 +258,12 @@ class TiltDesignProblem:
 
     def _build(self, p: Mapping[str, float]) -> Any:
         values = dict(p)
+        fam = FAMILIES.builtin(self.controller_family) or family(self.controller_family)
+        for q in fam.params:                        # integer parameters (an order) designed as reals
+            if q.kind == "int" and q.name in values:
+                values[q.name] = int(round(float(values[q.name])))
         if "order" in values:
             values["order"] = int(round(float(values["order"])))
-        fam = FAMILIES.builtin(self.controller_family) or family(self.controller_family)
         return fam.make(values)
 
     def controller(self, x: Sequence[float] | np.ndarray) -> Any:
@@ -283,10 +286,14 @@ class TiltDesignProblem:
         """x0 of the multi-start box: ``self.x0`` or the Z-N original PID gains (kp, ti, td / ki, kd)."""
         if self.x0 is not None:
             return np.array(self.x0)
-        zn = zn_start(self.evaluator().loop_plant)
-        # the Z-N PID is the reference of every tilt family that contains it (FO-PID: lam = mu = 1)
-        ref = {"kp": zn.kp, "ti": zn.ti, "td": zn.td, "ki": zn.ki, "kd": zn.kd, "N": zn.N, "lam": 1.0, "mu": 1.0}
-        return np.array([ref[v.target] / v.scale for v in self.variables])
+        fam = FAMILIES.builtin(self.controller_family) or family(self.controller_family)
+        if {v.target for v in self.variables} <= {"kp", "ti", "td", "ki", "kd", "N", "lam", "mu"}:
+            zn = zn_start(self.evaluator().loop_plant)
+            # the Z-N PID is the reference of every tilt family that contains it (FO-PID: lam = mu = 1)
+            ref = {"kp": zn.kp, "ti": zn.ti, "td": zn.td, "ki": zn.ki, "kd": zn.kd, "N": zn.N, "lam": 1.0, "mu": 1.0}
+        else:                                       # another family: its published point, else its defaults
+            ref = {**fam.parameters, **fam.reference}
+        return np.array([float(ref[v.target]) / v.scale for v in self.variables])
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, x: Sequence[float] | np.ndarray) -> dict[str, float] | None:
@@ -312,6 +319,12 @@ class TiltDesignProblem:
             return None
         if m is None:
             return None
+        undefined = [k for k, v in m.items() if v is None]  # e.g. ‖W_δ T‖∞ of a precedence scheme
+        for k in undefined:
+            if k == self.objective or any(c.metric == k for c in self.constraints):
+                raise ParameterError("objective" if k == self.objective else f"constraint[{k}]", k,
+                                     f"a metric the {self.controller_family} family defines")
+            m.pop(k)
         # an infinite margin (no crossover) is reported as MARGIN_CAP, a finite and satisfied value
         if "gain_margin" in m:
             m["gain_margin"] = min(m["gain_margin"], MARGIN_CAP)

@@ -29,7 +29,7 @@ from railtune.errors import ParameterError, ParameterTypeError
 from railtune.lti.statespace import StateSpace
 from railtune.lti.zpk import SortedZpk
 
-__all__ = ["SisoPlant", "as_siso_plant", "as_statespace", "foreign_kind"]
+__all__ = ["SisoPlant", "as_siso_plant", "as_statespace", "foreign_kind", "plant_key"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -239,3 +239,16 @@ def as_siso_plant(plant: Any, label: str | None = None) -> SisoPlant:
         return SisoPlant.from_zpk(plant[0], plant[1], plant[2], label or "zpk")
     raise ParameterTypeError("plant", plant, "a SISO StateSpace, a python-control or scipy.signal system, (zeros, "
                              "poles, gain), a dict of zeros/poles/gain or num/den, or a Zpk")
+
+
+def plant_key(plant: Any) -> Any:
+    """A hashable fingerprint of a loop-plant argument (its numbers, not its identity)."""
+    if isinstance(plant, str):
+        return plant
+    sp = as_siso_plant(plant)
+    if sp.zpk is not None:
+        return ("zpk", sp.zpk.zeros.tobytes(), sp.zpk.poles.tobytes(), sp.zpk.gain)
+    if sp.ss is not None:
+        s = sp.ss
+        return ("ss", s.A.tobytes(), s.B.tobytes(), s.C.tobytes(), s.D.tobytes(), s.A.shape)
+    return ("frf", sp.frf[0].tobytes(), sp.frf[1].tobytes())

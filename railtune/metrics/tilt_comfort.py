@@ -21,6 +21,7 @@ from railtune.comfort.ride_quality import G, to_pct_g
 from railtune.comfort.weighting import weighting_filter
 from railtune.errors import ParameterError, check_int, check_positive
 from railtune.lti import StateSpace, connect, foh_matrices
+from railtune.metrics.tilt_precedence import is_command_driven, lateral_path
 from railtune.models.tilt import TiltEndView
 from railtune.track.curve import CurveProfile
 from railtune.track.lateral import LateralIrregularity
@@ -201,20 +202,35 @@ def lateral_run(vehicle: TiltEndView, controller: Any, irregularity: LateralIrre
     dt_s = check_positive("dt_s", dt_s, "s")
     band = (0.05, min(40.0, 0.25 / dt_s))
     irr = dataclasses.replace(irregularity, band_hz=band)
-    loop = vehicle.close(controller)
-    if not loop.is_stable():
-        raise ParameterError("controller", repr(controller), "a controller giving a stable closed loop")
+    path, adv = _lateral_path(vehicle, controller)
+    reach = duration_s + adv                        # a precedence command reads the track τ_adv ahead
     if track is None:
-        real = irr.realisation(seed, length_m=vehicle.speed * duration_s, dt=dt_s, amplitudes="gaussian")
-        t, y0 = real.t, real.y0
+        real = irr.realisation(seed, length_m=vehicle.speed * reach, dt=dt_s, amplitudes="gaussian")
+        t_all, y_all = real.t, real.y0
+        t = t_all[t_all <= duration_s * (1 + 1e-12)] if adv else t_all
     else:
         t = np.arange(int(np.ceil(duration_s / dt_s)) + 1) * dt_s
-        if vehicle.speed * t[-1] > track.x_m[-1] + 1e-9:
-            raise ParameterError("duration_s", duration_s, f"at most {track.x_m[-1] / vehicle.speed:g} s: the measured "
-                                 f"track's {track.x_m[-1]:g} m at {vehicle.speed:g} m/s")
-        y0, band = np.interp(vehicle.speed * t, track.x_m, track.z_m), None
-    y = _simulate_many(loop.select(inputs="y0", outputs="accel_passenger"), t, y0[:, None])[:, 0]
+        if vehicle.speed * (t[-1] + adv) > track.x_m[-1] + 1e-9:
+            raise ParameterError("duration_s", duration_s, f"at most {track.x_m[-1] / vehicle.speed - adv:g} s: the "
+                                 f"measured track's {track.x_m[-1]:g} m at {vehicle.speed:g} m/s")
+        t_all = np.union1d(t, t + adv)
+        y_all, band = np.interp(vehicle.speed * t_all, track.x_m, track.z_m), None
+    # superposition: y0 at the vehicle through one input, the same track τ_adv ahead through the other
+    y = sum(_simulate_many(path.select(inputs=[name]), t, np.interp(t + a, t_all, y_all)[:, None])[:, 0]
+            for name, a in zip(path.inputs, (0.0, adv)))
     return {"t": t, "accel_passenger": y, "dt": float(t[1] - t[0]), "band_hz": band}
+
+
+def _lateral_path(vehicle: TiltEndView, controller: Any) -> tuple[StateSpace, float]:
+    """y0 (and, for tilt with precedence, y0 τ_adv ahead) → passenger acceleration, and τ_adv [s]; a clear error
+    for an unstable loop."""
+    if controller is None or is_command_driven(controller):
+        path, adv = lateral_path(controller, vehicle)
+    else:
+        path, adv = vehicle.close(controller).select(inputs="y0", outputs="accel_passenger"), 0.0
+    if not path.is_stable():
+        raise ParameterError("controller", repr(controller), "a controller giving a stable closed loop")
+    return path, adv
 
 
 class LateralNmv:
@@ -234,7 +250,11 @@ class LateralNmv:
             weighting_filter("en12299_wd").freqresp(self.w)[:, 0, 0]) ** 2
 
     def __call__(self, k_resp: Any) -> float:
-        P_ey, P_eu, P_ay, P_au = self.P
+        P_ey, P_eu = self.P[:2]
         Kw = k_resp(self.w)
-        Ha = P_ay - P_au * Kw * P_ey / (1.0 + Kw * P_eu)
+        return self.of_command(-Kw * P_ey / (1.0 + Kw * P_eu))
+
+    def of_command(self, U: np.ndarray) -> float:
+        """N_MV for the tilt command's response ``U`` = δ_ti/y0 on :attr:`w` (any tilt scheme)."""
+        Ha = self.P[2] + self.P[3] * U
         return n_mv_from_psd(N_MV_GRID_HZ, y=np.concatenate([[0.0], self.weight * np.abs(Ha) ** 2]))

@@ -8,9 +8,10 @@ plant and W_δ — and gives, for any controller K (u = δ_ti = −K y_ecd, :mod
 * :meth:`TiltEvaluator.evaluate` — the metrics of the groups asked for (``None`` when a closed loop is
   unstable: an infeasible candidate for an optimiser), the design objective;
 * :meth:`TiltEvaluator.assess` — every metric as :class:`railtune.metrics.tilt.TiltMetrics` (``assess``,
-  the JSON of ``railtune assess tilt``).
+  the JSON of ``railtune assess tilt``) — the same computation, so a design objective is what ``assess`` reports.
 
-Both are the same computation, so a design objective is exactly the number ``assess`` reports.
+Command-driven schemes (tilt with precedence) and the non-tilting vehicle (``controller=None``) are evaluated by
+:mod:`railtune.metrics.tilt_precedence` on the same grid and nodes: the same groups, the local loop for the loop's.
 
 Groups and metrics (definitions in :mod:`railtune.metrics.tilt`):
 
@@ -49,13 +50,14 @@ from railtune.comfort.weighting import weighting_filter
 from railtune.errors import ParameterError, check_choice
 from railtune.lti import StateSpace, default_omega, pwl_response, timeresp
 from railtune.lti.loop import loop_metrics
-from railtune.lti.plant import as_siso_plant
+from railtune.lti.plant import as_siso_plant, plant_key
 from railtune.lti.pwl_uniform import itae_iae, refined_peak, uniform_pwl_response
 from railtune.lti.timeresp import ModalForm
 from railtune.metrics.scenario import TiltScenario
 from railtune.metrics.tilt_comfort import LateralNmv, _gl_panels, consistent_inputs, nontilting_ride_quality
+from railtune.metrics.tilt_precedence import PrecedenceLoop, is_command_driven, precedence_metrics
 from railtune.models.base import controller_realisation, controller_response
-from railtune.models.tilt import TiltEndView, w_delta_zpk
+from railtune.models.tilt import TRACK_INPUTS, TiltEndView, w_delta_zpk
 from railtune.params import parameters_of
 from railtune.track.curve import CurveProfile
 from railtune.track.lateral import LateralIrregularity
@@ -67,8 +69,6 @@ __all__ = ["TiltEvaluator", "TiltMetrics", "TILT_METRIC_KEYS", "GROUPS", "DESIGN
 def aligned_step(curve: CurveProfile, dt: float) -> tuple[float, bool]:
     """The evaluator's time grid on ``curve`` (:meth:`railtune.track.CurveProfile.aligned_step`)."""
     return curve.aligned_step(dt)
-
-TRACK_INPUTS = ("inv_R", "inv_R_dot", "theta0", "theta0_dot", "theta0_ddot", "y0", "y0_dot")
 
 #: Metric groups of one evaluation and the metrics each provides.
 GROUPS: dict[str, tuple[str, ...]] = {
@@ -364,18 +364,32 @@ class TiltEvaluator:
         """(RQ [%g], its quadrature error [%g], degradation [%]) of the closed loop (assumed stable), for the
         controller response ω ↦ K(jω) ``k_resp``: H = P_a,y0 − P_a,δ K P_e,y0 / (1 + K P_e,δ) on the nodes."""
         Kw = k_resp(self.rq_w)
-        Ha = self.P_ay - self.P_au * Kw * self.P_ey / (1.0 + Kw * self.P_eu)
+        return self.ride_quality_of(self.P_ay - self.P_au * Kw * self.P_ey / (1.0 + Kw * self.P_eu))
+
+    def ride_quality_of(self, Ha: np.ndarray) -> tuple[float, float, float]:
+        """(RQ, error, degradation) of the passenger-acceleration response ``Ha`` = ÿ_vm/y0 on :attr:`rq_w`."""
         k = self.rq_split
         rq = to_pct_g(math.sqrt(float(np.sum(self.rq_weight[k:] * np.abs(Ha[k:]) ** 2))))
         coarse = to_pct_g(math.sqrt(max(float(np.sum(self.rq_weight[:k] * np.abs(Ha[:k]) ** 2)), 0.0)))
         return rq, abs(rq - coarse), 100.0 * (rq / self.rq0 - 1.0)
 
+    def lateral_nmv(self) -> LateralNmv:
+        """The N_MV kernel of this vehicle and irregularity (its plant responses computed once)."""
+        self._nmv = self.__dict__.get("_nmv") or LateralNmv(self.vehicle, self.irregularity)
+        return self._nmv
+
     def n_mv(self, k_resp: Any) -> float:
-        """EN 12299 N_MV of the passenger lateral acceleration (:class:`~railtune.metrics.tilt_comfort.LateralNmv`,
-        its plant responses computed once per evaluator)."""
-        if not hasattr(self, "_nmv"):
-            self._nmv = LateralNmv(self.vehicle, self.irregularity)
-        return self._nmv(k_resp)
+        """EN 12299 N_MV of the passenger lateral acceleration (:class:`~railtune.metrics.tilt_comfort.LateralNmv`)."""
+        return self.lateral_nmv()(k_resp)
+
+    def curve_signals(self, controller: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t [s], ÿ_vm [m/s²], roll gyro [rad/s]) on the curve for any tilt scheme (figures; stable loops)."""
+        if controller is None or is_command_driven(controller):
+            y = PrecedenceLoop(self, controller).curve_samples()[0]
+        else:
+            A, B, C, D = self.closed_loop(controller_realisation(controller, "K"))
+            y = self._curve_samples(A, B, C, D, *np.linalg.eig(A))[0]
+        return self.t, y[:, 1], y[:, 2]
 
     def loop_grid(self, K_poles: np.ndarray) -> np.ndarray:
         return default_omega(np.concatenate([K_poles, self.grid_roots]), points_per_decade=80)
@@ -383,6 +397,8 @@ class TiltEvaluator:
     # ------------------------------------------------------------------ the evaluation
     def _run(self, controller: Any, groups: Sequence[str], details: dict | None) -> dict[str, Any] | None:
         """The metrics of ``groups``; ``None`` when the closed loop around the full model is unstable."""
+        if controller is None or is_command_driven(controller):   # non-tilting, or tilt with precedence
+            return precedence_metrics(self, controller, groups, details)
         K = controller_realisation(controller, "K")
         k_resp = controller_response(controller, "K")
         A, B, C, D = self.closed_loop(K)
@@ -450,19 +466,6 @@ class TiltEvaluator:
         return TiltMetrics(**{k: out.get(k) for k in keys}, stable=True, details=details)
 
 
-def _plant_key(plant: Any) -> Any:
-    """A hashable fingerprint of a loop-plant argument (its numbers, not its identity)."""
-    if isinstance(plant, str):
-        return plant
-    sp = as_siso_plant(plant)
-    if sp.zpk is not None:
-        return ("zpk", sp.zpk.zeros.tobytes(), sp.zpk.poles.tobytes(), sp.zpk.gain)
-    if sp.ss is not None:
-        s = sp.ss
-        return ("ss", s.A.tobytes(), s.B.tobytes(), s.C.tobytes(), s.D.tobytes(), s.A.shape)
-    return ("frf", sp.frf[0].tobytes(), sp.frf[1].tobytes())
-
-
 _EVALUATORS: dict[tuple, TiltEvaluator] = {}
 
 
@@ -481,7 +484,7 @@ def evaluator(vehicle: TiltEndView | None = None, curve: CurveProfile | None = N
         raise ParameterError("vehicle", type(vehicle).__name__, "a TiltEndView")
     curve, irregularity = consistent_inputs(vehicle, curve, irregularity)
     try:
-        key = (vehicle, curve, irregularity, weighting, _plant_key(loop_plant), float(dt), float(compensation),
+        key = (vehicle, curve, irregularity, weighting, plant_key(loop_plant), float(dt), float(compensation),
                pct_transition, pct_prefilter)
         hash(key)
     except (TypeError, ValueError):

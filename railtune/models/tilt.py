@@ -38,7 +38,7 @@ from railtune.models.base import Signal, Vehicle, controller_realisation, contro
 from railtune.params import Param, param
 
 __all__ = [
-    "TiltEndView", "TILT_STATES", "TILT_INPUTS", "TILT_OUTPUTS", "TABLE7_PERTURBATIONS",
+    "TiltEndView", "TILT_STATES", "TILT_INPUTS", "TRACK_INPUTS", "TILT_OUTPUTS", "TABLE7_PERTURBATIONS",
     "tilt_design_plant", "tilt_design_plant_zpk", "W_DELTA_EQ15", "w_delta", "tilt_loop_metrics",
     "minimal_zpk",
 ]
@@ -46,6 +46,8 @@ __all__ = [
 TILT_STATES = ("y_v", "theta_v", "y_b", "theta_b", "y_v_dot", "theta_v_dot", "y_b_dot", "theta_b_dot",
                "theta_r", "delta_t", "delta_t_dot", "y_w", "y_w_dot")            # eq. (3)
 TILT_INPUTS = ("delta_ti", "inv_R", "inv_R_dot", "theta0", "theta0_dot", "theta0_ddot", "y0", "y0_dot")
+#: The track inputs of eq. (4) (every input but the tilt command), in the model's order.
+TRACK_INPUTS = TILT_INPUTS[1:]
 TILT_OUTPUTS = ("y_ecd", "accel_passenger", "theta_2sr", "roll_gyro", "theta_v", "theta_b", "delta_t",
                 "y_v", "y_b")
 

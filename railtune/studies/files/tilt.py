@@ -36,7 +36,7 @@ TABLES = ("assessment", "design", "optima", "robustness")
 FIGURES = ("assessment", "robustness")
 PLANTS = ("P0", *TABLE7_PERTURBATIONS)
 #: Tilt families a [design] can tune.
-DESIGN_FAMILIES = ("pid", "fopid")
+DESIGN_FAMILIES = ("pid", "fopid", "precedence")
 _SECTIONS = ("study", "vehicle", "track", "assessment", "controllers", "design", "robustness", "outputs")
 _ASSESSMENT = ("weighting", "compensation", "pct_transition", "dt")
 _FACTORS = ("body_mass_factor", "secondary_stiffness_factor", "secondary_damping_factor")
@@ -121,12 +121,13 @@ def _design(data: Mapping[str, Any], ck: Checker, families: list[str]) -> dict |
     allowed = [p.name for p in fam.params if p.kind == "real"] + list(fam.alternatives)
     log_scale = ck.boolean("design.log_scale", d, "log_scale", True)
     fixed_raw = ck.table("design.fixed", d, "fixed")
-    ck.keys("design.fixed", fixed_raw, allowed, what="a fixed parameter")
+    fixable = [*allowed, *(p.name for p in fam.params if p.kind != "real")]   # orders, words, flags too
+    ck.keys("design.fixed", fixed_raw, fixable, what="a fixed parameter")
     fixed = {}
     for k in fixed_raw:
         if k in fam.alternatives:
             fixed[k] = ck.number(f"design.fixed.{k}", fixed_raw, k)
-        elif k in allowed:
+        elif k in fixable:
             fixed[k] = ck.param(f"design.fixed.{k}", fixed_raw, k, fam.param(k))
     metrics = list(DESIGN_METRICS)
     return {"family": family, "objective": ck.choice("design.objective", d, "objective", OBJECTIVES),

@@ -2,13 +2,15 @@
 
 Controllers (``[controllers.NAME]``) are built by their family in the registry (``pid`` eq. (10),
 ``zn-original`` / ``zn-detuned`` from the loop plant's ultimate gain §4.1, ``table4`` a printed Table 4 row,
-``fopid``, or a plugin's tilt family) and assessed with :func:`railtune.metrics.tilt.assess_tilt` (the
+``fopid``, ``precedence`` (tilt with precedence), ``non-tilting``, or a plugin's tilt family) and assessed
+with :func:`railtune.metrics.tilt.assess_tilt` (the
 Table 5 and 6 metrics). ``[design]`` builds a :class:`railtune.design.tilt.TiltDesignProblem` and adds its
 best design as controller ``design``. ``[robustness]`` assesses every controller on the Table 7 plant cases.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +23,7 @@ from railtune.design.quarter_car import Variable
 from railtune.interop import results_frame
 from railtune.metrics.scenario import TiltScenario
 from railtune.metrics.tilt import TILT_METRIC_KEYS, assess_tilt
+from railtune.metrics.tilt_precedence import calibrated_kappa, is_command_driven
 from railtune.models.tilt import TiltEndView
 from railtune.report import FigureBlock, KeyValueBlock, Paragraph, Section, TableBlock, new_figure, save_figure, style
 from railtune.robustness.tilt import perturbed_vehicle
@@ -55,8 +58,16 @@ def tilt_scenario(cfg: dict[str, Any], plant: str | None = None) -> tuple[TiltEn
 
 
 def build_tilt_controller(family: str, params: dict[str, Any], vehicle: TiltEndView) -> Any:
-    """The controller of tilt family ``family`` with ``params`` on ``vehicle`` (Z-N needs its loop plant)."""
-    return FAMILIES[family].make(params, vehicle)
+    """The controller of tilt family ``family`` with ``params`` on ``vehicle`` (Z-N needs its loop plant); a
+    precedence command gain left to calibration is calibrated on ``vehicle`` (the study's nominal) and then fixed,
+    so the robustness cases assess the same controller, as on a train."""
+    return fixed_command_gain(FAMILIES[family].make(params, vehicle), vehicle)
+
+
+def fixed_command_gain(ctrl: Any, vehicle: TiltEndView) -> Any:
+    if is_command_driven(ctrl) and ctrl.kappa == 0.0:
+        return dataclasses.replace(ctrl, kappa=calibrated_kappa(ctrl, vehicle))
+    return ctrl
 
 
 def _assess(cfg: dict[str, Any], ctrl: Any, plant: str | None = None) -> dict[str, Any]:
@@ -67,8 +78,11 @@ def _assess(cfg: dict[str, Any], ctrl: Any, plant: str | None = None) -> dict[st
     return {k: (np.nan if m[k] is None else float(m[k])) for k in _METRICS} | {"stable": bool(m["stable"])}
 
 
+_DESCRIBED = ("kp", "ti", "td", "lam", "mu", "N", "cutoff_hz", "filter_order", "preview_m", "tilt_ratio", "kappa")
+
+
 def _describe(ctrl: Any) -> str:
-    return describe({f: float(getattr(ctrl, f)) for f in ("kp", "ti", "td", "lam", "mu", "N") if hasattr(ctrl, f)})
+    return describe({f: float(getattr(ctrl, f)) for f in _DESCRIBED if hasattr(ctrl, f)})
 
 
 def _design(cfg: dict[str, Any], name: str, seed: int, quick: bool):
@@ -114,7 +128,7 @@ def _design_section(cfg: dict[str, Any], study: Any, tmp: Path, quick: bool, ctr
     problem, result = _design(cfg, study.name, study.seed, quick)
     blocks: list = []
     if result.best is not None:
-        ctrls["design"] = result.controller
+        ctrls["design"] = fixed_command_gain(result.controller, _vehicle(cfg))
         blocks.append(KeyValueBlock({"objective": cfg["design"]["objective"], "best objective": result.best.objective,
                                      **{f"x.{k}": v for k, v in (result.params or {}).items()},
                                      "feasible optima": f"{result.multistart.n_feasible} of "
