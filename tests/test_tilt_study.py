@@ -17,8 +17,9 @@ from railtune.studies.papers.tilt_pid_2017.run import run_study
 
 COLUMNS = "table,row,quantity,unit,paper,ours,deviation,tolerance,status,note"
 SEED = 7
-FIGURES = ("fig4", "fig5ab", "fig5c", "fig6", "fig7ace", "fig7bdf", "fig12", "fig13", "ranking", "fig14", "fig15")
-TABLES = ("table4", "table5", "table6", "table8", "table9", "cf_designs", "comfort")
+FIGURES = ("fig4", "fig5ab", "fig5c", "fig6", "fig7ace", "fig7bdf", "fig12", "fig13", "ranking", "fig14", "fig15",
+           "precedence")
+TABLES = ("table4", "table5", "table6", "table8", "table9", "cf_designs", "comfort", "precedence")
 ERRATA = {("CF1", "gain margin GM"), ("CF2", "gain margin GM"), ("CF2", "phase margin PM"),
           ("CF2", "sensitivity peak ||S||inf")}
 
@@ -122,7 +123,7 @@ def test_report_self_contained(run_a):
     assert all(s.startswith(("data:", "#")) for s in srcs), srcs
     for title in ("About", "Table 6", "Table 5", "ranking", "Figures", "conventions", "errata"):
         assert title.lower() in html.lower()
-    for phrase in ("single realisation", "unknown weighting", "Spearman"):
+    for phrase in ("single realisation", "unknown weighting", "Spearman", "tilt with precedence", "published trend"):
         assert phrase.lower() in html.lower()
     md = (root / "report.md").read_text(encoding="utf-8")
     links = re.findall(r"!\[[^\]]*\]\(<([^>]+)>\)", md)
@@ -144,3 +145,21 @@ def test_eq6_printed_numbers_are_the_design_plant():
     assert sorted(z, key=key) == pytest.approx(sorted(z0, key=key))
     assert sorted(p, key=key) == pytest.approx(sorted(p0, key=key))
     assert k == k0
+
+
+def test_precedence_beside_nulling(run_a):
+    """Beyond the paper (issue 16): precedence (following, leading) beside Z-N, CF7, CF8 and the FO-PID on P0-P4,
+    the non-tilting references; every published trend the report checks agrees with our numbers."""
+    root, _ = run_a
+    import pandas as pd
+
+    f = pd.read_csv(root / "tables" / "precedence.csv")
+    assert {"precedence (following)", "precedence (leading)", "Z-N detuned", "CF7", "CF8", "non-tilting 45 m/s",
+            "non-tilting 58 m/s"} <= set(f["scheme"])
+    assert set(f["plant"]) == {"P0", "P1", "P2", "P3", "P4"}
+    nom = f[f["plant"] == "P0"].set_index("scheme")
+    assert nom.loc["precedence (leading)", "pct_standing"] > nom.loc["precedence (following)", "pct_standing"]
+    assert nom.loc["precedence (following)", "ride_quality_degradation_pct"] <= 7.5 + 1e-6
+    html = (root / "report.html").read_text(encoding="utf-8")
+    section = html[html.index("tilt with precedence"):]
+    assert "wins" in section and ">False<" not in section[:section.index("Table 6")]

@@ -1,6 +1,7 @@
 """``railtune reproduce tilt-pid-2017``: compute, draw and write the tilt PID study atomically.
 
 Output under ``out/tilt-pid-2017/``: ``tables/table5.csv`` and ``tables/table6.csv`` (scorecards),
+``tables/precedence.csv`` (beyond the paper: tilt with precedence beside the nulling controllers),
 ``figures/*.png``, ``report.html`` (self-contained), ``report.md`` and ``manifest.json``.
 """
 
@@ -25,6 +26,7 @@ from railtune.report import (
     write_reports,
 )
 from railtune.studies.papers.tilt_pid_2017 import figures as figs
+from railtune.studies.papers.tilt_pid_2017 import precedence
 from railtune.studies.papers.tilt_pid_2017.comfort import comfort_frame
 from railtune.studies.papers.tilt_pid_2017.compute import StudyResults, compute
 from railtune.studies.papers.tilt_pid_2017.config import NAME, StudyConfig
@@ -133,6 +135,9 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         ddata = design.compute_design_study(bool(quick), cfg.seed, map_fn=ex.map, vehicle=cfg.vehicle,
                                              curve=cfg.curve)
     dtables = design_tables(bool(quick), cfg.seed, data=ddata)
+    fo = ((ddata.get("fopid") or {}).get("CF8") or {}).get("result")
+    prec = precedence.precedence_data(cfg.vehicle, cfg.curve, bool(quick), cfg.seed,
+                                      fo.controller if fo is not None and fo.best is not None else None)
     t6 = table6(res) + ultimate_rows(res)
     t5 = table5(res)
     rk = ranking(res)
@@ -142,6 +147,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         (tmp / "figures").mkdir()
         t5.write_csv(tmp / "tables" / "table5.csv")
         t6.write_csv(tmp / "tables" / "table6.csv")
+        precedence.write_frame(prec["frame"], tmp / "tables" / "precedence.csv")
         (tmp / "tables" / "comfort.csv").write_text(comfort_frame(res).to_csv(index=False, float_format="%.10g"))
         for key, fname in (("Table 4", "table4.csv"), ("CF designs", "cf_designs.csv"), ("Table 8", "table8.csv"),
                            ("Table 9", "table9.csv")):
@@ -157,6 +163,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         fig12 = figs.figure12(res, fd / "fig12.png", dpi=dpi)
         fig13 = figs.figure13(res, fd / "fig13.png", dpi=dpi)
         figr = figs.figure_ranking(res, fd / "ranking.png", dpi=dpi)
+        figp = precedence.transition_figure(prec, fd / "precedence.png", dpi=dpi)
         config = {**config_dict(cfg), "quick": quick,
                   "design": {"n_starts": ddata["designs"].get("n_starts") if isinstance(ddata["designs"], dict)
                              else None}}
@@ -188,6 +195,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
                     [ScorecardBlock(dtables["Table 9"], "tables/table9.csv")]),
             Section("Beyond the paper - fractional-order PID", [KeyValueBlock(
                 {k: str(v) for k, v in _fopid_summary(ddata).items()}, "FO-PID under the CF7/CF8 constraints")]),
+            precedence.precedence_section(prec, figp, "precedence.csv"),
         ]
         title = "railtune - tilt-pid-2017 reproduction"
         write_reports(tmp, title, sections)
