@@ -413,6 +413,8 @@ API_CASES += [
     ("precedence-ratio-above-one", lambda: PrecedenceTilt(tilt_ratio=1.01), PE, "tilt_ratio", "1.01", "(0, 1]"),
     ("precedence-order-five", lambda: PrecedenceTilt(filter_order=5), PE, "filter_order", "5", "[1, 4]"),
     ("precedence-speed-zero", lambda: PrecedenceTilt().timing(0.0, 0.05), PE, "speed", "0.0", "> 0 m/s"),
+    ("precedence-has-no-feedback-k", lambda: TiltEndView().close(PrecedenceTilt()), PE, "controller",
+     "'PrecedenceTilt'", "a feedback controller K(s)"),
 ]
 
 
@@ -509,6 +511,9 @@ CLI_CASES: list[tuple[str, list[str], str]] = [
      "tilt_ratio=1.5 is invalid: expected a number in (0, 1]"),
     ("precedence-filter-type-cli", ["assess", "tilt", "--controller", "precedence", "--set", "filter_type=bessel"],
      "filter_type='bessel' is invalid: expected one of butterworth, critical, none"),
+    ("precedence-preview-beyond-lead-in-cli", ["assess", "tilt", "--controller", "precedence", "--set",
+                                               "preview_m=150", "lag_compensation=false"],
+     "preview_m=150.0 is invalid: expected at most 100 m on this curve at 58 m/s"),
     ("precedence-tilt-speed-zero-cli", ["assess", "tilt", "--controller", "precedence", "--set", "speed=0"],
      "speed=0.0 is invalid: expected"),
     ("comfort-missing-file", ["comfort", "no-such-file.csv", "--time", "t", "--z", "az"],

@@ -309,3 +309,10 @@ def test_time_run_comfort_agrees_with_the_spectrum(capsys):
 
     result, spectral = simulated_comfort(evaluator(), PrecedenceTilt(), 1, 600.0, 0.005)["passenger"]
     assert result.n_mv == pytest.approx(spectral, rel=0.05)
+    # the same seed is the same track for every scheme: the ahead channel wraps the T-periodic realisation
+    from railtune.metrics.tilt_comfort import lateral_run
+
+    ev = evaluator()
+    a = lateral_run(ev.vehicle, PrecedenceTilt(), ev.irregularity, 3, 60.0, 0.005)
+    b = lateral_run(ev.vehicle, None, ev.irregularity, 3, 60.0, 0.005)
+    assert np.array_equal(a["t"], b["t"]) and a["dt"] == pytest.approx(0.005, rel=1e-12)

@@ -10,12 +10,16 @@ pays for the filter's lag. In the reference's notation (§2)::
     τ_p       = L_p / v                               preview (0 for the leading vehicle)
     τ_d       = max(0, τ_p − τ_f − τ_a)               command delay that lines the command up with the curve
     τ_f       = −dArg F(jω)/dω at ω = 0               filter delay (1st order ω_c: 1/ω_c; Butterworth 2nd: √2/ω_c)
-    τ_a       = c1 / c0 of the servo eq. (A6)          servo delay (0.0455 s for the seed's 3.5 Hz, ζ 0.5)
+    τ_a       = c1 / c0 of the servo eq. (A6)          servo delay (0.0455 s for the seed's 3.5 Hz, ζ 0.5;
+                                                      kept with a local PI, which moves the tilt path's
+                                                      low-frequency delay to 0.03–0.08 s: set preview_m
+                                                      or lag_compensation accordingly)
 
 so the command is applied with the net time advance τ_p − τ_d = min(τ_p, τ_f + τ_a) on the signal measured
 ahead; what the preview cannot cover remains as residual lag τ_r = max(0, τ_f + τ_a − τ_p). κ is the tilt
 ratio c (0.6) corrected for the body's roll-out; ``kappa = 0`` (default) calibrates it on the vehicle so the
-steady-curve passenger acceleration is exactly (1 − c) a_cd (reference §2).
+steady-curve passenger acceleration is exactly (1 − c) a_cd (reference §2). The tilt ratio c is the
+controller's; the evaluator's ``compensation`` only sets the ideal its r.m.s. deviations are measured from.
 
 The local loop is the ARB actuator's position servo of eq. (A6), optionally wrapped in a PI loop on the
 secondary roll θ_2sr (a tilt-angle transducer between body and bogie): δ_ti = δ_ref + K_l(s)(δ_ref − θ_2sr),

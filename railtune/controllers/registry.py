@@ -30,7 +30,7 @@ SKYHOOK_EVALUATIONS = ("vertical", "side-view")
 
 
 def _builtin_families() -> None:
-    from railtune.controllers import fopid, fractional_skyhook, pid, published, skyhook, ultimate
+    from railtune.controllers import fopid, fractional_skyhook, pid, precedence, published, skyhook, ultimate
     from railtune.models.quarter_car_batch import passive_batch
     from railtune.params import parameters_of
 
@@ -125,11 +125,10 @@ def _builtin_families() -> None:
                            ("tilt",), parameters_of(fopid.FOPID), lambda p, vehicle=None: fopid.FOPID(**p),
                            reference={"kp": 0.1947, "ti": 0.2064, "td": 0.1032}))
 
-    from railtune.controllers.precedence import PrecedenceTilt
-
     register_family(Family("precedence", "tilt with precedence: low-passed cant deficiency measured one vehicle "
                            "ahead, previewed, scaled (kappa) and followed by the local servo loop", ("tilt",),
-                           parameters_of(PrecedenceTilt), lambda p, vehicle=None: PrecedenceTilt(**p),
+                           parameters_of(precedence.PrecedenceTilt),
+                           lambda p, vehicle=None: precedence.PrecedenceTilt(**p),
                            settings=("filter_type", "leading", "lag_compensation"),
                            reference={"cutoff_hz": 0.5, "filter_order": 2}, aliases=("tilt-precedence",)))
     register_family(Family("non-tilting", "the non-tilting vehicle (delta_ti = 0): the reference at its reduced "

@@ -202,22 +202,24 @@ def lateral_run(vehicle: TiltEndView, controller: Any, irregularity: LateralIrre
     dt_s = check_positive("dt_s", dt_s, "s")
     band = (0.05, min(40.0, 0.25 / dt_s))
     irr = dataclasses.replace(irregularity, band_hz=band)
-    path, adv = _lateral_path(vehicle, controller)
-    reach = duration_s + adv                        # a precedence command reads the track τ_adv ahead
+    path, adv = _lateral_path(vehicle, controller)   # a precedence command reads the track τ_adv ahead
     if track is None:
-        real = irr.realisation(seed, length_m=vehicle.speed * reach, dt=dt_s, amplitudes="gaussian")
-        t_all, y_all = real.t, real.y0
-        t = t_all[t_all <= duration_s * (1 + 1e-12)] if adv else t_all
+        real = irr.realisation(seed, length_m=vehicle.speed * duration_s, dt=dt_s, amplitudes="gaussian")
+        t, y0 = real.t, real.y0
+        # the realisation is T-periodic: the same track ahead is y0((t + τ_adv) mod T), linear between samples
+        ahead = np.interp(t + adv, t[:-1], y0[:-1], period=t[-1]) if adv else y0
     else:
         t = np.arange(int(np.ceil(duration_s / dt_s)) + 1) * dt_s
         if vehicle.speed * (t[-1] + adv) > track.x_m[-1] + 1e-9:
-            raise ParameterError("duration_s", duration_s, f"at most {track.x_m[-1] / vehicle.speed - adv:g} s: the "
-                                 f"measured track's {track.x_m[-1]:g} m at {vehicle.speed:g} m/s")
-        t_all = np.union1d(t, t + adv)
-        y_all, band = np.interp(vehicle.speed * t_all, track.x_m, track.z_m), None
+            most = track.x_m[-1] / vehicle.speed - adv
+            raise ParameterError("duration_s", duration_s, (f"at most {most:g} s" if most > 0 else "a longer track") +
+                                 f": the measured track's {track.x_m[-1]:g} m at {vehicle.speed:g} m/s"
+                                 + (f", read {adv:.3g} s ahead by the tilt command" if adv else ""))
+        y0, band = np.interp(vehicle.speed * t, track.x_m, track.z_m), None
+        ahead = np.interp(vehicle.speed * (t + adv), track.x_m, track.z_m)
     # superposition: y0 at the vehicle through one input, the same track τ_adv ahead through the other
-    y = sum(_simulate_many(path.select(inputs=[name]), t, np.interp(t + a, t_all, y_all)[:, None])[:, 0]
-            for name, a in zip(path.inputs, (0.0, adv)))
+    y = sum(_simulate_many(path.select(inputs=[name]), t, u[:, None])[:, 0]
+            for name, u in zip(path.inputs, (y0, ahead)))
     return {"t": t, "accel_passenger": y, "dt": float(t[1] - t[0]), "band_hz": band}
 
 

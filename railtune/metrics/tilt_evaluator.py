@@ -57,7 +57,7 @@ from railtune.metrics.scenario import TiltScenario
 from railtune.metrics.tilt_comfort import LateralNmv, _gl_panels, consistent_inputs, nontilting_ride_quality
 from railtune.metrics.tilt_precedence import PrecedenceLoop, is_command_driven, precedence_metrics
 from railtune.models.base import controller_realisation, controller_response
-from railtune.models.tilt import TRACK_INPUTS, TiltEndView, w_delta_zpk
+from railtune.models.tilt import TILT_OUTPUTS, TRACK_INPUTS, TiltEndView, w_delta_zpk
 from railtune.params import parameters_of
 from railtune.track.curve import CurveProfile
 from railtune.track.lateral import LateralIrregularity
@@ -183,14 +183,9 @@ class TiltEvaluator:
             raise ParameterError("weighting", repr(weighting), "a weighting name or a SISO StateSpace")
         self.vehicle, self.curve, self.irregularity, self.weighting = vehicle, curve, irregularity, weighting
         self.pct_prefilter = pct_prefilter
-        P = vehicle.state_space(tilting=True)
-        iu = P.input_index("delta_ti")
-        iw = [P.input_index(u) for u in TRACK_INPUTS]
-        self.A, self.Bu, self.Bw = P.A, P.B[:, iu], P.B[:, iw]
-        self.C, self.Du, self.Dw = P.C, P.D[:, iu], P.D[:, iw]
-        self.ie = P.output_index("y_ecd")
-        io = [P.output_index(o) for o in ("y_ecd", "accel_passenger", "roll_gyro")]
-        self.Cc, self.Duc, self.Dwc = P.C[io], P.D[io, iu], P.D[np.ix_(io, iw)]
+        ch = vehicle.loop_channels()
+        self.A, self.Bu, self.Bw, self.C, self.Du, self.Dw = ch.A, ch.Bu, ch.Bw, ch.C, ch.Du, ch.Dw
+        self.Cc, self.Duc, self.Dwc, self.ie = ch.Cc, ch.Duc, ch.Dwc, TILT_OUTPUTS.index("y_ecd")
         if self.Duc[0] != 0.0:
             raise ParameterError("vehicle", "y_ecd with direct feedthrough from delta_ti", "a strictly proper channel")
         self._curve_grid()

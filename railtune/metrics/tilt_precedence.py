@@ -24,6 +24,7 @@ bogie-plane acceleration a_m = v²/R − g θ0 + ÿ_w, with ÿ_w the wheelset-fi
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Sequence
 from types import SimpleNamespace
 from typing import Any
@@ -31,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from railtune.controllers.precedence import PrecedenceTilt, PrecedenceTiming
+from railtune.errors import ParameterError
 from railtune.lti import StateSpace, modal_form, pwl_response
 from railtune.lti.freqresp import default_omega
 from railtune.lti.loop import loop_metrics
@@ -38,8 +40,8 @@ from railtune.lti.plant import SisoPlant
 from railtune.lti.pwl_uniform import uniform_pwl_response
 from railtune.models.tilt import TILT_OUTPUTS, TRACK_INPUTS, TiltEndView
 
-__all__ = ["PrecedenceLoop", "calibrated_kappa", "servo_delay_s", "is_command_driven", "lateral_path",
-           "precedence_metrics"]
+__all__ = ["PrecedenceLoop", "calibrated_kappa", "with_fixed_kappa", "servo_delay_s", "is_command_driven",
+           "lateral_path", "precedence_metrics"]
 
 _OUT = ("y_ecd", "accel_passenger", "roll_gyro")
 
@@ -56,13 +58,26 @@ def calibrated_kappa(controller: PrecedenceTilt, vehicle: TiltEndView | None = N
     return PrecedenceLoop(_plant(vehicle), dataclasses.replace(controller, kappa=0.0)).kappa
 
 
+def with_fixed_kappa(controller: Any, vehicle: TiltEndView) -> Any:
+    """``controller`` with a command gain left to calibration (κ = 0) fixed on ``vehicle`` (the nominal one);
+    any other controller unchanged. Study files and the paper's report assess perturbed plants this way."""
+    if is_command_driven(controller) and controller.kappa == 0.0:
+        return dataclasses.replace(controller, kappa=calibrated_kappa(controller, vehicle))
+    return controller
+
+
 def _plant(vehicle: TiltEndView) -> SimpleNamespace:
     """The model matrices :meth:`PrecedenceLoop.system` reads, without an evaluator's grid and nodes."""
-    P = vehicle.state_space(tilting=True)
-    iu, iw = P.input_index("delta_ti"), [P.input_index(u) for u in TRACK_INPUTS]
-    io = [P.output_index(o) for o in _OUT]
-    return SimpleNamespace(vehicle=vehicle, A=P.A, Bu=P.B[:, iu], Bw=P.B[:, iw], C=P.C, Cc=P.C[io],
-                           Duc=P.D[io, iu], Dwc=P.D[np.ix_(io, iw)])
+    ch = vehicle.loop_channels()
+    return SimpleNamespace(vehicle=vehicle, A=ch.A, Bu=ch.Bu, Bw=ch.Bw, C=ch.C, Cc=ch.Cc, Duc=ch.Duc, Dwc=ch.Dwc)
+
+
+@functools.lru_cache(maxsize=16)
+def _theta_channel(vehicle: TiltEndView, w_key: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """θ_2sr/y0 and θ_2sr/δ_ti at the frequencies ``w_key`` (float64 bytes) [rad/s] — computed once per grid."""
+    w = np.frombuffer(w_key)
+    H = vehicle.state_space(tilting=True).select(inputs=["y0", "delta_ti"], outputs=["theta_2sr"]).freqresp(w)
+    return H[:, 0, 0], H[:, 0, 1]
 
 
 def lateral_path(controller: PrecedenceTilt | None, vehicle: TiltEndView) -> tuple[StateSpace, float]:
@@ -185,6 +200,11 @@ class PrecedenceLoop:
         A, B, C, D = self.system()
         tk, uk = ev.tk, ev.uk
         adv = self.timing.advance_s
+        if adv > ev.curve.entry_start + 1e-12:          # the command would start inside the curve, from rest
+            v = ev.vehicle.speed
+            raise ParameterError("preview_m", self.ctrl.preview_m, f"at most {v * ev.curve.entry_start:.4g} m on this "
+                                 f"curve at {v:g} m/s: the command reads the track {adv:.3g} s ahead and the run "
+                                 f"starts {ev.curve.entry_start:.3g} s before the curve (lengthen straight_before_m)")
         T = np.union1d(tk, tk - adv)
         T = np.union1d(T[T > 0.0], [0.0])
         U = np.hstack([np.column_stack([np.interp(T, tk, uk[:, j]) for j in range(uk.shape[1])]),
@@ -216,20 +236,14 @@ class PrecedenceLoop:
         if not c.has_local_pi:
             return ref
         if P_my is None or P_mu is None:
-            H = v.state_space(tilting=True).select(inputs=["y0", "delta_ti"], outputs=["theta_2sr"]).freqresp(w)
-            P_my, P_mu = H[:, 0, 0], H[:, 0, 1]
+            P_my, P_mu = _theta_channel(v, np.ascontiguousarray(w, float).tobytes())
         Kl = c.local_kp + c.local_ki / s
         return ((1.0 + Kl) * ref - Kl * P_my) / (1.0 + Kl * P_mu)
 
     def ride_quality(self) -> tuple[float, float, float]:
         """(RQ [%g], quadrature error [%g], degradation [%]) on the evaluator's nodes."""
         ev = self.ev
-        if not hasattr(ev, "_P_theta"):
-            H = ev.vehicle.state_space(tilting=True).select(inputs=["y0", "delta_ti"],
-                                                            outputs=["theta_2sr"]).freqresp(ev.rq_w)
-            ev._P_theta = (H[:, 0, 0], H[:, 0, 1])
-        U = self.command_response(ev.rq_w, *ev._P_theta)
-        return ev.ride_quality_of(ev.P_ay + ev.P_au * U)
+        return ev.ride_quality_of(ev.P_ay + ev.P_au * self.command_response(ev.rq_w))
 
     def n_mv(self) -> float:
         """EN 12299 N_MV of the passenger lateral acceleration (the evaluator's :class:`LateralNmv` grid)."""
@@ -281,7 +295,7 @@ def precedence_metrics(ev: Any, controller: PrecedenceTilt | None, groups: Seque
         details.update({"scheme": "precedence", "kappa": loop.kappa, "preview_s": t.preview_s,
                         "filter_delay_s": t.filter_delay_s, "servo_delay_s": t.servo_delay_s,
                         "command_delay_s": t.command_delay_s, "residual_lag_s": t.residual_lag_s,
-                        "loop_plant": loop.local_loop()[2]})
+                        "loop_plant": loop.local_loop()[2], "local_loop": loop.local_loop()[2]})
     if loop.tilting:
         lm = loop.loop_metrics(groups)
         out["_loop_plant_stable"] = lm["closed_loop_stable"]

@@ -180,6 +180,10 @@ def controller_realisation(controller: Any, legacy: str = "K") -> StateSpace:
     if legacy not in SIGN_CONVENTIONS:
         raise ParameterError("sign_convention", legacy, "one of " + ", ".join(SIGN_CONVENTIONS))
     convention = legacy
+    if getattr(controller, "command_driven", False):
+        raise ParameterError("controller", type(controller).__name__, "a feedback controller K(s): a command-driven "
+                             "scheme (tilt with precedence) has none; its vehicle's evaluator assesses it (railtune "
+                             "assess, assess_tilt)")
     if isinstance(controller, StateSpace):
         K = controller
     elif foreign_kind(controller) is not None:          # python-control / scipy.signal: K(s) itself

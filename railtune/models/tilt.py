@@ -352,11 +352,37 @@ class TiltEndView(Vehicle):
             sys = sys.select(inputs=[u for u in TILT_INPUTS if u != "delta_ti"])
         return sys
 
+    def loop_channels(self) -> LoopChannels:
+        """The model split for closing tilt loops: the tilt command δ_ti, the track inputs
+        :data:`TRACK_INPUTS`, every output, and the rows y_ecd, accel_passenger, roll_gyro."""
+        P = self.state_space(tilting=True)
+        iu, iw = P.input_index("delta_ti"), [P.input_index(u) for u in TRACK_INPUTS]
+        io = [P.output_index(o) for o in LoopChannels.rows]
+        return LoopChannels(P.A, P.B[:, iu], P.B[:, iw], P.C, P.D[:, iu], P.D[:, iw], P.C[io], P.D[io, iu],
+                            P.D[np.ix_(io, iw)])
+
     def passive(self) -> StateSpace:
         """The non-tilting vehicle (δ_ti ≡ 0) from the track inputs to every output plus ``delta_ti`` (zero):
         the same inputs and outputs as :meth:`close`."""
         sys = self.state_space(tilting=False)
         return sys.with_outputs(np.zeros((1, sys.nstates)), np.zeros((1, sys.ninputs)), "delta_ti")
+
+
+@dataclass(frozen=True, eq=False)
+class LoopChannels:
+    """:meth:`TiltEndView.loop_channels`: A, B_u (δ_ti), B_w (track), C, D_u, D_w, and C, D_u, D_w of
+    :attr:`rows`."""
+
+    A: np.ndarray
+    Bu: np.ndarray
+    Bw: np.ndarray
+    C: np.ndarray
+    Du: np.ndarray
+    Dw: np.ndarray
+    Cc: np.ndarray
+    Duc: np.ndarray
+    Dwc: np.ndarray
+    rows: ClassVar[tuple[str, ...]] = ("y_ecd", "accel_passenger", "roll_gyro")
 
 
 # ---------------------------------------------------------------------- Table 7 perturbations

@@ -10,7 +10,6 @@ best design as controller ``design``. ``[robustness]`` assesses every controller
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +22,7 @@ from railtune.design.quarter_car import Variable
 from railtune.interop import results_frame
 from railtune.metrics.scenario import TiltScenario
 from railtune.metrics.tilt import TILT_METRIC_KEYS, assess_tilt
-from railtune.metrics.tilt_precedence import calibrated_kappa, is_command_driven
+from railtune.metrics.tilt_precedence import with_fixed_kappa
 from railtune.models.tilt import TiltEndView
 from railtune.report import FigureBlock, KeyValueBlock, Paragraph, Section, TableBlock, new_figure, save_figure, style
 from railtune.robustness.tilt import perturbed_vehicle
@@ -61,13 +60,7 @@ def build_tilt_controller(family: str, params: dict[str, Any], vehicle: TiltEndV
     """The controller of tilt family ``family`` with ``params`` on ``vehicle`` (Z-N needs its loop plant); a
     precedence command gain left to calibration is calibrated on ``vehicle`` (the study's nominal) and then fixed,
     so the robustness cases assess the same controller, as on a train."""
-    return fixed_command_gain(FAMILIES[family].make(params, vehicle), vehicle)
-
-
-def fixed_command_gain(ctrl: Any, vehicle: TiltEndView) -> Any:
-    if is_command_driven(ctrl) and ctrl.kappa == 0.0:
-        return dataclasses.replace(ctrl, kappa=calibrated_kappa(ctrl, vehicle))
-    return ctrl
+    return with_fixed_kappa(FAMILIES[family].make(params, vehicle), vehicle)
 
 
 def _assess(cfg: dict[str, Any], ctrl: Any, plant: str | None = None) -> dict[str, Any]:
@@ -128,7 +121,7 @@ def _design_section(cfg: dict[str, Any], study: Any, tmp: Path, quick: bool, ctr
     problem, result = _design(cfg, study.name, study.seed, quick)
     blocks: list = []
     if result.best is not None:
-        ctrls["design"] = fixed_command_gain(result.controller, _vehicle(cfg))
+        ctrls["design"] = with_fixed_kappa(result.controller, _vehicle(cfg))
         blocks.append(KeyValueBlock({"objective": cfg["design"]["objective"], "best objective": result.best.objective,
                                      **{f"x.{k}": v for k, v in (result.params or {}).items()},
                                      "feasible optima": f"{result.multistart.n_feasible} of "

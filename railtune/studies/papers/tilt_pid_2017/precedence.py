@@ -5,7 +5,8 @@ simpler nulling scheme. This section puts both on the same vehicle, curve and tr
 
 * the precedence filter designed with the tilt design machinery (:func:`railtune.design.tilt_precedence.
   design_precedence`: min P_CT standing s.t. rqd ≤ 7.5 %, every filter order 1–4, the CF problems' scenario),
-  its gain κ then fixed on the nominal vehicle (a train does not re-calibrate on a perturbed plant);
+  its gain κ then fixed on the nominal vehicle (a train does not re-calibrate on a perturbed plant); the best
+  order re-tuned on Table 5's scenario is shown beside it (measured: 0.407 Hz, P_CT 43.6 % against 49.8 %);
 * the following vehicle (25 m preview) and the leading vehicle (no preview, the same filter), beside Z-N
   detuned, CF7, CF8 (the printed Table 4 controllers) and our FO-PID (CF8 constraints), nominal and P1–P4,
   on Table 5's scenario; the non-tilting vehicle at 58 m/s and at its reduced 45 m/s as references;
@@ -25,10 +26,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from railtune.design.tilt_precedence import design_precedence
+from railtune.design.tilt_precedence import design_precedence, precedence_problem
 from railtune.metrics.tilt import assess_tilt
 from railtune.metrics.tilt_evaluator import evaluator
-from railtune.metrics.tilt_precedence import calibrated_kappa
+from railtune.metrics.tilt_precedence import with_fixed_kappa
 from railtune.models.tilt import TiltEndView
 from railtune.report import FigureBlock, Paragraph, Section, TableBlock
 from railtune.report.figures import DEFAULT_DPI, new_figure, save_figure, style
@@ -56,8 +57,12 @@ def precedence_data(vehicle: TiltEndView, curve: CurveProfile, quick: bool, seed
                     fopid: Any = None) -> dict[str, Any]:
     """The designs, the comparison frame (scheme × plant) and the references (module docstring)."""
     design = design_precedence(n_starts=2 if quick else 4, seed=seed, quick=quick)
-    follow = design.controller
-    follow = dataclasses.replace(follow, kappa=calibrated_kappa(follow, vehicle))
+    # the best order re-tuned on the assessment scenario, from the CF-scenario optimum: the headroom of a
+    # filter tuned where it is assessed (the comparison keeps the CF-scenario design, as for the FO-PID)
+    best = design.best
+    retuned = precedence_problem(design.best_order, vehicle=vehicle, curve=curve, name="retuned").solve(
+        starts=np.array([[best.params["cutoff_hz"]]]), n_starts=1, seed=seed, quick=quick)
+    follow = with_fixed_kappa(design.controller, vehicle)
     schemes: dict[str, Any] = {FOLLOWING: follow, LEADING: dataclasses.replace(follow, leading=True)}
     schemes.update({k: paper_pid(v) for k, v in NULLING.items()})
     if fopid is not None:
@@ -69,8 +74,8 @@ def precedence_data(vehicle: TiltEndView, curve: CurveProfile, quick: bool, seed
         m = assess_tilt(None, veh, dataclasses.replace(curve, speed=speed)).as_dict()
         refs.append({"scheme": f"non-tilting {speed:g} m/s", "plant": "P0", "stable": True, **m})
     frame = pd.concat([pd.DataFrame(refs), frame], ignore_index=True)
-    return {"design": design, "schemes": schemes, "frame": frame[list(_COLUMNS)], "vehicle": vehicle,
-            "curve": curve}
+    return {"design": design, "retuned": retuned, "schemes": schemes, "frame": frame[list(_COLUMNS)],
+            "vehicle": vehicle, "curve": curve}
 
 
 def verdicts(frame: pd.DataFrame) -> list[str]:
@@ -151,12 +156,19 @@ def precedence_section(data: Mapping[str, Any], figure: Path, csv_name: str) -> 
              "keeps the same filter without preview. Loop columns: the local loop for precedence, L = K G for "
              "nulling. No published precedence-vs-nulling figure for this vehicle was reachable, so the trends "
              "below are compared, not values.")
-    design_rows = pd.DataFrame(d.rows())
-    keep = [k for k in ("filter_order", "feasible", "cutoff_hz", "pct_standing", "pct_seated",
+    rows = [{"scenario": "CF problems", **r} for r in d.rows()]
+    rt = data["retuned"]
+    if rt.best is not None:
+        rows.append({"scenario": "Table 5 (re-tuned)", "filter_order": d.best_order, "feasible": True,
+                     "cutoff_hz": rt.params["cutoff_hz"], **(rt.problem.metrics(rt.x) or {})})
+    design_rows = pd.DataFrame(rows)
+    keep = [k for k in ("scenario", "filter_order", "feasible", "cutoff_hz", "pct_standing", "pct_seated",
                         "ride_quality_degradation_pct", "peak_lateral_accel_pct_g") if k in design_rows]
     return Section("Beyond the paper - tilt with precedence", [
         Paragraph(about),
-        TableBlock(design_rows[keep], "filter designs per order (the CF problems' scenario)", float_format=".4g"),
+        TableBlock(design_rows[keep], "filter designs per order on the CF problems' scenario (sharp corners, no "
+                   "theta0''), and the best order re-tuned on Table 5's: what tuning where it is assessed would add",
+                   float_format=".4g"),
         TableBlock(data["frame"], f"tables/{csv_name}: precedence and nulling, nominal and P1-P4 (Table 5 scenario)",
                    float_format=".4g"),
         *(Paragraph(v) for v in verdicts(data["frame"])),
