@@ -9,7 +9,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: reproduce test lint bench clean
+.PHONY: reproduce test lint bench clean tools
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -21,7 +21,11 @@ $(STAMP): requirements.lock pyproject.toml
 reproduce: $(STAMP)
 	$(BIN)/railtune reproduce all --out results
 
-test: $(STAMP)
+# the tests compile the exported C controllers (issue 17): a C99 compiler from Debian when there is none
+tools:
+	@command -v cc >/dev/null 2>&1 || { apt-get update -qq && apt-get install -y -qq gcc libc6-dev; }
+
+test: $(STAMP) tools
 	$(BIN)/ruff check .
 	MPLBACKEND=Agg $(BIN)/python -m pytest
 

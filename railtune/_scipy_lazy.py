@@ -13,7 +13,7 @@ from typing import Any
 
 __all__ = ["brentq", "minimize_scalar", "minimize", "least_squares", "matrix_balance",
            "solve_continuous_lyapunov", "expm", "eigvals", "eigh", "lfilter", "gammaln", "rgamma",
-           "chdtri", "sosfilt", "sosfilt_zi"]
+           "chdtri", "sosfilt", "sosfilt_zi", "bilinear_zpk", "zpk2sos", "sosfreqz"]
 
 
 def _lazy(module: str, name: str) -> Callable[..., Any]:
@@ -40,3 +40,6 @@ rgamma = _lazy("scipy.special", "rgamma")
 chdtri = _lazy("scipy.special", "chdtri")
 sosfilt = _lazy("scipy.signal", "sosfilt")
 sosfilt_zi = _lazy("scipy.signal", "sosfilt_zi")
+bilinear_zpk = _lazy("scipy.signal", "bilinear_zpk")
+zpk2sos = _lazy("scipy.signal", "zpk2sos")
+sosfreqz = _lazy("scipy.signal", "sosfreqz")

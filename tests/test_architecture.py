@@ -22,7 +22,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("models",),
     ("controllers",),
     ("metrics",),
-    ("design", "robustness"),
+    ("design", "robustness", "implementation"),
     ("interop",),
     ("spec",),
     ("studies",),

@@ -98,7 +98,24 @@ def _build_parser() -> _Parser:
                    help="every vehicle, scenario, family and metric as Markdown (docs/parameters.md)")
     sub.add_parser("plugins", help="list the plugins loaded from installed packages")
     add_comfort_parser(sub)
+    add_export_parser(sub)
     return p
+
+
+def add_export_parser(sub) -> None:
+    e = sub.add_parser("export", help="a designed controller as code for the train: C99 (init/step/reset, test "
+                       "vectors, check program)")
+    e.add_argument("target", help="what to write: c")
+    e.add_argument("--model", default="quarter-car", help="vehicle kind the controller is designed for "
+                   "(quarter-car, tilt, side-view; default quarter-car)")
+    e.add_argument("--controller", required=True, help="controller family (railtune describe KIND)")
+    e.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE",
+                   help="controller (and vehicle) parameters, as railtune assess")
+    e.add_argument("--fs", type=float, required=True, help="sample rate [Hz]")
+    e.add_argument("--method", default="tustin", help="discretisation: tustin (default), zoh, matched")
+    e.add_argument("--prewarp-hz", type=float, default=None, help="Tustin prewarp frequency [Hz] (default none)")
+    e.add_argument("--prefix", default="controller", help="C identifier prefix and file stem (default controller)")
+    e.add_argument("--out", required=True, help="output folder (written atomically)")
 
 
 def _compare(args: argparse.Namespace) -> int:
@@ -160,6 +177,17 @@ def _comfort(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export(args: argparse.Namespace) -> int:
+    from railtune.cli.export import export_command
+
+    written, notes = export_command(args)
+    for note in notes:
+        print(f"railtune: warning: {note}", file=sys.stderr)
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
 def _reproduce(args: argparse.Namespace) -> int:
     from railtune.studies.registry import reproduce
 
@@ -197,6 +225,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _compare(args)
         if args.command == "comfort":
             return _comfort(args)
+        if args.command == "export":
+            return _export(args)
         if args.command == "sweep":
             from railtune.cli.sweep import sweep_command
 

@@ -1,0 +1,7 @@
+"""From design to the train (issue 17): digital controllers, their C code and test vectors.
+
+* :mod:`railtune.implementation.digital` — any designed SISO controller discretised (Tustin, prewarped
+  Tustin, zero-order hold, matched pole-zero) and realised as second-order sections;
+* :mod:`railtune.implementation.ccode` — self-contained C99 source of a digital controller (init/step/reset, no
+  allocation), a test-vector file and a check program.
+"""

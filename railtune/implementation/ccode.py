@@ -1,0 +1,117 @@
+"""Self-contained C99 source of a digital controller, with test vectors and a check program (issue 17).
+
+:func:`c_sources` turns a :class:`~railtune.implementation.digital.DigitalController` into
+
+* ``controller.h`` — the design it came from (a README block: family, parameters, vehicle, sample rate,
+  method, K(s), the sections), the state type and ``<prefix>_init`` / ``_reset`` / ``_step``;
+* ``controller.c`` — the coefficients as exact ``double`` literals (17 significant digits) and the step: each
+  section in transposed direct form II, the same operations in the same order as :func:`scipy.signal.sosfilt`,
+  so the float output equals the Python simulation to rounding; no allocation, no library beyond C99;
+* ``test_vectors.csv`` — measurement y and command u = −K y per sample (a step then seeded noise), from
+  :meth:`DigitalController.step_output`;
+* ``controller_check.c`` — reads the CSV, runs the controller, prints the largest relative error and exits 1
+  above ``1e-9`` (to run on the target's toolchain).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from railtune.errors import ParameterError
+from railtune.implementation.digital import DigitalController
+
+__all__ = ["c_sources", "test_vectors", "C_TOLERANCE"]
+
+#: The check program's bound on the relative error of the float output (test vectors vs C).
+C_TOLERANCE = 1e-9
+
+
+def _lit(x: float) -> str:
+    s = f"{float(x):.17g}"
+    return s if any(c in s for c in ".eEn") else s + ".0"
+
+
+def test_vectors(dc: DigitalController, n: int = 2000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(y, u): a unit step for the first quarter, then seeded Gaussian noise; u = −K y from rest."""
+    rng = np.random.default_rng(seed)
+    y = np.concatenate([np.ones(n // 4), rng.standard_normal(n - n // 4)])
+    return y, dc.step_output(y)
+
+
+def _header_block(dc: DigitalController, meta: Mapping[str, Any]) -> str:
+    z, p, k = dc.continuous
+    lines = ["railtune digital controller", "", *(f"{key}: {val}" for key, val in meta.items()),
+             f"sample rate: {dc.fs:.17g} Hz (call {_name(meta)}_step once per sample)",
+             f"discretisation: {dc.method}" + (f", prewarped at {dc.prewarp_hz:g} Hz" if dc.prewarp_hz else ""),
+             "K(s) = k prod(s - z) / prod(s - p), rad/s:",
+             f"  k = {k:.17g}",
+             "  z = " + (", ".join(f"{complex(v):.10g}" for v in z) or "none"),
+             "  p = " + (", ".join(f"{complex(v):.10g}" for v in p) or "none"),
+             f"sections: {dc.n_sections} (transposed direct form II, rows b0 b1 b2 1 a1 a2 in z^-1)",
+             "output: the actuator command u = -K y for the measurement y (the vehicle's feedback sign included)",
+             "", "Usage:", f"  {_name(meta)}_state s; {_name(meta)}_init(&s);",
+             f"  every sample: u = {_name(meta)}_step(&s, y);"]
+    return "/*\n" + "\n".join(f" * {x}".rstrip() for x in lines) + "\n */\n"
+
+
+def _name(meta: Mapping[str, Any]) -> str:
+    return str(meta.get("prefix", "controller"))
+
+
+def c_sources(dc: DigitalController, meta: Mapping[str, Any] | None = None, prefix: str = "controller",
+              n_vectors: int = 2000, seed: int = 0) -> dict[str, str]:
+    """File name → text of the C99 sources, the test vectors and the check program (module docstring)."""
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,30}", prefix):
+        raise ParameterError("prefix", prefix, "a C identifier (letters, digits, _; not starting with a digit)")
+    if not np.all(np.isfinite(dc.sos)):
+        raise ParameterError("controller", "non-finite section coefficients", "a controller with finite K(z)")
+    meta = {**dict(meta or {}), "prefix": prefix}
+    n = dc.n_sections
+    guard = prefix.upper() + "_H"
+    rows = ",\n".join("    {" + ", ".join(_lit(v) for v in (r[0], r[1], r[2], r[4], r[5])) + "}" for r in dc.sos)
+    header = (_header_block(dc, meta) + f"#ifndef {guard}\n#define {guard}\n\n"
+              f"#define {prefix.upper()}_N_SECTIONS {n}\n#define {prefix.upper()}_FS_HZ {_lit(dc.fs)}\n\n"
+              f"typedef struct {{\n    double w[{prefix.upper()}_N_SECTIONS][2];\n}} {prefix}_state;\n\n"
+              f"void {prefix}_init({prefix}_state *s);\n"
+              f"void {prefix}_reset({prefix}_state *s);\n"
+              f"double {prefix}_step({prefix}_state *s, double y);\n\n#endif\n")
+    source = (f'#include "{prefix}.h"\n\n'
+              f"/* b0, b1, b2, a1, a2 of each section (a0 = 1) */\n"
+              f"static const double {prefix}_coef[{prefix.upper()}_N_SECTIONS][5] = {{\n{rows}\n}};\n"
+              f"static const double {prefix}_output_sign = {_lit(dc.output_sign)};\n\n"
+              f"void {prefix}_reset({prefix}_state *s)\n{{\n    int i;\n"
+              f"    for (i = 0; i < {prefix.upper()}_N_SECTIONS; ++i) {{\n        s->w[i][0] = 0.0;\n"
+              f"        s->w[i][1] = 0.0;\n    }}\n}}\n\n"
+              f"void {prefix}_init({prefix}_state *s)\n{{\n    {prefix}_reset(s);\n}}\n\n"
+              f"double {prefix}_step({prefix}_state *s, double y)\n{{\n    int i;\n    double x = y;\n"
+              f"    for (i = 0; i < {prefix.upper()}_N_SECTIONS; ++i) {{\n"
+              f"        const double *c = {prefix}_coef[i];\n"
+              f"        double out = c[0] * x + s->w[i][0];\n"
+              f"        s->w[i][0] = c[1] * x - c[3] * out + s->w[i][1];\n"
+              f"        s->w[i][1] = c[2] * x - c[4] * out;\n"
+              f"        x = out;\n    }}\n    return {prefix}_output_sign * x;\n}}\n")
+    y, u = test_vectors(dc, n_vectors, seed)
+    vectors = "y,u\n" + "".join(f"{_lit(a)},{_lit(b)}\n" for a, b in zip(y, u))
+    check = (f'#include <math.h>\n#include <stdio.h>\n#include "{prefix}.h"\n\n'
+             f"/* reads test_vectors.csv (y,u), runs {prefix}_step, prints the largest relative error */\n"
+             "int main(int argc, char **argv)\n{\n"
+             '    const char *path = argc > 1 ? argv[1] : "test_vectors.csv";\n'
+             '    FILE *f = fopen(path, "r");\n'
+             f"    {prefix}_state s;\n    double y, u, scale = 0.0, worst = 0.0;\n    char line[256];\n"
+             "    if (f == NULL) {\n        perror(path);\n        return 2;\n    }\n"
+             "    if (fgets(line, sizeof line, f) == NULL) {\n        fclose(f);\n        return 2;\n    }\n"
+             f"    {prefix}_init(&s);\n"
+             '    while (fscanf(f, "%lf,%lf", &y, &u) == 2) {\n'
+             f"        double got = {prefix}_step(&s, y);\n"
+             "        double err = fabs(got - u);\n"
+             "        if (fabs(u) > scale) scale = fabs(u);\n"
+             "        if (err > worst) worst = err;\n    }\n    fclose(f);\n"
+             "    if (scale == 0.0) scale = 1.0;\n"
+             '    printf("%.3e\\n", worst / scale);\n'
+             f"    return worst / scale > {C_TOLERANCE:g} ? 1 : 0;\n}}\n")
+    return {f"{prefix}.h": header, f"{prefix}.c": source, "test_vectors.csv": vectors,
+            f"{prefix}_check.c": check}

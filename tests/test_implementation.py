@@ -1,0 +1,168 @@
+"""Digital controllers and their C code (issue 17, first steps): discretisation against SciPy's, the Tustin
+identity as a property, and the generated C99 compiled with the system compiler and run on its test vectors
+(float output equal to the Python discrete simulation to 1e-9 relative: measured 0, the same operations)."""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+import subprocess
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import signal
+
+from railtune.cli.main import main
+from railtune.controllers.registry import make_controller
+from railtune.errors import ParameterError
+from railtune.implementation.ccode import c_sources
+from railtune.implementation.digital import SampleRateWarning, digital_controller
+from railtune.lti.c2d import c2d_zpk
+from railtune.lti.minimal import minimal_zpk
+from railtune.models.base import controller_realisation
+
+CONTROLLERS = {
+    "CF8": (make_controller("table4", {"row": "CF8"}), 500.0),
+    "iCsky": (make_controller("self-zero-skyhook", {"c_t": 79.61e3, "w_fc": 1.59, "zeta": 0.707}), 200.0),
+    "tpCsky-oustaloup": (make_controller("fo-skyhook", {"k_t": 42286.7, "n": 1.14, "approx": "oustaloup",
+                                                        "approx_order": 3, "band": "0.01:100"}), 1000.0),
+}
+
+
+def _zpk(ctrl):
+    return minimal_zpk(controller_realisation(ctrl))
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+@pytest.mark.parametrize("method, scipy_method", [("tustin", "bilinear"), ("zoh", "zoh")])
+def test_discretisation_equals_scipy(name, method, scipy_method):
+    """The discrete K(z) of our Tustin and ZOH equals scipy.signal.cont2discrete's (an outside reference) on
+    the unit circle to 1e-9 relative."""
+    ctrl, fs = CONTROLLERS[name]
+    z, p, k = _zpk(ctrl)
+    zd, pd, kd = c2d_zpk(z, p, k, fs, method)
+    num, den, _ = signal.cont2discrete(signal.zpk2tf(z, p, k), 1 / fs, method=scipy_method)
+    w = np.linspace(0.01, 0.95 * math.pi, 50)
+    ours = kd * np.prod(np.exp(1j * w)[:, None] - zd, axis=1) / np.prod(np.exp(1j * w)[:, None] - pd, axis=1)
+    ref = signal.freqz(np.ravel(num), den, worN=w)[1]
+    assert np.allclose(ours, ref, rtol=1e-9, atol=1e-12 * np.max(np.abs(ref)))
+
+
+@settings(max_examples=40, deadline=None)
+@given(wn=st.floats(0.5, 200.0), zeta=st.floats(0.1, 2.0), wz=st.floats(0.1, 100.0), fs=st.floats(50.0, 5000.0),
+       frac=st.floats(0.01, 0.45))
+def test_tustin_is_the_warped_frequency_map(wn, zeta, wz, fs, frac):
+    """Property: K_d(e^{jωT}) = K(j c tan(ωT/2)), c = 2 f_s — and with prewarping at f_w, K_d = K exactly at f_w."""
+    p = np.roots([1.0, 2 * zeta * wn, wn * wn])
+    z, k = np.array([-wz]), wn * wn / wz
+    zd, pd, kd = c2d_zpk(z, p, k, fs, "tustin")
+    w = 2 * math.pi * fs * np.array([0.05, 0.2, 0.4])
+    ez = np.exp(1j * w / fs)
+    Kd = kd * np.prod(ez[:, None] - zd, axis=1) / np.prod(ez[:, None] - pd, axis=1)
+    s = 1j * 2 * fs * np.tan(w / (2 * fs))
+    Kc = k * np.prod(s[:, None] - z, axis=1) / np.prod(s[:, None] - p, axis=1)
+    assert np.allclose(Kd, Kc, rtol=1e-8)
+    fw = frac * fs
+    zd, pd, kd = c2d_zpk(z, p, k, fs, "tustin", prewarp_hz=fw)
+    ez, s0 = np.exp(2j * math.pi * fw / fs), 2j * math.pi * fw
+    Kd = kd * np.prod(ez - zd) / np.prod(ez - pd)
+    assert Kd == pytest.approx(k * np.prod(s0 - z) / np.prod(s0 - p), rel=1e-8)
+
+
+def test_matched_maps_poles_and_keeps_the_gain():
+    ctrl, fs = CONTROLLERS["iCsky"]                    # a zero at s = 0: the gain is matched at fs/20
+    z, p, k = _zpk(ctrl)
+    zd, pd, kd = c2d_zpk(z, p, k, fs, "matched")
+    assert np.allclose(np.sort_complex(pd), np.sort_complex(np.exp(p / fs)))
+    f = 0.05 * fs
+    Kd = kd * np.prod(np.exp(2j * math.pi * f / fs) - zd) / np.prod(np.exp(2j * math.pi * f / fs) - pd)
+    Kc = k * np.prod(2j * math.pi * f - z) / np.prod(2j * math.pi * f - p)
+    assert abs(Kd) == pytest.approx(abs(Kc), rel=1e-12)
+
+
+def test_digital_controller_follows_the_design_in_band():
+    """At 500 Hz the Tustin CF8 PID is within 0.04 % of K(s) below 5 Hz (the tilt loop's band)."""
+    ctrl, fs = CONTROLLERS["CF8"]
+    dc = digital_controller(ctrl, fs)
+    w = 2 * math.pi * np.array([0.1, 1.0, 5.0])
+    K = controller_realisation(ctrl).freqresp(w)[:, 0, 0]
+    assert np.max(np.abs(dc.freqresp(w) / K - 1)) < 4e-4
+    assert dc.is_stable()
+
+
+def test_sample_rate_rules():
+    ctrl, _ = CONTROLLERS["CF8"]                       # derivative filter pole 1000 rad/s = 159 Hz
+    with pytest.warns(SampleRateWarning, match="fs=200 Hz is below twice the fastest controller pole"):
+        digital_controller(ctrl, 200.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SampleRateWarning)
+        digital_controller(ctrl, 400.0)
+    for bad in (0.0, -5.0, math.inf):
+        with pytest.raises(ParameterError, match="fs="):
+            digital_controller(ctrl, bad)
+    with pytest.raises(ParameterError, match="prewarp_hz=300.0 is invalid: expected a frequency below fs/2"):
+        digital_controller(ctrl, 500.0, prewarp_hz=300.0)
+    with pytest.raises(ParameterError, match="method='euler' is invalid"):
+        digital_controller(ctrl, 500.0, "euler")
+
+
+# ------------------------------------------------------------------------------------------------ C code
+CC = shutil.which("cc") or shutil.which("gcc")
+
+
+def _compile_and_check(folder: Path) -> str:
+    exe = folder / "check"
+    subprocess.run([CC, "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-O2", "controller.c",
+                    "controller_check.c", "-lm", "-o", str(exe)], cwd=folder, check=True, capture_output=True)
+    run = subprocess.run([str(exe), "test_vectors.csv"], cwd=folder, capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stdout + run.stderr
+    return run.stdout.strip()
+
+
+@pytest.mark.skipif(CC is None, reason="no C compiler (make test installs gcc)")
+@pytest.mark.parametrize("name", CONTROLLERS)
+@pytest.mark.parametrize("method", ["tustin", "zoh", "matched"])
+def test_generated_c_runs_the_test_vectors(tmp_path, name, method):
+    ctrl, fs = CONTROLLERS[name]
+    dc = digital_controller(ctrl, fs, method)
+    files = c_sources(dc, {"design": name})
+    for fname, text in files.items():
+        (tmp_path / fname).write_text(text)
+    assert float(_compile_and_check(tmp_path)) <= 1e-9
+    src = files["controller.c"] + files["controller.h"]
+    assert not re.search(r"\b(malloc|calloc|realloc|free)\b", src)            # no allocation
+    # the vectors are the Python simulation: u = −K y through the sections, from rest
+    y = np.loadtxt(tmp_path / "test_vectors.csv", delimiter=",", skiprows=1)
+    assert np.allclose(y[:, 1], -signal.sosfilt(dc.sos, y[:, 0]), rtol=0, atol=1e-15 * np.abs(y[:, 1]).max())
+
+
+@pytest.mark.skipif(CC is None, reason="no C compiler (make test installs gcc)")
+def test_cli_export_c(tmp_path, capsys):
+    out = tmp_path / "cf8"
+    assert main(["export", "c", "--model", "tilt", "--controller", "table4", "--set", "row=CF8", "--fs", "500",
+                 "--out", str(out)]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["controller.c", "controller.h", "controller_check.c", "manifest.json", "test_vectors.csv"]
+    assert "design: tilt / table4: row=CF8" in (out / "controller.h").read_text()
+    assert float(_compile_and_check(out)) <= 1e-9
+    assert main(["export", "c", "--model", "tilt", "--controller", "table4", "--set", "row=CF8", "--fs", "200",
+                 "--out", str(tmp_path / "slow")]) == 0
+    assert "warning: fs=200 Hz is below twice the fastest controller pole" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["--fs", "0"], "fs=0.0 is invalid: expected a finite number > 0 Hz"),
+    (["--fs", "500", "--method", "euler"], "method='euler' is invalid: expected one of tustin, zoh, matched"),
+    (["--fs", "500", "--prefix", "9lives"], "prefix='9lives' is invalid: expected a C identifier"),
+    (["--fs", "500", "--prewarp-hz", "250"], "prewarp_hz=250.0 is invalid: expected a frequency below fs/2"),
+])
+def test_cli_export_bad_input(tmp_path, capsys, argv, fragment):
+    code = main(["export", "c", "--model", "tilt", "--controller", "table4", "--out", str(tmp_path / "x"), *argv])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and fragment in err[0], err
+    assert not (tmp_path / "x").exists()
