@@ -166,3 +166,49 @@ def test_cli_export_bad_input(tmp_path, capsys, argv, fragment):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and fragment in err[0], err
     assert not (tmp_path / "x").exists()
+
+
+# ------------------------------------------------------------------------------------------------ fixed point
+def test_quantised_coefficients_are_the_stored_words():
+    from railtune.implementation.fixedpoint import quantise
+
+    dc = digital_controller(*CONTROLLERS["tpCsky-oustaloup"])
+    q = quantise(dc, 20)
+    for row, ints, (fb, fa) in zip(q.sos, q.integers, q.frac_bits):
+        assert np.array_equal(row[[0, 1, 2]], ints[:3] / 2.0 ** fb)
+        assert np.array_equal(row[[4, 5]], ints[3:] / 2.0 ** fa)
+        assert np.all(np.abs(ints) < 2 ** 19)                   # they fit the 20-bit word
+    q64 = quantise(dc, 64)
+    assert q64.max_gain_change < 1e-12 and q64.pole_shift < 1e-12 and q64.stable
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_smallest_word_is_the_smallest(name):
+    """The smallest word meets the 1 % tolerance (gain and phase in rad over 0.1 Hz … 0.4 fs) and is stable; one
+    bit less does not (measured: CF8 24, iCsky 21, tpCsky 27 bits at 500/200/1000 Hz)."""
+    from railtune.implementation.fixedpoint import quantise, smallest_word
+
+    dc = digital_controller(*CONTROLLERS[name])
+    q = smallest_word(dc, 0.01)
+    assert q.stable and q.max_gain_change <= 0.01 and math.radians(q.max_phase_change_deg) <= 0.01
+    try:
+        less = quantise(dc, q.word_bits - 1)
+    except ParameterError:
+        return                                                  # the word cannot even hold the coefficients
+    assert not (less.stable and less.max_gain_change <= 0.01 and math.radians(less.max_phase_change_deg) <= 0.01)
+
+
+def test_fixed_point_bad_input():
+    from railtune.implementation.fixedpoint import quantise, smallest_word
+
+    dc = digital_controller(*CONTROLLERS["CF8"])
+    for w, frag in ((7, "word_bits=7 is invalid: expected an integer >= 8"),
+                    (65, "word_bits=65 is invalid: expected an integer in [8, 64]")):
+        with pytest.raises(ParameterError, match=re.escape(frag)):
+            quantise(dc, w)
+    with pytest.raises(ParameterError, match="word_bits=8 is invalid: expected at least 9 bits"):
+        quantise(digital_controller(*CONTROLLERS["iCsky"]), 8)
+    with pytest.raises(ParameterError, match="band_hz"):
+        quantise(dc, 16, band_hz=(10.0, 300.0))
+    with pytest.raises(ParameterError, match="tolerance=0.0"):
+        smallest_word(dc, 0.0)

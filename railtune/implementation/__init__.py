@@ -3,5 +3,7 @@
 * :mod:`railtune.implementation.digital` — any designed SISO controller discretised (Tustin, prewarped
   Tustin, zero-order hold, matched pole-zero) and realised as second-order sections;
 * :mod:`railtune.implementation.ccode` — self-contained C99 source of a digital controller (init/step/reset, no
-  allocation), a test-vector file and a check program.
+  allocation), a test-vector file and a check program;
+* :mod:`railtune.implementation.fixedpoint` — the coefficients in per-section Q formats of a word length: pole
+  movement, stability, the change of K(e^{jωT}), the smallest word within a tolerance.
 """
