@@ -212,3 +212,22 @@ def test_fixed_point_bad_input():
         quantise(dc, 16, band_hz=(10.0, 300.0))
     with pytest.raises(ParameterError, match="tolerance=0.0"):
         smallest_word(dc, 0.0)
+
+
+@pytest.mark.skipif(CC is None, reason="no C compiler (make test installs gcc)")
+def test_cli_export_c_from_a_study_file(tmp_path, capsys):
+    """`railtune export c --study FILE --name NAME`: the study's controller as its run builds it."""
+    study = Path(__file__).resolve().parents[1] / "examples" / "studies" / "tilt-precedence.toml"
+    out = tmp_path / "cf8"
+    assert main(["export", "c", "--study", str(study), "--name", "cf8", "--fs", "500", "--out", str(out)]) == 0
+    assert "study tilt-precedence (tilt), controller cf8" in (out / "controller.h").read_text()
+    assert float(_compile_and_check(out)) <= 1e-9
+    direct = digital_controller(make_controller("table4", {"row": "CF8"}), 500.0)
+    vec = np.loadtxt(out / "test_vectors.csv", delimiter=",", skiprows=1)
+    assert np.array_equal(vec[:, 1], direct.step_output(vec[:, 0]))
+    capsys.readouterr()
+    for argv, fragment in ((["--fs", "500"], "--name=None is invalid: expected one of following, leading, cf8"),
+                           (["--name", "following", "--fs", "500"], "a feedback controller K(s)"),
+                           (["--name", "cf9", "--fs", "500"], "--name='cf9' is invalid")):
+        assert main(["export", "c", "--study", str(study), "--out", str(tmp_path / "x"), *argv]) == 2
+        assert fragment in capsys.readouterr().err

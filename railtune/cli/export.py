@@ -3,6 +3,7 @@
     railtune export c --model tilt --controller table4 --set row=CF8 --fs 500 --out build/cf8
     railtune export c --model quarter-car --controller self-zero-skyhook --set c_t=79.61e3 w_fc=1.59 \\
         --fs 200 --method tustin --prewarp-hz 5 --out build/iCsky
+    railtune export c --study examples/studies/tilt-precedence.toml --name cf8 --fs 500 --out build/cf8
 
 The command parses and hands over: :func:`railtune.spec.assessment` builds the controller exactly as
 ``railtune assess`` does (same names, ranges and errors), :func:`railtune.implementation.digital.digital_controller`
@@ -16,6 +17,7 @@ import argparse
 import json
 import warnings
 from pathlib import Path
+from typing import Any
 
 from railtune.cli.args import parse_assignments
 from railtune.errors import ParameterError
@@ -23,6 +25,8 @@ from railtune.implementation.ccode import c_sources
 from railtune.implementation.digital import SampleRateWarning, digital_controller
 from railtune.report import atomic_output_dir, build_manifest, write_manifest
 from railtune.spec import assessment
+from railtune.studies.files import load_study
+from railtune.studies.files.kinds import study_kind_for
 
 __all__ = ["export_command", "TARGETS"]
 
@@ -35,21 +39,49 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str]]:
     if args.target not in TARGETS:
         raise ParameterError("target", args.target, "one of " + ", ".join(TARGETS))
     params = parse_assignments(args.set)
-    a = assessment(args.model, args.controller, params, source="cli")
-    if a.controller is None:
+    if args.study is not None:
+        if args.controller is not None or params:
+            raise ParameterError("--study", args.study, "either --study FILE [--name NAME] or --controller/--set")
+        controller, vehicle, design = _from_study(args.study, args.name)
+        source = {"study": str(args.study), "name": args.name}
+    else:
+        if args.controller is None:
+            raise ParameterError("--controller", None, "a controller family, or --study FILE")
+        a = assessment(args.model, args.controller, params, source="cli")
+        controller, vehicle = a.controller, a.vehicle
+        design = f"{a.kind} / {a.family.name}: {a.family.describe(a.controller_params)}"
+        source = {"model": a.kind, "controller": a.family.name, "parameters": params}
+    if controller is None:
         raise ParameterError("--controller", args.controller, "a family with a controller (not the passive vehicle)")
-    provenance = {"railtune design": f"{a.kind} / {a.family.name}: {a.family.describe(a.controller_params)}"}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SampleRateWarning)
-        dc = digital_controller(a.controller, args.fs, args.method, args.prewarp_hz,
-                                legacy=a.vehicle.legacy_sign_convention, provenance=provenance)
-    files = c_sources(dc, {"design": provenance["railtune design"], "vehicle": a.vehicle.title}, args.prefix)
-    config = {"target": args.target, "model": a.kind, "controller": a.family.name, "parameters": params,
-              "fs_hz": dc.fs, "method": dc.method, "prewarp_hz": dc.prewarp_hz, "prefix": args.prefix,
-              "sections": dc.sos.tolist()}
+        dc = digital_controller(controller, args.fs, args.method, args.prewarp_hz,
+                                legacy=vehicle.legacy_sign_convention, provenance={"railtune design": design})
+    files = c_sources(dc, {"design": design, "vehicle": vehicle.title}, args.prefix)
+    config = {"target": args.target, **source, "fs_hz": dc.fs, "method": dc.method, "prewarp_hz": dc.prewarp_hz,
+              "prefix": args.prefix, "sections": dc.sos.tolist()}
     final = Path(args.out)
     with atomic_output_dir(final) as tmp:
         for name, text in files.items():
             (tmp / name).write_text(text, encoding="utf-8")
         write_manifest(tmp / "manifest.json", build_manifest("export-c", json.loads(json.dumps(config)), 0))
     return sorted(final / n for n in (*files, "manifest.json")), [str(w.message) for w in caught]
+
+
+def _from_study(path: str, name: str | None) -> tuple[Any, Any, str]:
+    """(controller, vehicle, description) of controller ``name`` of a study file (the only one if not named)."""
+    study = load_study(path)
+    kind = study_kind_for(study.kind) if study.kind != "paper" else None
+    if kind is None or kind.controllers is None:
+        raise ParameterError("--study", path, "a study of a vehicle kind with controllers (not kind = \"paper\")")
+    built = kind.controllers(study)
+    if not built:
+        raise ParameterError("--study", path, "a study with a complete controller to export")
+    if name is None:
+        if len(built) > 1:
+            raise ParameterError("--name", None, "one of " + ", ".join(built) + " (the study has several)")
+        name = next(iter(built))
+    if name not in built:
+        raise ParameterError("--name", name, "one of " + ", ".join(built))
+    controller, vehicle = built[name]
+    return controller, vehicle, f"study {study.name} ({study.kind}), controller {name}"

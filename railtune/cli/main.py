@@ -108,7 +108,9 @@ def add_export_parser(sub) -> None:
     e.add_argument("target", help="what to write: c")
     e.add_argument("--model", default="quarter-car", help="vehicle kind the controller is designed for "
                    "(quarter-car, tilt, side-view; default quarter-car)")
-    e.add_argument("--controller", required=True, help="controller family (railtune describe KIND)")
+    e.add_argument("--controller", default=None, help="controller family (railtune describe KIND)")
+    e.add_argument("--study", default=None, metavar="FILE", help="instead of --controller: a study file's controller")
+    e.add_argument("--name", default=None, help="with --study: which [controllers.NAME] (default: the only one)")
     e.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE",
                    help="controller (and vehicle) parameters, as railtune assess")
     e.add_argument("--fs", type=float, required=True, help="sample rate [Hz]")

@@ -27,18 +27,23 @@ class StudyKind:
     normalise: Callable[..., dict[str, Any]]
     run: Callable[[Any, Path, bool], list]
     description: str = ""
+    #: ``controllers(study) -> {name: (controller, vehicle)}``: the study's own controllers, built as its run
+    #: builds them (``railtune export c --study``); ``None`` when the kind offers none
+    controllers: Callable[[Any], dict[str, tuple[Any, Any]]] | None = None
 
 
 def _builtins() -> None:
     from railtune.studies.files import tilt, tilt_run, vertical, vertical_run
 
     register_study_kind(StudyKind("vertical", vertical.normalise, vertical_run.run_vertical,
-                                  "any vertical vehicle: assessment, design, sweep, robustness"))
+                                  "any vertical vehicle: assessment, design, sweep, robustness",
+                                  vertical_run.study_controllers))
     register_study_kind(StudyKind("side-view", vertical.normalise, vertical_run.run_vertical,
                                   "the side view: the vertical schema with the side-view evaluation's scenario and "
-                                  "metrics (per bogie)"))
+                                  "metrics (per bogie)", vertical_run.study_controllers))
     register_study_kind(StudyKind("tilt", tilt.normalise, tilt_run.run_tilt,
-                                  "the tilting end view: controllers, design, Table 7 robustness"))
+                                  "the tilting end view: controllers, design, Table 7 robustness",
+                                  tilt_run.study_controllers))
 
 
 #: Study schemas and runners by vehicle kind or evaluation.

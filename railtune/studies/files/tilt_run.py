@@ -63,6 +63,15 @@ def build_tilt_controller(family: str, params: dict[str, Any], vehicle: TiltEndV
     return with_fixed_kappa(FAMILIES[family].make(params, vehicle), vehicle)
 
 
+def study_controllers(study: Any) -> dict[str, tuple[Any, TiltEndView]]:
+    """The study's [controllers.NAME] as ``{NAME: (controller, vehicle)}``, built as :func:`run_tilt` builds them
+    (the non-tilting ``None`` left out)."""
+    cfg = study.config
+    vehicle, _, _ = tilt_scenario(cfg)
+    built = {n: build_tilt_controller(c["family"], c["params"], vehicle) for n, c in cfg["controllers"].items()}
+    return {n: (c, vehicle) for n, c in built.items() if c is not None}
+
+
 def _assess(cfg: dict[str, Any], ctrl: Any, plant: str | None = None) -> dict[str, Any]:
     vehicle, curve, irr = tilt_scenario(cfg, plant)
     a = cfg["assessment"]

@@ -63,6 +63,17 @@ def _controller(family: str, params: dict[str, Any], vehicle: Any = None):
     return FAMILIES[family].make(_values(params), vehicle)
 
 
+def study_controllers(study: Any) -> dict[str, tuple[Any, Vehicle]]:
+    """The study's [controller] as ``{"controller": (controller, vehicle)}`` (empty when it is passive or
+    incomplete, e.g. left to the [design])."""
+    cfg = study.config
+    family, params = cfg["controller"]["family"], dict(cfg["controller"]["params"])
+    if not cfg["controller"]["complete"] or family == "passive":
+        return {}
+    vehicle = study_setting(cfg, study.kind)[0]
+    return {"controller": (_controller(family, params, vehicle), vehicle)}
+
+
 def study_setting(cfg: dict[str, Any], kind: str = "quarter-car") -> tuple[Vehicle, Any, Any]:
     """(vehicle, scenario, evaluator) of a normalised vertical study config."""
     vehicle = vehicle_class(kind)(**{k: v for k, v in cfg["vehicle"].items() if v is not None})
