@@ -13,7 +13,8 @@ from typing import Any
 
 __all__ = ["brentq", "minimize_scalar", "minimize", "least_squares", "matrix_balance",
            "solve_continuous_lyapunov", "expm", "eigvals", "eigh", "lfilter", "gammaln", "rgamma",
-           "chdtri", "sosfilt", "sosfilt_zi", "bilinear_zpk", "zpk2sos", "sosfreqz"]
+           "chdtri", "sosfilt", "sosfilt_zi", "bilinear_zpk", "zpk2sos", "sosfreqz",
+           "solve_discrete_lyapunov"]
 
 
 def _lazy(module: str, name: str) -> Callable[..., Any]:
@@ -43,3 +44,4 @@ sosfilt_zi = _lazy("scipy.signal", "sosfilt_zi")
 bilinear_zpk = _lazy("scipy.signal", "bilinear_zpk")
 zpk2sos = _lazy("scipy.signal", "zpk2sos")
 sosfreqz = _lazy("scipy.signal", "sosfreqz")
+solve_discrete_lyapunov = _lazy("scipy.linalg", "solve_discrete_lyapunov")

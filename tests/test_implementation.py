@@ -231,3 +231,65 @@ def test_cli_export_c_from_a_study_file(tmp_path, capsys):
                            (["--name", "cf9", "--fs", "500"], "--name='cf9' is invalid")):
         assert main(["export", "c", "--study", str(study), "--out", str(tmp_path / "x"), *argv]) == 2
         assert fragment in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------------------------------ sampled data
+@pytest.fixture(scope="module")
+def quarter_car_designs():
+    from railtune.metrics import assess_quarter_car
+    from railtune.models import QuarterCar
+
+    qc = QuarterCar()
+    iCsky = make_controller("self-zero-skyhook", {"c_t": 79.61e3, "w_fc": 1.59, "zeta": 0.707})
+    return qc, iCsky, assess_quarter_car(qc, iCsky).as_dict()
+
+
+def test_sampled_data_metrics_converge_to_the_continuous_design(quarter_car_designs):
+    """ZOH, sampling and K(z) exact: as f_s grows every metric tends to the continuous design's — within 0.1 %
+    at 1 kHz and 0.02 % at 5 kHz (measured 0.04 % / 0.009 % on ride quality), closer at each step."""
+    from railtune.implementation.sampled import sampled_metrics
+
+    qc, ctrl, cont = quarter_car_designs
+    gaps = []
+    for fs, tol in ((200.0, 0.01), (1000.0, 1e-3), (5000.0, 2e-4)):
+        m = sampled_metrics(qc, ctrl, fs, substeps=4)
+        assert m["stable"] and m["ride_quality_abs_error_pct_g"] < 1e-9
+        rel = {k: abs(m[k] / cont[k] - 1) for k in ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct",
+                                                     "sensitivity_peak")}
+        assert max(rel.values()) < 5 * tol, rel
+        assert rel["ride_quality_pct_g"] < tol
+        gaps.append(rel["ride_quality_pct_g"])
+    assert gaps == sorted(gaps, reverse=True)
+
+
+def test_computation_delay_and_instability(quarter_car_designs):
+    from railtune.implementation.sampled import sampled_metrics
+
+    qc, ctrl, _ = quarter_car_designs
+    a = sampled_metrics(qc, ctrl, 100.0, only=("ride_quality_pct_g", "min_damping_pct"))
+    b = sampled_metrics(qc, ctrl, 100.0, delay=1, only=("ride_quality_pct_g", "min_damping_pct"))
+    assert a["ride_quality_pct_g"] != b["ride_quality_pct_g"] and b["stable"]
+    # a stiff skyhook sampled slowly with a delay goes unstable: infeasible, every metric None
+    hard = make_controller("skyhook", {"c_t": 5e6})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        m = sampled_metrics(qc, hard, 25.0, delay=1)
+    assert m["stable"] is False and m["ride_quality_pct_g"] is None
+    with pytest.raises(ParameterError, match="delay=2 is invalid: expected 0 or 1 sample"):
+        sampled_metrics(qc, ctrl, 100.0, delay=2)
+    from railtune.track import VerticalIrregularity
+
+    with pytest.raises(ParameterError, match="track='ore-b176-low' is invalid"):
+        sampled_metrics(qc, ctrl, 100.0, irregularity=VerticalIrregularity(track="ore-b176-low"))
+
+
+def test_lowest_sample_rate(quarter_car_designs):
+    """The lowest standard rate from which ride quality stays within 1 % of continuous (iCsky: 50 Hz, measured
+    −0.8 %; 25 Hz is −1.4 %)."""
+    from railtune.implementation.sampled import lowest_sample_rate
+
+    qc, ctrl, cont = quarter_car_designs
+    lowest, values = lowest_sample_rate(qc, ctrl, cont["ride_quality_pct_g"], tolerance=0.01)
+    assert lowest == 50.0
+    assert abs(values[25.0] / cont["ride_quality_pct_g"] - 1) > 0.01
+    assert all(abs(values[f] / cont["ride_quality_pct_g"] - 1) <= 0.01 for f in values if f >= 50.0)

@@ -45,6 +45,8 @@ class DigitalController:
     continuous: tuple[np.ndarray, np.ndarray, float]
     output_sign: float = -1.0
     provenance: Mapping[str, Any] = field(default_factory=dict)
+    #: K(z) as (zeros, poles, gain), before the sections
+    discrete: tuple[np.ndarray, np.ndarray, float] | None = None
 
     @property
     def n_sections(self) -> int:
@@ -84,4 +86,5 @@ def digital_controller(controller: Any, fs: float, method: str = "tustin", prewa
                                         " the digital controller departs from the design"), stacklevel=2)
     zd, pd, kd = c2d_zpk(z, p, k, fs, method, prewarp_hz, match_hz)
     sos = zpk_sos(zd, pd, kd)
-    return DigitalController(sos, fs, method, prewarp_hz, (z, p, k), provenance=dict(provenance or {}))
+    return DigitalController(sos, fs, method, prewarp_hz, (z, p, k), provenance=dict(provenance or {}),
+                             discrete=(zd, pd, kd))

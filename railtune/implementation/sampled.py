@@ -1,0 +1,273 @@
+"""Sampled-data assessment of a vertical vehicle with its digital controller (issue 17, item 2: first step).
+
+The loop as it runs on the train: the measurement y is sampled every T = 1/f_s (just before the update, so a
+direct feedthrough of the actuator force into y reads the previous command), optionally delayed one sample
+(the computation), filtered by K(z) (:func:`railtune.implementation.digital.digital_controller`), and the command
+u_k = −(K y)_k is held over [t_k, t_{k+1}) (zero-order hold). Everything is exact, nothing is the
+fundamental-harmonic approximation:
+
+* **Stability and damping**: the closed loop at the sampling instants, ξ_{k+1} = 𝔸 ξ_k (ξ: plant state, held
+  command, controller state, delayed sample), Φ = e^{AT} and Γ = ∫₀ᵀ e^{Aτ}dτ B_u from one matrix exponential;
+  ``min_damping_pct`` from the poles mapped back, s = ln(z)/T.
+* **Ride quality**: the time-averaged variance of the cyclostationary body acceleration for white track velocity
+  (intensity S₀/2, the one-sided level of :attr:`VerticalIrregularity.velocity_psd_level`): the steady
+  covariance Σ of ξ at the instants from a discrete Lyapunov equation with the exact per-step noise covariance
+  Q_d = ∫₀ᵀ e^{Aτ} B_w W B_wᵀ e^{Aᵀτ} dτ (Van Loan), then (1/T)∫₀ᵀ [M(τ) Σ M(τ)ᵀ + C_z Q(τ) C_zᵀ] dτ over one
+  interval by Gauss–Legendre in τ (the integrand is analytic), the error estimated from a rule with half the
+  nodes (``ride_quality_abs_error_pct_g``).
+* **Deflection on the gradient**: the hybrid loop stepped exactly on a sub-grid of ``substeps`` points per sample
+  (u held, the track velocity linear between sub-grid points: exact when the gradient's knots lie on the grid).
+* **‖S‖∞**: S = 1/(1 + K_d P_d) on the unit circle, P_d the sampled plant u_k → y_k (ZOH, the sampling convention
+  and the delay included), on 4 000 log-spaced frequencies up to Nyquist.
+
+As f_s grows every metric tends to the continuous design's (tested); a zero controller gives the continuous
+open-loop values exactly (tested).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from railtune._scipy_lazy import expm, matrix_balance, solve_discrete_lyapunov
+from railtune.comfort.ride_quality import to_pct_g
+from railtune.errors import ParameterError, check_int
+from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
+from railtune.lti.statespace import StateSpace
+from railtune.track import GradientProfile, VerticalIrregularity
+
+__all__ = ["SampledLoop", "sampled_loop", "sampled_metrics", "lowest_sample_rate", "SAMPLED_METRICS",
+           "STANDARD_RATES_HZ"]
+
+
+@dataclass(frozen=True, eq=False)
+class SampledLoop:
+    """The closed loop at the sampling instants and what the metrics need (module docstring)."""
+
+    digital: DigitalController
+    A: np.ndarray            # continuous plant
+    Bw: np.ndarray
+    Bu: np.ndarray
+    Cz: np.ndarray           # rows: body acceleration, deflection
+    Dzu: np.ndarray
+    Abig: np.ndarray         # ξ_{k+1} = Abig ξ_k + E (plant noise / input increment)
+    F: np.ndarray            # u_k = F ξ_k
+    n: int                   # plant states (first in ξ)
+    delay: int
+    Cy: np.ndarray           # the measurement y = C_y x + D_yu u
+    Dyu: float
+
+    @property
+    def T(self) -> float:
+        return 1.0 / self.digital.fs
+
+    def poles(self) -> np.ndarray:
+        return np.linalg.eigvals(self.Abig)
+
+    def stable(self) -> bool:
+        return bool(np.all(np.abs(self.poles()) < 1.0 - 1e-12))
+
+
+def _hold(A: np.ndarray, B: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
+    """(e^{Aτ}, ∫₀^τ e^{As} ds B)."""
+    n, m = A.shape[0], B.shape[1]
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A, B
+    E = expm(M * tau)
+    return E[:n, :n], E[:n, n:]
+
+
+def _noise_cov(A: np.ndarray, BWB: np.ndarray, tau: float) -> np.ndarray:
+    """∫₀^τ e^{As} BWBᵀ e^{Aᵀs} ds by Van Loan's block exponential."""
+    n = A.shape[0]
+    M = np.zeros((2 * n, 2 * n))
+    M[:n, :n], M[:n, n:], M[n:, n:] = -A, BWB, A.T
+    E = expm(M * tau)
+    Q = E[n:, n:].T @ E[:n, n:]
+    return 0.5 * (Q + Q.T)
+
+
+def sampled_loop(vehicle: Any, controller: Any, fs: float, method: str = "tustin", delay: int = 0,
+                 prewarp_hz: float | None = None) -> SampledLoop:
+    """The sampled-data loop of a vertical ``vehicle`` (one actuator, one disturbance) with ``controller`` run at
+    ``fs`` [Hz] by ``method``, ``delay`` samples of computation delay (0 or 1)."""
+    delay = check_int("delay", delay, 0)
+    if delay > 1:
+        raise ParameterError("delay", delay, "0 or 1 sample")
+    dc = digital_controller(controller, fs, method, prewarp_hz, legacy=vehicle.legacy_sign_convention)
+    zd, pd, kd = dc.discrete
+    K = StateSpace.from_zpk(zd, pd, kd)                 # K(z): the cascade realisation holds in z as in s
+    P = vehicle.state_space()
+    act, dist = vehicle.actuators[0].name, vehicle.disturbances[0].name
+    meas = vehicle.measured_signal(controller)
+    iu, iw = P.input_index(act), P.input_index(dist)
+    iy = P.output_index(meas)
+    if P.D[iy, iw] != 0.0:
+        raise ParameterError("measured", meas, "a measurement without direct feedthrough from the track input")
+    rows = [P.output_index("zm_ddot"), P.output_index("deflection")]
+    A, Bu, Bw = P.A, P.B[:, [iu]], P.B[:, [iw]]
+    Cy, Dyu = P.C[iy], float(P.D[iy, iu])
+    n, nc = A.shape[0], K.nstates
+    Phi, Gam = _hold(A, Bu, 1.0 / dc.fs)
+    # ξ = [x (n), u_prev (1), x_c (nc), y_prev (delay)]
+    N = n + 1 + nc + delay
+    iu_prev, ic, iyp = n, slice(n + 1, n + 1 + nc), n + 1 + nc
+    y_row = np.zeros(N)                                  # y_k = C_y x_k + D_yu u_{k−1}
+    y_row[:n], y_row[iu_prev] = Cy, Dyu
+    if delay:
+        yin = np.zeros(N)
+        yin[iyp] = 1.0
+    else:
+        yin = y_row
+    F = np.zeros(N)                                      # u_k = −(C_c x_c + D_c ỹ_k)
+    F[ic] = -K.C[0]
+    F -= float(K.D[0, 0]) * yin
+    Abig = np.zeros((N, N))
+    Abig[:n, :n] = Phi
+    Abig[:n] += np.outer(Gam[:, 0], F)
+    Abig[iu_prev] = F
+    Abig[ic] = np.outer(K.B[:, 0], yin)
+    Abig[ic, ic] += K.A
+    if delay:
+        Abig[iyp] = y_row
+    return SampledLoop(dc, A, Bw, Bu, P.C[rows], P.D[rows][:, [iu]], Abig, F, n, delay, Cy, Dyu)
+
+
+def _gl(order: int) -> tuple[np.ndarray, np.ndarray]:
+    x, w = np.polynomial.legendre.leggauss(order)
+    return 0.5 * (x + 1.0), 0.5 * w
+
+
+def _ride_variance(loop: SampledLoop, W: float, order: int) -> float:
+    T, n = loop.T, loop.n
+    BWB = W * (loop.Bw @ loop.Bw.T)
+    Qd = _noise_cov(loop.A, BWB, T)
+    N = loop.Abig.shape[0]
+    G = np.zeros((N, N))
+    G[:n, :n] = Qd
+    # balanced by an exact diagonal similarity (powers of two): the entries span 1e-12 … 1e4
+    Ab, (t, _) = matrix_balance(loop.Abig, permute=False, separate=True)
+    Sigma = t[:, None] * solve_discrete_lyapunov(Ab, G / np.outer(t, t), method="bilinear") * t[None, :]
+    Sx = np.zeros((n, N))
+    Sx[:, :n] = np.eye(n)
+    cz, dz = loop.Cz[0], float(loop.Dzu[0, 0])
+    x, w = _gl(order)
+    total = 0.0
+    for xi, wi in zip(x, w):
+        tau = xi * T
+        E, Gt = _hold(loop.A, loop.Bu, tau)
+        M = cz @ E @ Sx + (cz @ Gt[:, 0] + dz) * loop.F
+        total += wi * (M @ Sigma @ M + cz @ _noise_cov(loop.A, BWB, tau) @ cz)
+    return float(total)
+
+
+def _deflection_peak(loop: SampledLoop, gradient: GradientProfile, substeps: int, t_end: float) -> float:
+    """max |deflection| of the hybrid loop on the gradient (sub-grid h = T/substeps, u held, ż_r linear in h)."""
+    T, n, h = loop.T, loop.n, loop.T / substeps
+    A, Bu, Bw = loop.A, loop.Bu, loop.Bw
+    m = A.shape[0]
+    M = np.zeros((m + 3, m + 3))                         # [x, u, w, w'] with w' = (w_end − w_start)/h
+    M[:m, :m], M[:m, m], M[:m, m + 1] = A, Bu[:, 0], Bw[:, 0]
+    M[m + 1, m + 2] = 1.0
+    E = expm(M * h)
+    Ph, Gu, Gw0, Gw1 = E[:m, :m], E[:m, m], E[:m, m + 1], E[:m, m + 2]
+    steps = int(math.ceil(t_end / T))
+    tk = np.arange(steps * substeps + 1) * h
+    wv = gradient.velocity(tk)
+    xi = np.zeros(loop.Abig.shape[0])
+    x = np.zeros(n)
+    cd, dd = loop.Cz[1], float(loop.Dzu[1, 0])
+    peak = 0.0
+    for k in range(steps):
+        u = float(loop.F @ xi)
+        for j in range(substeps):
+            i = k * substeps + j
+            x = Ph @ x + Gu * u + Gw0 * wv[i] + Gw1 * (wv[i + 1] - wv[i]) / h
+            peak = max(peak, abs(float(cd @ x + dd * u)))
+        nxt = loop.Abig @ xi                            # the controller part of ξ from the instant's values
+        nxt[:n] = x
+        xi = nxt
+    return peak
+
+
+#: The metrics of :func:`sampled_metrics` (the vertical evaluation's keys).
+SAMPLED_METRICS = ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak")
+#: Sample rates :func:`lowest_sample_rate` tries [Hz] (the usual control-unit rates).
+STANDARD_RATES_HZ = (25.0, 50.0, 100.0, 200.0, 250.0, 500.0, 1000.0, 2000.0, 5000.0)
+
+
+def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tustin", delay: int = 0,
+                    irregularity: VerticalIrregularity | None = None, gradient: GradientProfile | None = None,
+                    prewarp_hz: float | None = None, order: int = 24, substeps: int = 8,
+                    duration_s: float = 10.0, only: tuple[str, ...] = SAMPLED_METRICS) -> dict[str, Any]:
+    """Ride quality [%g] (with its quadrature error), max deflection on the gradient [mm], min damping [%],
+    ‖S‖∞ and stability of the sampled-data loop (module docstring); ``None`` metrics when unstable; ``only``
+    the metrics asked for."""
+    for key in only:
+        if key not in SAMPLED_METRICS:
+            raise ParameterError("only", key, "names among " + ", ".join(SAMPLED_METRICS))
+    irregularity = VerticalIrregularity(speed=getattr(vehicle, "speed", 55.0)) if irregularity is None \
+        else irregularity
+    irregularity.require_white("the sampled-data ride quality")
+    gradient = GradientProfile() if gradient is None else gradient
+    loop = sampled_loop(vehicle, controller, fs, method, delay, prewarp_hz)
+    out: dict[str, Any] = {"stable": loop.stable(), "fs_hz": loop.digital.fs, "method": method, "delay": delay}
+    if not out["stable"]:
+        return {**out, "ride_quality_pct_g": None, "ride_quality_abs_error_pct_g": None, "max_deflection_mm": None,
+                "min_damping_pct": None, "sensitivity_peak": None}
+    if "ride_quality_pct_g" in only:
+        W = irregularity.velocity_psd_level / 2.0
+        rq = to_pct_g(math.sqrt(max(_ride_variance(loop, W, order), 0.0)))
+        out["ride_quality_pct_g"] = rq
+        coarse = to_pct_g(math.sqrt(max(_ride_variance(loop, W, order // 2), 0.0)))
+        out["ride_quality_abs_error_pct_g"] = abs(rq - coarse)
+    if "max_deflection_mm" in only:
+        out["max_deflection_mm"] = 1e3 * _deflection_peak(loop, gradient, substeps, duration_s)
+    if "min_damping_pct" in only:
+        z = loop.poles()
+        s = np.log(z[np.abs(z) > 0]) * loop.digital.fs
+        osc = s[np.abs(s) > 1e-9]
+        out["min_damping_pct"] = float(100.0 * np.min(-osc.real / np.abs(osc))) if osc.size else 100.0
+    if "sensitivity_peak" in only:
+        out["sensitivity_peak"] = _sensitivity_peak(loop)
+    return out
+
+
+def lowest_sample_rate(vehicle: Any, controller: Any, continuous: float, metric: str = "ride_quality_pct_g",
+                       tolerance: float = 0.01, rates: tuple[float, ...] = STANDARD_RATES_HZ,
+                       **options: Any) -> tuple[float | None, dict[float, float | None]]:
+    """The lowest of ``rates`` [Hz] from which on (every higher rate too) the sampled-data ``metric`` is within
+    ``tolerance`` (relative) of its ``continuous`` value, and the metric at every rate (``None``: unstable);
+    ``(None, ...)`` when even the highest rate is not within it. ``options`` go to :func:`sampled_metrics`."""
+    if not (math.isfinite(tolerance) and tolerance > 0):
+        raise ParameterError("tolerance", tolerance, "a finite number > 0")
+    if metric not in SAMPLED_METRICS:
+        raise ParameterError("metric", metric, "one of " + ", ".join(SAMPLED_METRICS))
+    values: dict[float, float | None] = {}
+    lowest = None
+    for fs in sorted(rates, reverse=True):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SampleRateWarning)
+            v = sampled_metrics(vehicle, controller, fs, only=(metric,), **options).get(metric)
+        values[fs] = v
+        if v is None or abs(v / continuous - 1.0) > tolerance:
+            break
+        lowest = fs
+    return lowest, dict(sorted(values.items()))
+
+
+def _sensitivity_peak(loop: SampledLoop) -> float:
+    """max |1/(1 + K_d P̃_d)| on the unit circle: P̃_d = [C_y (zI − Φ)⁻¹ Γ + D_yu z⁻¹] z^{−delay}."""
+    fs = loop.digital.fs
+    w = np.geomspace(1e-3, math.pi * fs * 0.999, 4000)
+    z = np.exp(1j * w / fs)
+    Phi, Gam = _hold(loop.A, loop.Bu, 1.0 / fs)
+    n = loop.n
+    R = z[:, None, None] * np.eye(n)[None] - Phi[None]
+    X = np.linalg.solve(R, np.broadcast_to(Gam.astype(complex), (len(z), n, 1)))[:, :, 0]
+    Pd = (X @ loop.Cy + loop.Dyu / z) * z ** (-loop.delay)
+    return float(np.max(np.abs(1.0 / (1.0 + loop.digital.freqresp(w) * Pd))))
