@@ -293,3 +293,21 @@ def test_lowest_sample_rate(quarter_car_designs):
     assert lowest == 50.0
     assert abs(values[25.0] / cont["ride_quality_pct_g"] - 1) > 0.01
     assert all(abs(values[f] / cont["ride_quality_pct_g"] - 1) <= 0.01 for f in values if f >= 50.0)
+
+
+def test_paper_designs_on_the_train():
+    """fo-skyhook-2018's report section: every designed scheme gets its lowest standard sample rate (ride quality
+    within 1 % of continuous) and the smallest word at it; measured on the published tpCsky and iCsky optim.-A:
+    25 Hz / 17 bits and 50 Hz / 18 bits, the N=5 approximant 0.4 % from exact tpCsky."""
+    from railtune.controllers import SelfZeroSkyhook
+    from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
+    from railtune.studies.papers.fo_skyhook_2018.implementation import implementation_table
+
+    ctrls = {"tpCsky": make_controller("fo-skyhook", {"k_t": 42286.7, "n": 1.14}),
+             "iCsky (optim.-A)": SelfZeroSkyhook(79.61e3, 1.59, 0.707)}
+    t = implementation_table(StudyConfig(), ctrls).set_index("scheme")
+    assert t.loc["tpCsky", "lowest fs within 1 % [Hz]"] == 25.0 and t.loc["iCsky (optim.-A)",
+                                                                         "lowest fs within 1 % [Hz]"] == 50.0
+    assert list(t["smallest word at that fs [bits]"]) == [17, 18]
+    assert abs(t.loc["tpCsky", "approximant error vs exact [%]"]) < 0.5
+    assert (t["ride quality at that fs [%]"].abs() <= 1.0).all()

@@ -40,6 +40,7 @@ from railtune.studies.papers.fo_skyhook_2018.comfort import DESIGNED, comfort_ta
 from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
 from railtune.studies.papers.fo_skyhook_2018.data import ROBUSTNESS_PAPER
 from railtune.studies.papers.fo_skyhook_2018.designs import Designs, icsky_manual_wfc, optim_problems, pcsky_ct60
+from railtune.studies.papers.fo_skyhook_2018.implementation import implementation_table
 from railtune.studies.papers.fo_skyhook_2018.tables import table2, table3
 
 __all__ = ["run_study", "compute", "CONVENTIONS"]
@@ -356,6 +357,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         # start the worker processes now, before any thread of this process (forking a threaded process is unsafe)
         ex.map(abs, [0, 0])
         everything = _compute(cfg, quick, ex.map, draw=True, slots=getattr(ex, "workers", None))
+        impl = implementation_table(cfg, everything.computed.controllers, map_fn=ex.map)
     c = everything.computed
     final = Path(out) / NAME
     with atomic_output_dir(final) as tmp:
@@ -366,6 +368,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         c.table3.write_csv(tmp / "tables" / "table3.csv")
         c.robustness.write_csv(tmp / "tables" / "robustness.csv")
         (tmp / "tables" / "comfort.csv").write_text(c.comfort.to_csv(index=False, float_format="%.10g"))
+        (tmp / "tables" / "implementation.csv").write_text(impl.to_csv(index=False, float_format="%.10g"))
         written = {}
         for key, names in FIGURE_FILES.items():
             written[key] = [write_bytes_atomic(fig_dir / n, data) for n, data in zip(names, everything.figures[key])]
@@ -421,6 +424,14 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
                           "acceleration weighted by W_b, the 95th percentile of 5-s r.m.s. values from the spectrum "
                           "(Gaussian, chi-square rule); N < 1 is 'very comfortable'. Not part of any scorecard."),
                 TableBlock(c.comfort, "tables/comfort.csv", float_format=".4g")]),
+            Section("Beyond the paper — on the train: sample rate and word length", [
+                Paragraph("What each optimum design needs on a control unit: the lowest standard sample rate from "
+                          "which the sampled-data ride quality (exact: zero-order hold, sampling before the update, "
+                          "Tustin K(z), no computation delay) stays within 1 % of the continuous value, and at that "
+                          "rate the smallest coefficient word keeping K(e^jwT) within 1 % in gain and phase. "
+                          "Fractional designs run as an Oustaloup N=5 approximant on [1e-2, 1e2] rad/s; its own "
+                          "error against the exact design is listed. Not part of any scorecard."),
+                TableBlock(impl, "tables/implementation.csv", float_format=".4g")]),
             Section("Approximation: exact vs rational approximants", [
                 Paragraph("Every fractional design evaluated exactly and through Oustaloup approximants of orders "
                           "3, 5, 7 (and refined Oustaloup) on the paper's band; error = approximant - exact."),
