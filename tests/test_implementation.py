@@ -311,3 +311,25 @@ def test_paper_designs_on_the_train():
     assert list(t["smallest word at that fs [bits]"]) == [17, 18]
     assert abs(t.loc["tpCsky", "approximant error vs exact [%]"]) < 0.5
     assert (t["ride quality at that fs [%]"].abs() <= 1.0).all()
+
+
+def test_cli_assess_with_a_sample_rate(capsys, quarter_car_designs):
+    """`railtune assess quarter-car … --set fs=200 delay=1`: the sampled-data loop through the spec layer, the
+    contract keys first and equal to sampled_metrics; the tilt vehicle refuses fs > 0 by name."""
+    import json
+
+    from railtune.implementation.sampled import sampled_metrics
+
+    qc, ctrl, _ = quarter_car_designs
+    argv = ["assess", "quarter-car", "--controller", "self-zero-skyhook", "--set", "c_t=79.61e3", "w_fc=1.59",
+            "zeta=0.707", "fs=200", "delay=1", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert list(out)[:5] == ["ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak",
+                             "stable"]
+    direct = sampled_metrics(qc, ctrl, 200.0, delay=1)
+    for k in ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak"):
+        assert out[k] == pytest.approx(direct[k], rel=1e-12)
+    assert out["fs_hz"] == 200.0 and out["delay"] == 1 and out["c2d"] == "tustin"
+    assert main(["assess", "tilt", "--controller", "table4", "--set", "fs=500"]) == 2
+    assert "fs=500.0 is invalid: expected 0 for the tilt vehicle" in capsys.readouterr().err

@@ -62,6 +62,10 @@ def describe_text(kind: str | None = None, family: str | None = None) -> str:
     lines += _table(f"scenario ({ev.name} evaluation):", scen)
     lines += _table("vehicle parameters:", [p for p in cls.parameters() if p.name not in names])
     lines += _table("vehicle options:", cls.options())
+    if ev.name == "vertical":
+        from railtune.implementation.sampled import IMPLEMENTATION_PARAMS
+
+        lines += _table("digital implementation (fs > 0: the sampled-data loop):", IMPLEMENTATION_PARAMS)
     lines.append("metrics: " + ", ".join(f"{m.key} [{m.unit}]" for m in ev.metrics))
     lines.append("")
     if family is None:
@@ -103,6 +107,12 @@ def reference_markdown() -> str:
         out += ["", param_table(cls.parameters()), ""]
         if cls.options():
             out += ["Options:", "", param_table(cls.options()), ""]
+    from railtune.implementation.sampled import IMPLEMENTATION_PARAMS
+
+    out += ["## Digital implementation", "",
+            "`fs` > 0 assesses the sampled-data loop of a vertical vehicle (zero-order hold, the controller "
+            "discretised by `c2d`, an optional computation delay): `railtune.implementation.sampled`.", "",
+            param_table(IMPLEMENTATION_PARAMS), ""]
     out += ["## Controller families", ""]
     for name, fam in FAMILIES.items():
         out += [f"### `{name}`: {fam.description}", "", "Vehicles: " + ", ".join(f"`{v}`" for v in fam.vehicles)

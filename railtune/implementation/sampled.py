@@ -37,11 +37,13 @@ from railtune._scipy_lazy import expm, matrix_balance, solve_discrete_lyapunov
 from railtune.comfort.ride_quality import to_pct_g
 from railtune.errors import ParameterError, check_int
 from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
+from railtune.lti.c2d import C2D_METHODS
 from railtune.lti.statespace import StateSpace
+from railtune.params import Param
 from railtune.track import GradientProfile, VerticalIrregularity
 
 __all__ = ["SampledLoop", "sampled_loop", "sampled_metrics", "lowest_sample_rate", "SAMPLED_METRICS",
-           "STANDARD_RATES_HZ"]
+           "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics", "assess_sampled"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -271,3 +273,44 @@ def _sensitivity_peak(loop: SampledLoop) -> float:
     X = np.linalg.solve(R, np.broadcast_to(Gam.astype(complex), (len(z), n, 1)))[:, :, 0]
     Pd = (X @ loop.Cy + loop.Dyu / z) * z ** (-loop.delay)
     return float(np.max(np.abs(1.0 / (1.0 + loop.digital.freqresp(w) * Pd))))
+
+
+#: The implementation parameters ``railtune assess … --set fs=500 c2d=tustin delay=1`` takes (spec layer).
+IMPLEMENTATION_PARAMS: tuple[Param, ...] = (
+    Param("fs", 0.0, "Hz", "sample rate of the digital controller (0: the continuous design)", "issue 17", low=0.0),
+    Param("c2d", "tustin", "-", "discretisation of the controller", "issue 17", kind="choice", choices=C2D_METHODS),
+    Param("delay", 0, "-", "computation delay [samples]", "issue 17", low=0, high=1, kind="int"),
+    Param("prewarp_hz", 0.0, "Hz", "Tustin prewarp frequency (0: none)", "issue 17", low=0.0),
+)
+
+
+@dataclass(frozen=True)
+class SampledMetrics:
+    """:func:`sampled_metrics` of one design point, in the vertical evaluation's JSON order."""
+
+    values: dict[str, Any]
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return self.values[name]
+        except KeyError as exc:
+            raise AttributeError(name) from exc
+
+    def as_dict(self) -> dict[str, Any]:
+        """The contract keys of ``railtune assess`` (:data:`railtune.metrics.METRIC_KEYS`), then ``n_mv`` (not
+        defined for the sampled loop: ``None``), the sample rate, method, delay and the quadrature error."""
+        v = self.values
+        keys = ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak", "stable")
+        return {**{k: v.get(k) for k in keys}, "n_mv": None, "fs_hz": v["fs_hz"], "c2d": v["method"],
+                "delay": v["delay"], "ride_quality_abs_error_pct_g": v.get("ride_quality_abs_error_pct_g")}
+
+
+def assess_sampled(evaluator: Any, controller: Any, fs: float, c2d: str = "tustin", delay: int = 0,
+                   prewarp_hz: float = 0.0) -> SampledMetrics:
+    """The sampled-data metrics of ``controller`` on a vertical ``evaluator``'s vehicle, gradient and track."""
+    if getattr(evaluator, "band_hz", None) is not None:
+        raise ParameterError("rq_band", evaluator.band_hz, "no band for the sampled-data ride quality (exact H2)")
+    if controller is None:
+        raise ParameterError("fs", fs, "0 for the passive vehicle (it has no digital controller)")
+    return SampledMetrics(sampled_metrics(evaluator.vehicle, controller, fs, c2d, delay, evaluator.irregularity,
+                                          evaluator.gradient, prewarp_hz or None))

@@ -30,6 +30,7 @@ from typing import Any
 from railtune.controllers.family import Family
 from railtune.controllers.registry import FAMILIES
 from railtune.errors import ParameterError, ParameterTypeError
+from railtune.implementation.sampled import IMPLEMENTATION_PARAMS, assess_sampled
 from railtune.metrics.registry import COMFORT_KEYS, Evaluation, evaluation_of
 from railtune.models.base import Vehicle
 from railtune.models.registry import vehicle_class
@@ -84,6 +85,8 @@ class ParamTable:
     options: tuple[Param, ...]
     scenario: tuple[Param, ...]
     controller: tuple[Param, ...]
+    #: the digital implementation (``fs``, ``c2d``, ``delay``, ``prewarp_hz``: :mod:`railtune.implementation.sampled`)
+    implementation: tuple[Param, ...] = IMPLEMENTATION_PARAMS
 
     @classmethod
     def of(cls, kind: str, family: Family) -> ParamTable:
@@ -99,7 +102,7 @@ class ParamTable:
         """Every accepted name (and alias) → (owner, canonical parameter)."""
         out: dict[str, tuple[str, Param]] = {}
         for owner, params in (("scenario", self.scenario), ("vehicle", self.vehicle), ("options", self.options),
-                              ("controller", self.controller)):
+                              ("controller", self.controller), ("implementation", self.implementation)):
             for p in params:
                 for n in (p.name, *p.aliases):
                     out.setdefault(n, (owner, p))
@@ -111,7 +114,8 @@ def split(table: ParamTable, params: Mapping[str, Any], source: str = "cli"
     """``params`` by owner (``scenario``, ``vehicle``, ``options``, ``controller``), canonical names, values
     converted (``source="cli"``) or as given; unknown names raise naming the valid ones."""
     owners = table.owners()
-    out: dict[str, dict[str, Any]] = {"scenario": {}, "vehicle": {}, "options": {}, "controller": {}}
+    out: dict[str, dict[str, Any]] = {"scenario": {}, "vehicle": {}, "options": {}, "controller": {},
+                                      "implementation": {}}
     for name, value in params.items():
         if name not in owners:
             valid = sorted({p.name for _, p in owners.values()})
@@ -147,6 +151,8 @@ class Assessment:
     scenario: Any
     controller: Any
     controller_params: dict[str, Any]
+    #: checked implementation values (``fs`` > 0: assess the sampled-data loop)
+    implementation: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     @property
     def evaluation(self) -> Evaluation:
@@ -158,6 +164,14 @@ class Assessment:
     def assess(self) -> Any:
         """The metrics of the design point (an object with ``as_dict()``: the JSON of ``railtune assess``): every
         metric the evaluation declares, EN 12299 N_MV included (evaluators skip it unless asked)."""
+        fs = self.implementation.get("fs", 0.0)
+        if fs:
+            if self.evaluation.name != "vertical":
+                raise ParameterError("fs", fs, f"0 for the {self.kind} vehicle: the sampled-data assessment is written "
+                                     "for vertical vehicles so far")
+            imp = self.implementation
+            return assess_sampled(self.evaluator(), self.controller, fs, imp.get("c2d", "tustin"),
+                                  imp.get("delay", 0), imp.get("prewarp_hz", 0.0))
         ev = evaluation_of(vehicle_class(self.kind))
         keys = frozenset({*ev.metric_keys, *(m.key for m in ev.metrics)})
         if not keys & COMFORT_KEYS:
@@ -180,4 +194,6 @@ def assessment(kind: str, family: str, params: Mapping[str, Any] | None = None, 
     scenario = evaluation_of(vehicle_class(kind)).scenario(**parts["scenario"])
     vehicle = build_vehicle(kind, parts["vehicle"], parts["options"], scenario)
     controller = fam.make(parts["controller"], vehicle)
-    return Assessment(kind, fam, vehicle, scenario, controller, dict(parts["controller"]))
+    implementation = {p.name: p.check(parts["implementation"][p.name]) for p in table.implementation
+                      if p.name in parts["implementation"]}
+    return Assessment(kind, fam, vehicle, scenario, controller, dict(parts["controller"]), implementation)
