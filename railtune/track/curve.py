@@ -48,6 +48,9 @@ from railtune.params import param, validate_fields
 
 __all__ = ["CurveProfile", "CURVE_SIGNALS"]
 
+#: The most time steps a curving run may take (memory: a few arrays of this length per output).
+MAX_SAMPLES = 2_000_000
+
 #: Track signals a :class:`CurveProfile` provides (names as in the tilt model's input vector, eq. (4)).
 CURVE_SIGNALS = ("inv_R", "inv_R_dot", "theta0", "theta0_dot", "theta0_ddot")
 #: Other end-view inputs that a curve holds at zero (tilt command and lateral irregularity).
@@ -117,8 +120,14 @@ class CurveProfile:
         """(h, aligned): the largest step ≤ ``dt`` [s] that divides every transition start/end time and the run
         duration (their lengths' common divisor in metres, over v), else duration/ceil(duration/dt). Rounded
         corners are never aligned: the input is then no longer four ramps of one trapezoid (and θ̈0, if kept,
-        is finite), so the curve's own knots are stepped."""
+        is finite), so the curve's own knots are stepped. A run of more than :data:`MAX_SAMPLES` steps of ``dt``
+        is refused naming the longest segment (the grid would not fit in memory)."""
         lengths = (self.straight_before_m, self.transition_m, self.steady_m, self.straight_after_m)
+        if not self.duration / dt <= MAX_SAMPLES:
+            names = ("straight_before_m", "transition_m", "steady_m", "straight_after_m")
+            name, value = max(zip(names, lengths), key=lambda nv: nv[1])
+            raise ParameterError(name, value, f"a track of at most {MAX_SAMPLES * dt * self.speed:.4g} m in all at "
+                                 f"{self.speed:g} m/s with dt = {dt:g} s (at most {MAX_SAMPLES:,} time steps)")
         fr = [Fraction(x).limit_denominator(1000) for x in lengths]
         if self.corner_rounding_m == 0 and all(abs(float(f) - x) <= 1e-12 * max(1.0, x) for f, x in zip(fr, lengths)):
             den = math.lcm(*(f.denominator for f in fr))

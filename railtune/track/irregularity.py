@@ -35,7 +35,8 @@ class VerticalIrregularity:
     """
 
     A_r: float = param(2.5e-7, "m", "track roughness factor of A_r/n^2 (typical mainline)",
-                       source="fo-skyhook-2018 §3.2", low=0.0, low_open=True)
+                       source="fo-skyhook-2018 §3.2", low=0.0, low_open=True, high=1.0,
+                       note="1 m is 10^6 times the paper's track: beyond it the comfort statistics overflow")
     speed: float = param(55.0, "m/s", "vehicle speed", source="fo-skyhook-2018 §3.2", low=0.0, low_open=True)
     track: str = param("ar-n2", "-", "vertical track spectrum (A_r/n^2, ORE B176 low/high, FRA class 1-6)",
                        source="track-spectra.md", kind="choice", choices=tuple(TRACK_SPECTRA),

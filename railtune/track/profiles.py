@@ -32,7 +32,8 @@ class GradientProfile:
     gradient: float = param(0.01, "-", "change of vertical gradient (0.01 = 1 %)", source="fo-skyhook-2018 §3.2",
                             low=0.0, low_open=True)
     accel_limit: float = param(0.5, "m/s^2", "vertical acceleration limit of the transition",
-                               source="fo-skyhook-2018 §3.2", low=0.0, low_open=True)
+                               source="fo-skyhook-2018 §3.2", low=0.0, low_open=True, high=100.0,
+                               note="above 100 m/s^2 (10 g) the transition is a step and its grid would not fit")
     speed: float = param(55.0, "m/s", "vehicle speed", source="fo-skyhook-2018 §3.2", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
