@@ -39,6 +39,7 @@ from railtune.errors import ParameterError, check_int
 from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
 from railtune.lti.c2d import C2D_METHODS
 from railtune.lti.statespace import StateSpace
+from railtune.lti.timeresp import foh_matrices
 from railtune.params import Param
 from railtune.track import GradientProfile, VerticalIrregularity
 
@@ -62,6 +63,8 @@ class SampledLoop:
     delay: int
     Cy: np.ndarray           # the measurement y = C_y x + D_yu u
     Dyu: float
+    Phi: np.ndarray          # e^{AT}
+    Gam: np.ndarray          # ∫₀ᵀ e^{Aτ}dτ B_u
 
     @property
     def T(self) -> float:
@@ -75,12 +78,9 @@ class SampledLoop:
 
 
 def _hold(A: np.ndarray, B: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
-    """(e^{Aτ}, ∫₀^τ e^{As} ds B)."""
-    n, m = A.shape[0], B.shape[1]
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A, B
-    E = expm(M * tau)
-    return E[:n, :n], E[:n, n:]
+    """(e^{Aτ}, ∫₀^τ e^{As} ds B): the zero-order-hold part of :func:`railtune.lti.timeresp.foh_matrices`."""
+    Phi, Gam, _ = foh_matrices(A, B, tau)
+    return Phi, Gam
 
 
 def _noise_cov(A: np.ndarray, BWB: np.ndarray, tau: float) -> np.ndarray:
@@ -136,7 +136,7 @@ def sampled_loop(vehicle: Any, controller: Any, fs: float, method: str = "tustin
     Abig[ic, ic] += K.A
     if delay:
         Abig[iyp] = y_row
-    return SampledLoop(dc, A, Bw, Bu, P.C[rows], P.D[rows][:, [iu]], Abig, F, n, delay, Cy, Dyu)
+    return SampledLoop(dc, A, Bw, Bu, P.C[rows], P.D[rows][:, [iu]], Abig, F, n, delay, Cy, Dyu, Phi, Gam)
 
 
 def _gl(order: int) -> tuple[np.ndarray, np.ndarray]:
@@ -170,13 +170,9 @@ def _ride_variance(loop: SampledLoop, W: float, order: int) -> float:
 def _deflection_peak(loop: SampledLoop, gradient: GradientProfile, substeps: int, t_end: float) -> float:
     """max |deflection| of the hybrid loop on the gradient (sub-grid h = T/substeps, u held, ż_r linear in h)."""
     T, n, h = loop.T, loop.n, loop.T / substeps
-    A, Bu, Bw = loop.A, loop.Bu, loop.Bw
-    m = A.shape[0]
-    M = np.zeros((m + 3, m + 3))                         # [x, u, w, w'] with w' = (w_end − w_start)/h
-    M[:m, :m], M[:m, m], M[:m, m + 1] = A, Bu[:, 0], Bw[:, 0]
-    M[m + 1, m + 2] = 1.0
-    E = expm(M * h)
-    Ph, Gu, Gw0, Gw1 = E[:m, :m], E[:m, m], E[:m, m + 1], E[:m, m + 2]
+    # u held (its first-order-hold column unused), ż_r linear over each sub-step
+    Ph, G1, G2 = foh_matrices(loop.A, np.hstack([loop.Bu, loop.Bw]), h)
+    Gu, Gw0, Gw1 = G1[:, 0], G1[:, 1], G2[:, 1] * h     # Gw1 · (w_{i+1} − w_i)/h: the ramp part
     steps = int(math.ceil(t_end / T))
     tk = np.arange(steps * substeps + 1) * h
     wv = gradient.velocity(tk)
@@ -267,10 +263,9 @@ def _sensitivity_peak(loop: SampledLoop) -> float:
     fs = loop.digital.fs
     w = np.geomspace(1e-3, math.pi * fs * 0.999, 4000)
     z = np.exp(1j * w / fs)
-    Phi, Gam = _hold(loop.A, loop.Bu, 1.0 / fs)
     n = loop.n
-    R = z[:, None, None] * np.eye(n)[None] - Phi[None]
-    X = np.linalg.solve(R, np.broadcast_to(Gam.astype(complex), (len(z), n, 1)))[:, :, 0]
+    R = z[:, None, None] * np.eye(n)[None] - loop.Phi[None]
+    X = np.linalg.solve(R, np.broadcast_to(loop.Gam.astype(complex), (len(z), n, 1)))[:, :, 0]
     Pd = (X @ loop.Cy + loop.Dyu / z) * z ** (-loop.delay)
     return float(np.max(np.abs(1.0 / (1.0 + loop.digital.freqresp(w) * Pd))))
 

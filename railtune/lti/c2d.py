@@ -7,8 +7,9 @@ Three mappings of a zero-pole-gain K(s) to K(z) at the sample rate f_s (period T
   Control of Dynamic Systems*, §6.3.2; MATLAB ``c2d(..., 'tustin', opts.PrewarpFrequency)``). Zeros at
   infinity map to z = −1. Through :func:`scipy.signal.bilinear_zpk` with the equivalent rate c/2.
 * ``"zoh"`` — the exact zero-order-hold equivalent (step invariance): A_d = e^{AT}, B_d = ∫₀ᵀ e^{Aτ} dτ B from
-  one matrix exponential of [[A, B], [0, 0]] T (Van Loan), on the cascade realisation of K(s); zeros and gain of
-  the discrete system from its Rosenbrock pencil (:func:`railtune.lti.minimal.minimal_zpk`, the same algebra in z).
+  one matrix exponential (:func:`railtune.lti.timeresp.foh_matrices`), on the cascade realisation of K(s); zeros
+  and gain of the discrete system from its Rosenbrock pencil (:func:`railtune.lti.minimal.minimal_zpk`, the same
+  algebra in z).
 * ``"matched"`` — matched pole-zero: z = e^{sT} for every pole and finite zero, the zeros at infinity at z = −1,
   the gain matched to K(s) at DC, or at ``match_hz`` (default f_s/20) when K has a pole or zero at s = 0.
 
@@ -24,10 +25,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from railtune._scipy_lazy import bilinear_zpk, expm, sosfreqz, zpk2sos
+from railtune._scipy_lazy import bilinear_zpk, sosfreqz, zpk2sos
 from railtune.errors import ParameterError, check_choice, check_positive
 from railtune.lti.minimal import minimal_zpk
 from railtune.lti.statespace import StateSpace
+from railtune.lti.timeresp import foh_matrices
 
 __all__ = ["C2D_METHODS", "c2d_zpk", "zpk_sos", "sos_response", "max_pole_hz"]
 
@@ -71,13 +73,10 @@ def c2d_zpk(zeros: Sequence[complex], poles: Sequence[complex], gain: float, fs:
         return np.asarray(zd, complex), np.asarray(pd, complex), float(np.real(kd))
     if method == "zoh":
         sys = StateSpace.from_zpk(z, p, k)
-        n = sys.nstates
-        if n == 0:
+        if sys.nstates == 0:
             return np.zeros(0, complex), np.zeros(0, complex), float(sys.D[0, 0])
-        M = np.zeros((n + 1, n + 1))
-        M[:n, :n], M[:n, n:] = sys.A * T, sys.B * T
-        E = expm(M)
-        disc = StateSpace(E[:n, :n], E[:n, n:], sys.C, sys.D)
+        Phi, Gam, _ = foh_matrices(sys.A, sys.B, T)
+        disc = StateSpace(Phi, Gam, sys.C, sys.D)
         zd, pd, kd = minimal_zpk(disc)                                  # poles e^{pT} to rounding
         return np.asarray(zd, complex), np.asarray(pd, complex), float(kd)
     # matched pole-zero

@@ -292,10 +292,11 @@ def precedence_metrics(ev: Any, controller: PrecedenceTilt | None, groups: Seque
             details.update({"scheme": "non-tilting", "loop_plant": None})
     elif details is not None:
         t = loop.timing
+        label = loop.local_loop()[2]
         details.update({"scheme": "precedence", "kappa": loop.kappa, "preview_s": t.preview_s,
                         "filter_delay_s": t.filter_delay_s, "servo_delay_s": t.servo_delay_s,
                         "command_delay_s": t.command_delay_s, "residual_lag_s": t.residual_lag_s,
-                        "loop_plant": loop.local_loop()[2], "local_loop": loop.local_loop()[2]})
+                        "loop_plant": label, "local_loop": label})
     if loop.tilting:
         lm = loop.loop_metrics(groups)
         out["_loop_plant_stable"] = lm["closed_loop_stable"]

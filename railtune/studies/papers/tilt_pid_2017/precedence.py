@@ -29,7 +29,7 @@ import pandas as pd
 from railtune.design.tilt_precedence import design_precedence, precedence_problem
 from railtune.metrics.tilt import assess_tilt
 from railtune.metrics.tilt_evaluator import evaluator
-from railtune.metrics.tilt_precedence import with_fixed_kappa
+from railtune.metrics.tilt_precedence import servo_delay_s, with_fixed_kappa
 from railtune.models.tilt import TiltEndView
 from railtune.report import FigureBlock, Paragraph, Section, TableBlock
 from railtune.report.figures import DEFAULT_DPI, new_figure, save_figure, style
@@ -145,7 +145,7 @@ def precedence_section(data: Mapping[str, Any], figure: Path, csv_name: str) -> 
     """The report section (module docstring)."""
     d = data["design"]
     c = data["schemes"][FOLLOWING]
-    timing = c.timing(data["vehicle"].speed, data["vehicle"].actuator_c1 / data["vehicle"].actuator_c0)
+    timing = c.timing(data["vehicle"].speed, servo_delay_s(data["vehicle"]))
     about = (f"Command-driven tilt with precedence (shared/reference/tilt-precedence.md): the cant deficiency "
              f"measured {c.preview_m:g} m ahead (bogie-plane acceleration through the wheelset kinematics), a "
              f"{c.filter_type} low pass of order {c.filter_order} at {c.cutoff_hz:.3f} Hz (tau_f "
