@@ -16,6 +16,7 @@ __all__ = [
     "RailtuneError",
     "ParameterError",
     "ParameterTypeError",
+    "ToolchainError",
     "check_real",
     "check_positive",
     "check_nonnegative",
@@ -50,6 +51,11 @@ class ParameterTypeError(RailtuneError, TypeError):
         self.value = value
         self.valid = expected
         super().__init__(f"{name}={_show(value)} has type {type(value).__name__}: expected {expected}")
+
+
+class ToolchainError(RailtuneError):
+    """An outside build tool (the C compiler, CMake) is missing or failed; the message says which and ends with
+    the tool's last output lines."""
 
 
 def _show(value: Any) -> str:

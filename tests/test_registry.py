@@ -25,7 +25,8 @@ from own_vehicle_model import BodyBogie  # noqa: E402
 _APPROX = {"approx": "oustaloup", "approx_order": 3, "band": (0.01, 100.0)}
 
 
-@pytest.mark.parametrize("kind", VEHICLES.names())
+# the FMU vehicle needs an FMU to build: tests/test_fmu.py checks an instance of it (built from C in the test)
+@pytest.mark.parametrize("kind", [k for k in VEHICLES.names() if k != "fmu"])
 def test_registered_vehicle_conforms(kind):
     assert check_vehicle(VEHICLES[kind])
 

@@ -4,11 +4,14 @@
     railtune export c --model quarter-car --controller self-zero-skyhook --set c_t=79.61e3 w_fc=1.59 \\
         --fs 200 --method tustin --prewarp-hz 5 --out build/iCsky
     railtune export c --study examples/studies/tilt-precedence.toml --name cf8 --fs 500 --out build/cf8
+    railtune export fmu --model quarter-car --controller skyhook --set c_t=80e3 --fs 200 --out build/sky-fmu
 
 The command parses and hands over: :func:`railtune.spec.assessment` builds the controller exactly as
 ``railtune assess`` does (same names, ranges and errors), :func:`railtune.implementation.digital.digital_controller`
 discretises it, :func:`railtune.implementation.ccode.c_sources` writes the files; the folder (``controller.h``,
 ``controller.c``, ``controller_check.c``, ``test_vectors.csv``, ``manifest.json``) is written atomically.
+``export fmu`` writes ``<prefix>.fmu`` (:func:`railtune.implementation.fmu.export_fmu`: FMI 2.0 co-simulation,
+built from the same C for this platform, the sources inside), ``test_vectors.csv`` and ``manifest.json``.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from railtune.cli.args import parse_assignments
 from railtune.errors import ParameterError
 from railtune.implementation.ccode import c_sources
 from railtune.implementation.digital import SampleRateWarning, digital_controller
+from railtune.implementation.fmu import export_fmu
 from railtune.report import atomic_output_dir, build_manifest, write_manifest
 from railtune.spec import assessment
 from railtune.studies.files import load_study
@@ -31,7 +35,7 @@ from railtune.studies.files.kinds import study_kind_for
 __all__ = ["export_command", "TARGETS"]
 
 #: What ``railtune export`` writes (its parser is in :mod:`railtune.cli.main`, so start-up imports nothing here).
-TARGETS = ("c",)
+TARGETS = ("c", "fmu")
 
 
 def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str]]:
@@ -57,15 +61,23 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str]]:
         warnings.simplefilter("always", SampleRateWarning)
         dc = digital_controller(controller, args.fs, args.method, args.prewarp_hz,
                                 legacy=vehicle.legacy_sign_convention, provenance={"railtune design": design})
-    files = c_sources(dc, {"design": design, "vehicle": vehicle.title}, args.prefix)
+    meta = {"design": design, "vehicle": vehicle.title}
+    files = c_sources(dc, meta, args.prefix)
+    if args.target == "fmu":
+        files = {"test_vectors.csv": files["test_vectors.csv"]}
     config = {"target": args.target, **source, "fs_hz": dc.fs, "method": dc.method, "prewarp_hz": dc.prewarp_hz,
               "prefix": args.prefix, "sections": dc.sos.tolist()}
     final = Path(args.out)
+    written = [*files, "manifest.json"]
     with atomic_output_dir(final) as tmp:
         for name, text in files.items():
             (tmp / name).write_text(text, encoding="utf-8")
-        write_manifest(tmp / "manifest.json", build_manifest("export-c", json.loads(json.dumps(config)), 0))
-    return sorted(final / n for n in (*files, "manifest.json")), [str(w.message) for w in caught]
+        if args.target == "fmu":
+            export_fmu(dc, tmp / f"{args.prefix}.fmu", meta, args.prefix)
+            written.append(f"{args.prefix}.fmu")
+        write_manifest(tmp / "manifest.json", build_manifest(f"export-{args.target}", json.loads(json.dumps(config)),
+                                                             0))
+    return sorted(final / n for n in written), [str(w.message) for w in caught]
 
 
 def _from_study(path: str, name: str | None) -> tuple[Any, Any, str]:

@@ -103,9 +103,9 @@ def _build_parser() -> _Parser:
 
 
 def add_export_parser(sub) -> None:
-    e = sub.add_parser("export", help="a designed controller as code for the train: C99 (init/step/reset, test "
-                       "vectors, check program)")
-    e.add_argument("target", help="what to write: c")
+    e = sub.add_parser("export", help="a designed controller for the train: C99 code (init/step/reset, test "
+                       "vectors, check program) or an FMI 2.0 co-simulation FMU built from it")
+    e.add_argument("target", help="what to write: c, fmu")
     e.add_argument("--model", default="quarter-car", help="vehicle kind the controller is designed for "
                    "(quarter-car, tilt, side-view; default quarter-car)")
     e.add_argument("--controller", default=None, help="controller family (railtune describe KIND)")
@@ -116,7 +116,8 @@ def add_export_parser(sub) -> None:
     e.add_argument("--fs", type=float, required=True, help="sample rate [Hz]")
     e.add_argument("--method", default="tustin", help="discretisation: tustin (default), zoh, matched")
     e.add_argument("--prewarp-hz", type=float, default=None, help="Tustin prewarp frequency [Hz] (default none)")
-    e.add_argument("--prefix", default="controller", help="C identifier prefix and file stem (default controller)")
+    e.add_argument("--prefix", default="controller", help="C identifier prefix and file stem; the FMU's model "
+                   "identifier (default controller)")
     e.add_argument("--out", required=True, help="output folder (written atomically)")
 
 

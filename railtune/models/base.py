@@ -31,7 +31,7 @@ import numpy as np
 from railtune.errors import ParameterError
 from railtune.lti.plant import SisoPlant, as_siso_plant, as_statespace, foreign_kind
 from railtune.lti.statespace import StateSpace, connect
-from railtune.params import Param, check_known, parameters_of, validate_fields
+from railtune.params import REQUIRED, Param, check_known, parameters_of, validate_fields
 
 __all__ = ["Signal", "Vehicle", "controller_realisation", "SIGN_CONVENTIONS"]
 
@@ -102,6 +102,9 @@ class Vehicle:
     def build(cls, values: Mapping[str, Any], options: Mapping[str, Any]) -> Vehicle:
         """The vehicle from parameter ``values`` and :meth:`options` (the spec layer's one constructor; a vehicle
         with named parameter sets builds on the chosen set)."""
+        for p in cls.parameters():
+            if p.default is REQUIRED and p.name not in values:
+                raise ParameterError(p.name, None, f"a value ({p.doc}): it has no default")
         return cls(**values).with_options(**options)
 
     def values(self) -> dict[str, Any]:

@@ -18,6 +18,7 @@ __all__ = ["VEHICLES", "register_vehicle", "vehicle_class"]
 
 
 def _builtin_vehicles() -> None:
+    from railtune.models.fmu import FmuVehicle
     from railtune.models.quarter_car import QuarterCar
     from railtune.models.side_view import SideView
     from railtune.models.tilt import TiltEndView
@@ -25,6 +26,7 @@ def _builtin_vehicles() -> None:
     register_vehicle(QuarterCar)
     register_vehicle(TiltEndView)
     register_vehicle(SideView)
+    register_vehicle(FmuVehicle)
 
 
 #: Vehicle classes by kind.
