@@ -26,6 +26,7 @@ from railtune.cli.args import parse_assignments
 from railtune.errors import ParameterError
 from railtune.implementation.ccode import c_sources
 from railtune.implementation.digital import SampleRateWarning, digital_controller
+from railtune.implementation.fixedarith import fixed_point
 from railtune.implementation.fmu import export_fmu
 from railtune.report import atomic_output_dir, build_manifest, write_manifest
 from railtune.spec import assessment
@@ -38,8 +39,8 @@ __all__ = ["export_command", "TARGETS"]
 TARGETS = ("c", "fmu")
 
 
-def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str]]:
-    """Write the export; returns the files written and the warnings to show."""
+def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], list[str]]:
+    """Write the export; returns the files written, the warnings and the notes to show."""
     if args.target not in TARGETS:
         raise ParameterError("target", args.target, "one of " + ", ".join(TARGETS))
     params = parse_assignments(args.set)
@@ -57,27 +58,43 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str]]:
         source = {"model": a.kind, "controller": a.family.name, "parameters": params}
     if controller is None:
         raise ParameterError("--controller", args.controller, "a family with a controller (not the passive vehicle)")
+    notes: list[str] = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SampleRateWarning)
         dc = digital_controller(controller, args.fs, args.method, args.prewarp_hz,
                                 legacy=vehicle.legacy_sign_convention, provenance={"railtune design": design})
     meta = {"design": design, "vehicle": vehicle.title}
-    files = c_sources(dc, meta, args.prefix)
+    fixed = None
+    if args.fixed is not None:
+        fixed = fixed_point(dc, args.fixed, args.full_scale, args.horizon_s)
+        notes.append(f"fixed point {args.fixed} bits: error bound {fixed.error_bound:.4g} on the command "
+                     f"({100.0 * fixed.error_bound / fixed.output_range:.3g} % of its worst-case range "
+                     f"{fixed.output_range:.4g}), rounding noise r.m.s. {fixed.noise_rms:.4g}")
+    elif args.full_scale != 1.0 or args.horizon_s is not None:
+        raise ParameterError("--full-scale/--horizon-s", args.full_scale, "given together with --fixed W")
+    files = c_sources(dc, meta, args.prefix, fixed=fixed)
     if args.target == "fmu":
         files = {"test_vectors.csv": files["test_vectors.csv"]}
     config = {"target": args.target, **source, "fs_hz": dc.fs, "method": dc.method, "prewarp_hz": dc.prewarp_hz,
               "prefix": args.prefix, "sections": dc.sos.tolist()}
+    if fixed is not None:
+        config["fixed"] = {"word_bits": fixed.word_bits, "full_scale": fixed.full_scale, "horizon_s": args.horizon_s,
+                           "frac_in": fixed.frac_in, "frac_out": list(fixed.frac_out), "frac_s1": list(fixed.frac_s1),
+                           "frac_s2": list(fixed.frac_s2), "coefficients": fixed.coefficients.integers.tolist(),
+                           "coefficient_frac_bits": [list(f) for f in fixed.coefficients.frac_bits],
+                           "error_bound": fixed.error_bound, "noise_rms": fixed.noise_rms,
+                           "output_range": fixed.output_range}
     final = Path(args.out)
     written = [*files, "manifest.json"]
     with atomic_output_dir(final) as tmp:
         for name, text in files.items():
             (tmp / name).write_text(text, encoding="utf-8")
         if args.target == "fmu":
-            export_fmu(dc, tmp / f"{args.prefix}.fmu", meta, args.prefix)
+            export_fmu(dc, tmp / f"{args.prefix}.fmu", meta, args.prefix, fixed)
             written.append(f"{args.prefix}.fmu")
         write_manifest(tmp / "manifest.json", build_manifest(f"export-{args.target}", json.loads(json.dumps(config)),
                                                              0))
-    return sorted(final / n for n in written), [str(w.message) for w in caught]
+    return sorted(final / n for n in written), [str(w.message) for w in caught], notes
 
 
 def _from_study(path: str, name: str | None) -> tuple[Any, Any, str]:

@@ -118,6 +118,12 @@ def add_export_parser(sub) -> None:
     e.add_argument("--prewarp-hz", type=float, default=None, help="Tustin prewarp frequency [Hz] (default none)")
     e.add_argument("--prefix", default="controller", help="C identifier prefix and file stem; the FMU's model "
                    "identifier (default controller)")
+    e.add_argument("--fixed", type=int, default=None, metavar="W", help="fixed-point C: W-bit words (8-32), l1-scaled"
+                   " Q formats per section, 64-bit accumulators, the error bound in the header (default: double)")
+    e.add_argument("--full-scale", type=float, default=1.0, metavar="Y", help="with --fixed: the measurement's range"
+                   " |y| <= Y in its unit (default 1)")
+    e.add_argument("--horizon-s", type=float, default=None, metavar="T", help="with --fixed: the longest run [s] the"
+                   " scaling must hold for (needed when the controller integrates)")
     e.add_argument("--out", required=True, help="output folder (written atomically)")
 
 
@@ -183,9 +189,11 @@ def _comfort(args: argparse.Namespace) -> int:
 def _export(args: argparse.Namespace) -> int:
     from railtune.cli.export import export_command
 
-    written, notes = export_command(args)
-    for note in notes:
+    written, warned, notes = export_command(args)
+    for note in warned:
         print(f"railtune: warning: {note}", file=sys.stderr)
+    for note in notes:
+        print(f"railtune: {note}")
     for path in written:
         print(f"wrote {path}")
     return 0

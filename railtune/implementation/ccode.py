@@ -22,7 +22,9 @@ from typing import Any
 import numpy as np
 
 from railtune.errors import ParameterError
+from railtune.implementation.ccode_fixed import fixed_declarations, fixed_header_lines, fixed_source
 from railtune.implementation.digital import DigitalController
+from railtune.implementation.fixedarith import FixedPointController
 
 __all__ = ["c_sources", "test_vectors", "C_TOLERANCE"]
 
@@ -35,14 +37,19 @@ def _lit(x: float) -> str:
     return s if any(c in s for c in ".eEn") else s + ".0"
 
 
-def test_vectors(dc: DigitalController, n: int = 2000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """(y, u): a unit step for the first quarter, then seeded Gaussian noise; u = −K y from rest."""
+def test_vectors(dc: DigitalController, n: int = 2000, seed: int = 0,
+                 fixed: FixedPointController | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(y, u): a unit step for the first quarter, then seeded Gaussian noise; u = −K y from rest. Fixed point:
+    half the full scale, then uniform noise over the full scale (no input saturates), u its fixed arithmetic."""
     rng = np.random.default_rng(seed)
+    if fixed is not None:
+        y = fixed.full_scale * np.concatenate([np.full(n // 4, 0.5), rng.uniform(-1.0, 1.0, n - n // 4)])
+        return y, fixed.step_output(y)
     y = np.concatenate([np.ones(n // 4), rng.standard_normal(n - n // 4)])
     return y, dc.step_output(y)
 
 
-def _header_block(dc: DigitalController, meta: Mapping[str, Any]) -> str:
+def _header_block(dc: DigitalController, meta: Mapping[str, Any], extra: list[str] | None = None) -> str:
     z, p, k = dc.continuous
     lines = ["railtune digital controller", "", *(f"{key}: {val}" for key, val in meta.items()),
              f"sample rate: {dc.fs:.17g} Hz (call {_name(meta)}_step once per sample)",
@@ -53,7 +60,7 @@ def _header_block(dc: DigitalController, meta: Mapping[str, Any]) -> str:
              "  p = " + (", ".join(f"{complex(v):.10g}" for v in p) or "none"),
              f"sections: {dc.n_sections} (transposed direct form II, rows b0 b1 b2 1 a1 a2 in z^-1)",
              "output: the actuator command u = -K y for the measurement y (the vehicle's feedback sign included)",
-             "", "Usage:", f"  {_name(meta)}_state s; {_name(meta)}_init(&s);",
+             *(extra or []), "", "Usage:", f"  {_name(meta)}_state s; {_name(meta)}_init(&s);",
              f"  every sample: u = {_name(meta)}_step(&s, y);"]
     return "/*\n" + "\n".join(f" * {x}".rstrip() for x in lines) + "\n */\n"
 
@@ -63,8 +70,9 @@ def _name(meta: Mapping[str, Any]) -> str:
 
 
 def c_sources(dc: DigitalController, meta: Mapping[str, Any] | None = None, prefix: str = "controller",
-              n_vectors: int = 2000, seed: int = 0) -> dict[str, str]:
-    """File name → text of the C99 sources, the test vectors and the check program (module docstring)."""
+              n_vectors: int = 2000, seed: int = 0, fixed: FixedPointController | None = None) -> dict[str, str]:
+    """File name → text of the C99 sources, the test vectors and the check program (module docstring);
+    ``fixed``: the fixed-point arithmetic instead of doubles (:mod:`railtune.implementation.ccode_fixed`)."""
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,30}", prefix):
         raise ParameterError("prefix", prefix, "a C identifier (letters, digits, _; not starting with a digit)")
     if not np.all(np.isfinite(dc.sos)):
@@ -94,7 +102,12 @@ def c_sources(dc: DigitalController, meta: Mapping[str, Any] | None = None, pref
               f"        s->w[i][0] = c[1] * x - c[3] * out + s->w[i][1];\n"
               f"        s->w[i][1] = c[2] * x - c[4] * out;\n"
               f"        x = out;\n    }}\n    return {prefix}_output_sign * x;\n}}\n")
-    y, u = test_vectors(dc, n_vectors, seed)
+    if fixed is not None:
+        header = (_header_block(dc, meta, fixed_header_lines(fixed)) + f"#ifndef {guard}\n#define {guard}\n\n"
+                  + fixed_declarations(fixed, prefix) + "\n#endif\n")
+        source = fixed_source(fixed, prefix, _lit(dc.output_sign))
+    tolerance = 0.0 if fixed is not None else C_TOLERANCE
+    y, u = test_vectors(dc, n_vectors, seed, fixed)
     vectors = "y,u\n" + "".join(f"{_lit(a)},{_lit(b)}\n" for a, b in zip(y, u))
     check = (f'#include <math.h>\n#include <stdio.h>\n#include "{prefix}.h"\n\n'
              f"/* reads test_vectors.csv (y,u), runs {prefix}_step, prints the largest relative error */\n"
@@ -111,7 +124,8 @@ def c_sources(dc: DigitalController, meta: Mapping[str, Any] | None = None, pref
              "        if (fabs(u) > scale) scale = fabs(u);\n"
              "        if (err > worst) worst = err;\n    }\n    fclose(f);\n"
              "    if (scale == 0.0) scale = 1.0;\n"
-             '    printf("%.3e\\n", worst / scale);\n'
-             f"    return worst / scale > {C_TOLERANCE:g} ? 1 : 0;\n}}\n")
+             + ('    printf("%.3e (saturations %lu)\\n", worst / scale, s.saturations);\n' if fixed is not None else
+                '    printf("%.3e\\n", worst / scale);\n')
+             + f"    return worst / scale > {tolerance:g} ? 1 : 0;\n}}\n")
     return {f"{prefix}.h": header, f"{prefix}.c": source, "test_vectors.csv": vectors,
             f"{prefix}_check.c": check}

@@ -15,7 +15,8 @@ controller:
 relative tolerance of the unquantised one over the band (the metrics' own change follows once the sampled-data
 assessment of issue 17 lands; the band deviation bounds it for a loop whose sensitivity is moderate).
 
-What quantisation of the *states* (the arithmetic) adds is not covered here; the float C code keeps doubles.
+What quantisation of the *signals and states* (the arithmetic) adds is :mod:`railtune.implementation.fixedarith`
+(ℓ1 scaling, a bit-exact model, the worst-case error bound and the rounding noise; ``railtune export c --fixed W``).
 """
 
 from __future__ import annotations

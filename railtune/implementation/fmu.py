@@ -34,6 +34,7 @@ import numpy as np
 from railtune.errors import ParameterError, ToolchainError
 from railtune.implementation.ccode import c_sources
 from railtune.implementation.digital import DigitalController
+from railtune.implementation.fixedarith import FixedPointController
 
 __all__ = ["fmu_sources", "fmu_guid", "build_fmu", "export_fmu", "FMU_VARIABLES"]
 
@@ -92,11 +93,12 @@ def model_description(dc: DigitalController, meta: Mapping[str, Any], prefix: st
         '</fmiModelDescription>\n')
 
 
-def fmu_sources(dc: DigitalController, meta: Mapping[str, Any] | None = None,
-                prefix: str = "controller") -> dict[str, str]:
-    """Path inside the FMU → text: the model description and the C sources (module docstring)."""
+def fmu_sources(dc: DigitalController, meta: Mapping[str, Any] | None = None, prefix: str = "controller",
+                fixed: FixedPointController | None = None) -> dict[str, str]:
+    """Path inside the FMU → text: the model description and the C sources (module docstring); ``fixed``: the
+    fixed-point C inside (its ``_step`` converts the double input and output)."""
     meta = dict(meta or {})
-    c = c_sources(dc, meta, prefix)                   # checks the prefix and the coefficients
+    c = c_sources(dc, meta, prefix, fixed=fixed)      # checks the prefix and the coefficients
     guid = fmu_guid(dc, prefix)
     wrapper = resources.files("railtune.implementation").joinpath("templates", "fmi2_cs.c").read_text("utf-8")
     wrapper = (wrapper.replace("@PREFIX@", prefix).replace("@GUID@", guid)
@@ -139,9 +141,9 @@ def build_fmu(folder: str | Path, fmu_path: str | Path) -> Path:
 
 
 def export_fmu(dc: DigitalController, fmu_path: str | Path, meta: Mapping[str, Any] | None = None,
-               prefix: str = "controller") -> Path:
+               prefix: str = "controller", fixed: FixedPointController | None = None) -> Path:
     """Write the co-simulation FMU of ``dc`` to ``fmu_path`` (built for this platform; the sources inside)."""
-    files = fmu_sources(dc, meta, prefix)
+    files = fmu_sources(dc, meta, prefix, fixed)
     with tempfile.TemporaryDirectory(prefix="railtune-fmu-src-") as tmp:
         for name, text in files.items():
             target = Path(tmp) / name
