@@ -13,7 +13,7 @@ from typing import Any
 
 __all__ = ["brentq", "minimize_scalar", "minimize", "least_squares", "matrix_balance",
            "solve_continuous_lyapunov", "expm", "eigvals", "eigh", "lfilter", "gammaln", "rgamma",
-           "chdtri", "sosfilt", "sosfilt_zi", "bilinear_zpk", "zpk2sos", "sosfreqz",
+           "chdtri", "sosfilt", "sosfilt_zi", "bilinear_zpk", "zpk2sos", "sos2zpk", "sosfreqz",
            "solve_discrete_lyapunov"]
 
 
@@ -43,5 +43,6 @@ sosfilt = _lazy("scipy.signal", "sosfilt")
 sosfilt_zi = _lazy("scipy.signal", "sosfilt_zi")
 bilinear_zpk = _lazy("scipy.signal", "bilinear_zpk")
 zpk2sos = _lazy("scipy.signal", "zpk2sos")
+sos2zpk = _lazy("scipy.signal", "sos2zpk")
 sosfreqz = _lazy("scipy.signal", "sosfreqz")
 solve_discrete_lyapunov = _lazy("scipy.linalg", "solve_discrete_lyapunov")

@@ -315,7 +315,7 @@ def test_paper_designs_on_the_train():
 
 def test_cli_assess_with_a_sample_rate(capsys, quarter_car_designs):
     """`railtune assess quarter-car … --set fs=200 delay=1`: the sampled-data loop through the spec layer, the
-    contract keys first and equal to sampled_metrics; the tilt vehicle refuses fs > 0 by name."""
+    contract keys first and equal to sampled_metrics; the side view refuses fs > 0 by name."""
     import json
 
     from railtune.implementation.sampled import sampled_metrics
@@ -331,5 +331,5 @@ def test_cli_assess_with_a_sample_rate(capsys, quarter_car_designs):
     for k in ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak"):
         assert out[k] == pytest.approx(direct[k], rel=1e-12)
     assert out["fs_hz"] == 200.0 and out["delay"] == 1 and out["c2d"] == "tustin"
-    assert main(["assess", "tilt", "--controller", "table4", "--set", "fs=500"]) == 2
-    assert "fs=500.0 is invalid: expected 0 for the tilt vehicle" in capsys.readouterr().err
+    assert main(["assess", "side-view", "--controller", "skyhook", "--set", "c_t=1e5", "fs=500"]) == 2
+    assert "fs=500.0 is invalid: expected 0 for the side-view vehicle" in capsys.readouterr().err

@@ -19,7 +19,7 @@ COLUMNS = "table,row,quantity,unit,paper,ours,deviation,tolerance,status,note"
 SEED = 7
 FIGURES = ("fig4", "fig5ab", "fig5c", "fig6", "fig7ace", "fig7bdf", "fig12", "fig13", "ranking", "fig14", "fig15",
            "precedence")
-TABLES = ("table4", "table5", "table6", "table8", "table9", "cf_designs", "comfort", "precedence")
+TABLES = ("table4", "table5", "table6", "table8", "table9", "cf_designs", "comfort", "precedence", "implementation")
 ERRATA = {("CF1", "gain margin GM"), ("CF2", "gain margin GM"), ("CF2", "phase margin PM"),
           ("CF2", "sensitivity peak ||S||inf")}
 
@@ -163,3 +163,20 @@ def test_precedence_beside_nulling(run_a):
     html = (root / "report.html").read_text(encoding="utf-8")
     section = html[html.index("tilt with precedence"):]
     assert "wins" in section and ">False<" not in section[:section.index("Table 6")]
+
+
+def test_cf7_cf8_on_the_train(run_a):
+    """Beyond the paper (issue 17): CF7 and CF8's lowest standard sample rate and smallest coefficient word keeping
+    P_CT (standing) and ride quality within 1 % of the continuous design, on the study's scenario (measured: CF7
+    100 Hz / 10 bits, CF8 200 Hz / 14 bits; every change listed is within the 1 %)."""
+    root, _ = run_a
+    import pandas as pd
+
+    t = pd.read_csv(root / "tables" / "implementation.csv").set_index("scheme")
+    assert list(t.index) == ["CF7", "CF8"]
+    assert list(t["lowest fs within 1 % [Hz]"]) == [100.0, 200.0]
+    assert list(t["smallest word at that fs [bits]"]) == [10, 14]
+    for col in ("P_CT change at that fs [%]", "ride quality change at that fs [%]", "P_CT change at that word [%]",
+                "ride quality change at that word [%]"):
+        assert (t[col].abs() <= 1.0).all(), col
+    assert "CF7 and CF8 on the train" in (root / "report.html").read_text(encoding="utf-8")

@@ -43,7 +43,7 @@ from railtune.lti.timeresp import foh_matrices
 from railtune.params import Param
 from railtune.track import GradientProfile, VerticalIrregularity
 
-__all__ = ["SampledLoop", "sampled_loop", "sampled_metrics", "lowest_sample_rate", "SAMPLED_METRICS",
+__all__ = ["SampledLoop", "sampled_loop", "lifted_loop", "sampled_metrics", "lowest_sample_rate", "SAMPLED_METRICS",
            "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics", "assess_sampled"]
 
 
@@ -113,8 +113,17 @@ def sampled_loop(vehicle: Any, controller: Any, fs: float, method: str = "tustin
     rows = [P.output_index("zm_ddot"), P.output_index("deflection")]
     A, Bu, Bw = P.A, P.B[:, [iu]], P.B[:, [iw]]
     Cy, Dyu = P.C[iy], float(P.D[iy, iu])
-    n, nc = A.shape[0], K.nstates
     Phi, Gam = _hold(A, Bu, 1.0 / dc.fs)
+    Abig, F = lifted_loop(Phi, Gam, Cy, Dyu, K, delay)
+    return SampledLoop(dc, A, Bw, Bu, P.C[rows], P.D[rows][:, [iu]], Abig, F, A.shape[0], delay, Cy, Dyu, Phi, Gam)
+
+
+def lifted_loop(Phi: np.ndarray, Gam: np.ndarray, Cy: np.ndarray, Dyu: float, K: StateSpace,
+                delay: int) -> tuple[np.ndarray, np.ndarray]:
+    """(𝔸, F): the loop at the sampling instants, ξ_{k+1} = 𝔸 ξ_k with ξ = [x, u_{k−1}, x_c, y_{k−1} (delay)],
+    and the command u_k = F ξ_k, for the plant x_{k+1} = Φ x_k + Γ u_k, y_k = C_y x_k + D_yu u_{k−1} (sampled just
+    before the update) and the discrete controller K (u = −K ỹ, ỹ the sample or, with ``delay``, the last one)."""
+    n, nc = Phi.shape[0], K.nstates
     # ξ = [x (n), u_prev (1), x_c (nc), y_prev (delay)]
     N = n + 1 + nc + delay
     iu_prev, ic, iyp = n, slice(n + 1, n + 1 + nc), n + 1 + nc
@@ -136,7 +145,7 @@ def sampled_loop(vehicle: Any, controller: Any, fs: float, method: str = "tustin
     Abig[ic, ic] += K.A
     if delay:
         Abig[iyp] = y_row
-    return SampledLoop(dc, A, Bw, Bu, P.C[rows], P.D[rows][:, [iu]], Abig, F, n, delay, Cy, Dyu, Phi, Gam)
+    return Abig, F
 
 
 def _gl(order: int) -> tuple[np.ndarray, np.ndarray]:

@@ -162,6 +162,8 @@ class TiltEvaluator:
     pct_prefilter : filter applied to the lateral acceleration before the P_CT peaks (:mod:`railtune.comfort.pct`).
     """
 
+    _forced_step: float | None = None
+
     def __init__(self, vehicle: TiltEndView | None = None, curve: CurveProfile | None = None,
                  irregularity: LateralIrregularity | None = None, weighting: str | StateSpace = "sperling",
                  loop_plant: Any = "auto", dt: float = 0.005, compensation: float = 0.6,
@@ -195,7 +197,8 @@ class TiltEvaluator:
     # ------------------------------------------------------------------ preparation
     def _curve_grid(self) -> None:
         curve, vehicle = self.curve, self.vehicle
-        h, self.aligned = curve.aligned_step(self.dt)
+        # a forced step (the sampled-data loop's grid, implementation.sampled_tilt.on_grid) steps the knots
+        h, self.aligned = (self._forced_step, False) if self._forced_step else curve.aligned_step(self.dt)
         self.run_end = int(round(curve.duration / h))
         t_need = max(curve.duration, curve.exit_end + 1.6, curve.entry_end + 1.6)
         n = int(np.ceil(t_need / h - 1e-9)) + 1

@@ -31,6 +31,7 @@ from railtune.controllers.family import Family
 from railtune.controllers.registry import FAMILIES
 from railtune.errors import ParameterError, ParameterTypeError
 from railtune.implementation.sampled import IMPLEMENTATION_PARAMS, assess_sampled
+from railtune.implementation.sampled_tilt import assess_sampled_tilt
 from railtune.metrics.registry import COMFORT_KEYS, Evaluation, evaluation_of
 from railtune.models.base import Vehicle
 from railtune.models.registry import vehicle_class
@@ -166,12 +167,13 @@ class Assessment:
         metric the evaluation declares, EN 12299 N_MV included (evaluators skip it unless asked)."""
         fs = self.implementation.get("fs", 0.0)
         if fs:
-            if self.evaluation.name != "vertical":
-                raise ParameterError("fs", fs, f"0 for the {self.kind} vehicle: the sampled-data assessment is written "
-                                     "for vertical vehicles so far")
             imp = self.implementation
-            return assess_sampled(self.evaluator(), self.controller, fs, imp.get("c2d", "tustin"),
-                                  imp.get("delay", 0), imp.get("prewarp_hz", 0.0))
+            sampled = {"vertical": assess_sampled, "tilt": assess_sampled_tilt}.get(self.evaluation.name)
+            if sampled is None:
+                raise ParameterError("fs", fs, f"0 for the {self.kind} vehicle: the sampled-data assessment is written "
+                                     "for the vertical and tilt evaluations so far")
+            return sampled(self.evaluator(), self.controller, fs, imp.get("c2d", "tustin"), imp.get("delay", 0),
+                           imp.get("prewarp_hz", 0.0))
         ev = evaluation_of(vehicle_class(self.kind))
         keys = frozenset({*ev.metric_keys, *(m.key for m in ev.metrics)})
         if not keys & COMFORT_KEYS:

@@ -1,0 +1,298 @@
+"""Sampled-data assessment of the tilt vehicle with its digital controller (issue 17, item 2).
+
+The loop as it runs: y_ecd sampled every T = 1/f_s (it has no feedthrough from δ_ti, so the sample is
+unambiguous), optionally one sample of computation delay, K(z), the command δ_ti held over the interval (ZOH).
+Every tilt metric of :class:`~railtune.metrics.tilt_evaluator.TiltEvaluator` is computed for that loop, exactly:
+
+* **stability**: the loop at the sampling instants (:func:`railtune.implementation.sampled.lifted_loop`);
+* **curve** (P_CT, peaks, r.m.s. deviations, ITAE/IAE): by superposition — the open-loop response of the full
+  model to the curve's piecewise-linear inputs, exact on the grid (:func:`railtune.lti.pwl_response`), plus the
+  response to the held command, stepped exactly (ZOH) on a grid of m = ⌈T/dt⌉ points per sample; the same curve
+  metrics on that grid (the evaluator's, :meth:`TiltEvaluator._curve_metrics`, on a grid of step T/m);
+* **ride quality**: for a stationary lateral irregularity the sampled loop's passenger acceleration is
+  cyclostationary; its time-averaged weighted variance is, per input frequency ω (the uniform-sampling lemma:
+  u_k = U e^{jωkT} held gives the components H₀(jν_l)/T · U e^{jν_l t} at ν_l = ω + l ω_s),
+
+      |W(jω)|² |P_ay + P_au H₀(jω)/T · U|² + Σ_{l≠0} |W(jν_l) P_au(jν_l) H₀(jν_l)/T|² |U|²,
+      U = −K(z) z^{−d} P_ey / (1 + K(z) z^{−d} P_d(z)),  z = e^{jωT},  H₀(s) = (1 − e^{−sT})/s,
+
+  P_d the ZOH-sampled channel δ_ti → y_ecd; the same quadrature nodes as the continuous ride quality, aliases
+  |l| ≤ ``aliases``, the error the sum of the two quadrature rules' difference and the change from half the
+  aliases (``ride_quality_abs_error_pct_g``);
+* **margins, ‖S‖∞, bandwidth**: on the unit circle, L = K(z) z^{−d} P_d(z) with P_d the ZOH-sampled loop plant
+  (the design plant eq. (6) or the model's channel, as the continuous evaluator), on 4 000 frequencies up to
+  Nyquist (a phase crossover at Nyquist itself, where L is real, is the limit ω → ∞ of the margins); ‖W_δ T‖∞
+  (a continuous-time multiplicative-uncertainty weight) and N_MV are not defined here (null).
+
+As f_s grows every metric tends to the continuous design's (tested).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from railtune._scipy_lazy import sos2zpk
+from railtune.comfort.ride_quality import to_pct_g
+from railtune.comfort.weighting import weighting_filter
+from railtune.errors import ParameterError, check_int
+from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
+from railtune.implementation.fixedpoint import WORD_BITS, quantise
+from railtune.implementation.sampled import _hold, lifted_loop
+from railtune.lti import StateSpace, pwl_response
+from railtune.lti.margins import bandwidth_from_sensitivity, loop_margins, sensitivity_peak
+from railtune.metrics.tilt_evaluator import TILT_EXTRA_KEYS, TILT_METRIC_KEYS, TiltEvaluator
+from railtune.metrics.tilt_precedence import is_command_driven
+
+__all__ = ["sampled_tilt_metrics", "SampledTiltMetrics", "on_grid", "aliased_power", "assess_sampled_tilt",
+           "lowest_tilt_rate", "smallest_tilt_word", "TILT_IMPLEMENTATION_METRICS"]
+
+#: The metrics the implementation search holds within tolerance (P_CT standing and ride quality).
+TILT_IMPLEMENTATION_METRICS = ("pct_standing", "ride_quality_pct_g")
+
+
+def on_grid(evaluator: TiltEvaluator, step: float) -> TiltEvaluator:
+    """A copy of ``evaluator`` whose curve grid has exactly the step ``step`` [s] (the curve's knots stepped, not
+    aligned): the sampled loop's grid, m points per sample period."""
+    ev = copy.copy(evaluator)
+    ev.dt = step
+    ev._forced_step = step
+    ev._curve_grid()
+    return ev
+
+
+def _discrete_plant(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float, T: float, z: np.ndarray) -> np.ndarray:
+    """C (zI − Φ)⁻¹ Γ + D of the ZOH-sampled SISO plant (A, B, C, D) at the points ``z``."""
+    Phi, Gam = _hold(A, B.reshape(-1, 1), T)
+    n = A.shape[0]
+    R = z[:, None, None] * np.eye(n)[None] - Phi[None]
+    X = np.linalg.solve(R, np.broadcast_to(Gam.astype(complex), (len(z), n, 1)))[:, :, 0]
+    return X @ C + D
+
+
+def _loop_plant_ss(ev: TiltEvaluator) -> StateSpace:
+    lp = ev.loop_plant
+    if lp.ss is not None:
+        return lp.ss
+    if lp.zpk is not None:
+        return StateSpace.from_zpk(lp.zpk.zeros, lp.zpk.poles, lp.zpk.gain.real)
+    raise ParameterError("loop_plant", lp.label, "a loop plant with a state-space or zero-pole-gain form (the "
+                         "sampled-data margins discretise it)")
+
+
+def _hold_over(fs: float) -> Any:
+    T = 1.0 / fs
+
+    def h0(nu: np.ndarray) -> np.ndarray:            # H₀(jν)/T, its limit 1 at ν = 0
+        x = 1j * nu * T
+        out = np.ones_like(x)
+        nz = np.abs(x) > 1e-12
+        out[nz] = (1.0 - np.exp(-x[nz])) / x[nz]
+        return out
+
+    return h0
+
+
+def aliased_power(w: np.ndarray, P_aw: np.ndarray, P_au: Any, P_ew: np.ndarray, Pd: np.ndarray, Kz: np.ndarray,
+                  fs: float, aliases: int, weight: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    """Time-averaged power of the output a of a sampled-data loop per unit input component at each ω of ``w``
+    (module docstring, the uniform-sampling lemma), with |l| ≤ ``aliases`` and with half as many (the truncation
+    estimate): ``P_aw``, ``P_ew`` the continuous responses input → output and → measurement at ``w``; ``P_au`` a
+    function ν ↦ response actuator → output; ``Pd`` the ZOH-sampled plant and ``Kz`` K(z) z^{−d} at z = e^{jωT};
+    ``weight`` a function ν ↦ |W(jν)|² of the output weighting (default 1)."""
+    T = 1.0 / fs
+    weight = weight or (lambda nu: np.ones(np.shape(nu)))
+    h0 = _hold_over(fs)
+    U = -Kz * P_ew / (1.0 + Kz * Pd)
+    direct = np.abs(P_aw + P_au(w) * h0(w) * U) ** 2 * weight(w)
+    out = []
+    for L in (aliases, aliases // 2):
+        ls = np.array([k for k in range(-L, L + 1) if k != 0], float)
+        nu = np.abs(w[:, None] + ls[None, :] * 2.0 * math.pi / T)     # |response| at −ν is that at ν
+        resp = P_au(nu.ravel()).reshape(nu.shape)
+        out.append(direct + np.sum(np.abs(resp * h0(nu)) ** 2 * weight(nu.ravel()).reshape(nu.shape), axis=1)
+                   * np.abs(U) ** 2)
+    return out[0], out[1]
+
+
+def _ride_quality(ev: TiltEvaluator, dc: Any, delay: int, aliases: int) -> tuple[float, float, float]:
+    T = 1.0 / dc.fs
+    w = ev.rq_w
+    W = weighting_filter(ev.weighting) if isinstance(ev.weighting, str) else ev.weighting
+
+    def weight(nu: np.ndarray) -> np.ndarray:
+        return np.abs(W.freqresp(np.asarray(nu, float).ravel())[:, 0, 0]) ** 2
+
+    base = ev.rq_weight / weight(w)
+    z = np.exp(1j * w * T)
+    Pd = _discrete_plant(ev.A, ev.Bu, ev.Cc[ev.ie], float(ev.Duc[ev.ie]), T, z)
+    Kz = dc.freqresp(w) * z ** (-delay)
+    P_au = ev.vehicle.state_space(tilting=True).select(inputs="delta_ti", outputs="accel_passenger")
+    power, half = aliased_power(w, ev.P_ay, lambda nu: P_au.freqresp(nu)[:, 0, 0], ev.P_ey, Pd, Kz, dc.fs, aliases,
+                                weight)
+    k = ev.rq_split
+
+    def rq(p: np.ndarray, part: slice) -> float:
+        return to_pct_g(math.sqrt(max(float(np.sum(base[part] * p[part])), 0.0)))
+
+    fine, coarse, trunc = rq(power, slice(k, None)), rq(power, slice(0, k)), rq(half, slice(k, None))
+    return fine, abs(fine - coarse) + abs(fine - trunc), 100.0 * (fine / ev.rq0 - 1.0)
+
+
+def _curve(ev: TiltEvaluator, K: StateSpace, fs: float, delay: int) -> tuple[dict[str, float], int]:
+    T = 1.0 / fs
+    m = max(1, int(math.ceil(T / ev.dt - 1e-9)))
+    grid = on_grid(ev, T / m)
+    A, Bu, Cc, Duc = ev.A, ev.Bu.reshape(-1, 1), ev.Cc, ev.Duc
+    y = pwl_response(StateSpace(A, ev.Bw, Cc, ev.Dwc), grid.tk, grid.uk, grid.t)[0]   # the track, δ_ti = 0
+    Ph, Gh = _hold(A, Bu, T / m)
+    n = A.shape[0]
+    Ms, Ns = np.empty((m, 3, n)), np.empty((m, 3))
+    P, G = np.eye(n), np.zeros(n)
+    for i in range(m):
+        Ms[i], Ns[i] = Cc @ P, Cc @ G + Duc
+        P, G = Ph @ P, Ph @ G + Gh[:, 0]
+    PhiT, GamT = P, G                                   # e^{AT} and ∫₀ᵀ e^{Aτ}dτ B_u
+    x, xc, y_prev = np.zeros(n), np.zeros(K.nstates), 0.0
+    Ka, Kb, Kc, Kd = K.A, K.B[:, 0], K.C[0], float(K.D[0, 0])
+    ce = Cc[ev.ie]
+    for k in range(int(math.ceil(grid.n / m))):
+        j = k * m
+        y_k = float(y[j, ev.ie] + ce @ x)
+        y_in = y_prev if delay else y_k
+        u = -(float(Kc @ xc) + Kd * y_in)
+        xc = Ka @ xc + Kb * y_in
+        y_prev = y_k
+        rows = min(m, grid.n - j)
+        y[j:j + rows] += Ms[:rows] @ x + Ns[:rows] * u
+        x = PhiT @ x + GamT * u
+    return grid._curve_metrics(y, {})[0], m
+
+
+@dataclass(frozen=True)
+class SampledTiltMetrics:
+    """:func:`sampled_tilt_metrics` of one design point, in the tilt JSON order."""
+
+    values: dict[str, Any]
+
+    def as_dict(self) -> dict[str, Any]:
+        """The tilt contract keys (:data:`TILT_METRIC_KEYS`), ``n_mv`` (null), then the sample rate, method, delay,
+        the grid's points per sample and the ride quality's error bound."""
+        v = self.values
+        return {**{k: v.get(k) for k in (*TILT_METRIC_KEYS, *TILT_EXTRA_KEYS)}, "fs_hz": v["fs_hz"],
+                "c2d": v["method"], "delay": v["delay"], "substeps": v.get("substeps"),
+                "ride_quality_abs_error_pct_g": v.get("ride_quality_abs_error_pct_g")}
+
+
+def sampled_tilt_metrics(evaluator: TiltEvaluator, controller: Any, fs: float, method: str = "tustin",
+                         delay: int = 0, prewarp_hz: float | None = None, aliases: int = 40,
+                         only: tuple[str, ...] = ("curve", "rq", "loop"),
+                         digital: DigitalController | None = None) -> dict[str, Any]:
+    """The tilt metrics of ``controller`` run at ``fs`` [Hz] on ``evaluator``'s vehicle, curve and track (module
+    docstring); ``None`` metrics when the sampled loop is unstable; ``only`` the groups asked for. ``digital``:
+    this digital controller instead of discretising ``controller`` (e.g. quantised coefficients)."""
+    if controller is None or is_command_driven(controller):
+        raise ParameterError("fs", fs, "0 for the non-tilting vehicle and tilt with precedence (the sampled-data "
+                             "assessment covers the feedback controllers K(s))")
+    delay = check_int("delay", delay, 0)
+    if delay > 1:
+        raise ParameterError("delay", delay, "0 or 1 sample")
+    aliases = check_int("aliases", aliases, 2)
+    dc = digital or digital_controller(controller, fs, method, prewarp_hz, legacy="K")
+    K = StateSpace.from_zpk(*(dc.discrete if dc.discrete is not None else sos2zpk(dc.sos)))
+    T = 1.0 / dc.fs
+    PhiT, GamT = _hold(evaluator.A, evaluator.Bu.reshape(-1, 1), T)
+    Abig, _ = lifted_loop(PhiT, GamT, evaluator.Cc[evaluator.ie], float(evaluator.Duc[evaluator.ie]), K, delay)
+    out: dict[str, Any] = {"fs_hz": dc.fs, "method": method, "delay": delay,
+                           "stable": bool(np.all(np.abs(np.linalg.eigvals(Abig)) < 1.0 - 1e-12))}
+    if not out["stable"]:
+        return out
+    if "curve" in only:
+        curve, out["substeps"] = _curve(evaluator, K, dc.fs, delay)
+        out.update(curve)
+    if "rq" in only:
+        rq, err, deg = _ride_quality(evaluator, dc, delay, aliases)
+        out.update(ride_quality_pct_g=rq, ride_quality_abs_error_pct_g=err, ride_quality_degradation_pct=deg)
+    if "loop" in only:
+        G = _loop_plant_ss(evaluator)
+        # up to just below Nyquist, where L is real (z = −1): rounding decides the sign of Im L exactly there
+        w = np.geomspace(1e-3, 0.9999 * math.pi * dc.fs, 4000)
+
+        def L(x: np.ndarray) -> np.ndarray:            # beyond the grid: its value at Nyquist (the limit ω → ∞)
+            x = np.asarray(x, float)
+            x = np.where(x > w[-1], math.pi * dc.fs, x)
+            zz = np.exp(1j * x * T)
+            return dc.freqresp(x) * zz ** (-delay) * _discrete_plant(G.A, G.B[:, 0], G.C[0], float(G.D[0, 0]), T, zz)
+
+        mg = loop_margins(L, w)
+        out.update(gain_margin_db=mg.gain_margin_db, phase_margin_deg=mg.phase_margin_deg,
+                   sensitivity_peak=sensitivity_peak(L, w)[0], bandwidth_rad_s=bandwidth_from_sensitivity(L, w))
+    return out
+
+
+def assess_sampled_tilt(evaluator: TiltEvaluator, controller: Any, fs: float, c2d: str = "tustin", delay: int = 0,
+                        prewarp_hz: float = 0.0) -> SampledTiltMetrics:
+    """Every sampled-data tilt metric of ``controller`` (``railtune assess tilt … --set fs=500``)."""
+    return SampledTiltMetrics(sampled_tilt_metrics(evaluator, controller, fs, c2d, delay, prewarp_hz or None))
+
+
+def _within(values: dict[str, Any], continuous: dict[str, float], metrics: tuple[str, ...], tolerance: float) -> bool:
+    return bool(values.get("stable")) and all(
+        values.get(k) is not None and abs(values[k] / continuous[k] - 1.0) <= tolerance for k in metrics)
+
+
+def lowest_tilt_rate(evaluator: TiltEvaluator, controller: Any, continuous: dict[str, float],
+                     metrics: tuple[str, ...] = TILT_IMPLEMENTATION_METRICS, tolerance: float = 0.01,
+                     rates: tuple[float, ...] | None = None) -> tuple[float | None, dict[float, dict[str, Any]]]:
+    """The lowest of ``rates`` [Hz] (default the standard rates) from which on (every higher rate too) each of
+    ``metrics`` of the sampled loop is within ``tolerance`` (relative) of ``continuous``, and the metrics at every
+    rate tried (from the top down, stopping at the first miss)."""
+    from railtune.implementation.sampled import STANDARD_RATES_HZ
+
+    if not (math.isfinite(tolerance) and tolerance > 0):
+        raise ParameterError("tolerance", tolerance, "a finite number > 0")
+    only = tuple(g for g, keys in (("curve", ("pct_standing", "pct_seated", "peak_lateral_accel_pct_g")),
+                                   ("rq", ("ride_quality_pct_g", "ride_quality_degradation_pct")))
+                 if set(keys) & set(metrics)) or ("curve", "rq")
+    values: dict[float, dict[str, Any]] = {}
+    lowest = None
+    for fs in sorted(rates or STANDARD_RATES_HZ, reverse=True):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SampleRateWarning)
+            values[fs] = sampled_tilt_metrics(evaluator, controller, fs, only=only)
+        if not _within(values[fs], continuous, metrics, tolerance):
+            break
+        lowest = fs
+    return lowest, dict(sorted(values.items()))
+
+
+def smallest_tilt_word(evaluator: TiltEvaluator, controller: Any, fs: float, continuous: dict[str, float],
+                       metrics: tuple[str, ...] = TILT_IMPLEMENTATION_METRICS, tolerance: float = 0.01
+                       ) -> tuple[int | None, dict[str, Any] | None]:
+    """The smallest coefficient word [bits] (per-section Q formats,
+    :func:`~railtune.implementation.fixedpoint.quantise`) at ``fs`` whose sampled loop keeps each of ``metrics``
+    within ``tolerance`` of ``continuous``, and its metrics; words are tried upwards (quantisation is not monotone
+    in general: the first that passes is the answer)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SampleRateWarning)
+        dc = digital_controller(controller, fs, legacy="K")
+    for w in range(WORD_BITS[0], WORD_BITS[1] + 1):
+        try:
+            q = quantise(dc, w)
+        except ParameterError as exc:
+            if exc.name != "word_bits":
+                raise
+            continue
+        if not q.stable:
+            continue
+        dq = dataclasses.replace(dc, sos=q.sos, discrete=None)
+        values = sampled_tilt_metrics(evaluator, controller, fs, only=("curve", "rq"), digital=dq)
+        if _within(values, continuous, metrics, tolerance):
+            return w, values
+    return None, None

@@ -1,0 +1,127 @@
+"""Sampled-data assessment of the tilt vehicle (issue 17, item 2): the aliasing formula of the ride quality
+against the exact (Lyapunov) sampled-data ride quality of the quarter car, convergence of every tilt metric to
+the continuous design as f_s grows, the computation delay, and `railtune assess tilt … --set fs=500`."""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from railtune.cli.main import main
+from railtune.comfort.ride_quality import to_pct_g
+from railtune.controllers.registry import make_controller
+from railtune.implementation.digital import SampleRateWarning, digital_controller
+from railtune.implementation.sampled import sampled_metrics
+from railtune.implementation.sampled_tilt import (
+    _discrete_plant,
+    aliased_power,
+    sampled_tilt_metrics,
+    smallest_tilt_word,
+)
+from railtune.metrics.tilt_evaluator import TILT_EXTRA_KEYS, TILT_METRIC_KEYS, evaluator
+from railtune.models import QuarterCar
+from railtune.track import VerticalIrregularity
+
+COMPARED = ("pct_standing", "pct_seated", "peak_lateral_accel_pct_g", "rms_lateral_deviation_pct_g",
+            "ride_quality_pct_g", "gain_margin_db", "phase_margin_deg", "sensitivity_peak", "itae")
+
+
+@pytest.fixture(scope="module")
+def cf8():
+    ev = evaluator()
+    ctrl = make_controller("table4", {"row": "CF8"})
+    return ev, ctrl, ev.assess(ctrl).as_dict()
+
+
+@pytest.mark.parametrize("family, params, fs, delay", [
+    ("skyhook", {"c_t": 79.61e3}, 50.0, 0),
+    ("skyhook", {"c_t": 79.61e3}, 20.0, 1),
+    ("self-zero-skyhook", {"c_t": 79.61e3, "w_fc": 1.59}, 30.0, 0),      # y = z̈_m: feedthrough from f_a
+])
+def test_aliasing_formula_is_the_exact_sampled_ride_quality(family, params, fs, delay):
+    """The tilt ride quality's kernel (uniform-sampling lemma, aliases) applied to the quarter car under white
+    track velocity equals the Lyapunov-exact sampled-data ride quality of implementation.sampled (an independent
+    method: covariance at the instants, Van Loan noise, intersample quadrature) to 1e-4 (measured 1e-5: the
+    frequency quadrature is truncated at 20 kHz)."""
+    qc, irr = QuarterCar(), VerticalIrregularity()
+    ctrl = make_controller(family, params)
+    exact = sampled_metrics(qc, ctrl, fs, delay=delay, irregularity=irr, only=("ride_quality_pct_g",))
+    P = qc.state_space()
+    meas = qc.measured_signal(ctrl)
+    dc = digital_controller(ctrl, fs, legacy=qc.legacy_sign_convention)
+    x, wq = np.polynomial.legendre.leggauss(64)
+    edges = np.geomspace(1e-4, 2e4, 121)
+    f = np.concatenate([0.5 * (b - a) * x + 0.5 * (a + b) for a, b in zip(edges[:-1], edges[1:])])
+    wt = np.concatenate([0.5 * (b - a) * wq for a, b in zip(edges[:-1], edges[1:])])
+    w = 2.0 * np.pi * f
+
+    def resp(out, inp):
+        return lambda nu: P.select(inputs=inp, outputs=out).freqresp(np.asarray(nu, float))[:, 0, 0]
+
+    iy, iu = P.output_index(meas), P.input_index("f_a")
+    z = np.exp(1j * w / fs)
+    Pd = _discrete_plant(P.A, P.B[:, iu], P.C[iy], 0.0, 1.0 / fs, z) + P.D[iy, iu] / z   # y sampled before update
+    power, half = aliased_power(w, resp("zm_ddot", "zr_dot")(w), resp("zm_ddot", "f_a"), resp(meas, "zr_dot")(w), Pd,
+                                dc.freqresp(w) * z ** (-delay), fs, 200)
+    rq = to_pct_g(math.sqrt(float(np.sum(wt * power)) * irr.velocity_psd_level))
+    assert rq == pytest.approx(exact["ride_quality_pct_g"], rel=1e-4)
+    rq_half = to_pct_g(math.sqrt(float(np.sum(wt * half)) * irr.velocity_psd_level))
+    assert abs(rq_half - rq) < 1e-5 * rq                                   # the aliases converge
+
+
+def test_sampled_tilt_converges_to_the_continuous_design(cf8):
+    ev, ctrl, cont = cf8
+    errors = {}
+    for fs in (50.0, 500.0, 5000.0):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SampleRateWarning)
+            m = sampled_tilt_metrics(ev, ctrl, fs)
+        assert m["stable"]
+        errors[fs] = {k: abs(m[k] / cont[k] - 1.0) for k in COMPARED}
+        assert m["ride_quality_abs_error_pct_g"] < 1e-6
+    for k in COMPARED:
+        assert errors[5000.0][k] < 2e-3, k
+        assert errors[5000.0][k] < errors[50.0][k], k
+    assert errors[5000.0]["pct_standing"] < 1e-4                         # measured 3e-5
+
+
+def test_a_computation_delay_costs_phase_and_a_low_rate_is_unstable(cf8):
+    ev, ctrl, _ = cf8
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SampleRateWarning)
+        now = sampled_tilt_metrics(ev, ctrl, 100.0, only=("loop",))
+        late = sampled_tilt_metrics(ev, ctrl, 100.0, delay=1, only=("loop",))
+        slow = sampled_tilt_metrics(ev, ctrl, 2.0)
+    assert late["phase_margin_deg"] < now["phase_margin_deg"] - 0.1
+    assert slow["stable"] is False and "pct_standing" not in slow
+
+
+def test_cli_assess_tilt_with_a_sample_rate(cf8, capsys):
+    ev, ctrl, _ = cf8
+    assert main(["assess", "tilt", "--controller", "table4", "--set", "row=CF8", "fs=500", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert list(out) == [*TILT_METRIC_KEYS, *TILT_EXTRA_KEYS, "fs_hz", "c2d", "delay", "substeps",
+                         "ride_quality_abs_error_pct_g"]
+    direct = sampled_tilt_metrics(ev, ctrl, 500.0)
+    for k in COMPARED:
+        assert out[k] == pytest.approx(direct[k], rel=1e-12), k
+    assert out["robust_stability_peak"] is None and out["n_mv"] is None
+    for argv, fragment in ((["--controller", "precedence", "--set", "fs=500"],
+                            "fs=500.0 is invalid: expected 0 for the non-tilting vehicle and tilt with precedence"),
+                           (["--controller", "table4", "--set", "fs=-1"], "fs=-1.0 is invalid"),
+                           (["--controller", "table4", "--set", "fs=500", "delay=2"], "delay=2 is invalid")):
+        assert main(["assess", "tilt", *argv]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and fragment in err[0], err
+
+
+def test_smallest_coefficient_word_keeps_the_metrics(cf8):
+    ev, ctrl, cont = cf8
+    word, values = smallest_tilt_word(ev, ctrl, 200.0, cont)
+    assert word == 14                                                   # measured on this evaluator
+    for k in ("pct_standing", "ride_quality_pct_g"):
+        assert abs(values[k] / cont[k] - 1.0) <= 0.01
