@@ -96,7 +96,7 @@ def test_fixed_point_error_is_within_its_bound(sos, word, seed):
     dc = DigitalController(sos, 100.0, "tustin", None, (np.zeros(0), np.zeros(0), 1.0))
     try:
         fp = fixed_point(dc, word, 2.0)
-    except ParameterError as exc:                      # a word too short (coefficients) or too long (accumulators)
+    except ParameterError as exc:   # a word too short (coefficients, a pole quantised onto |z| = 1) or too long
         assert exc.name == "word_bits"
         return
     y = np.random.default_rng(seed).uniform(-2.0, 2.0, 600)
@@ -118,6 +118,16 @@ def test_fixed_point_bad_input(kwargs, fragment):
     with pytest.raises(ParameterError) as err:
         fixed_point(dc, **kwargs)
     assert fragment in str(err.value)
+
+
+def test_a_pole_quantised_onto_the_unit_circle_asks_for_a_longer_word():
+    """Found by hypothesis: z² − 1.9375 z + 0.93847656 (poles 0.969) in 10 bits becomes (z − 1)(z − 0.9375)."""
+    sos = np.array([[1.0, 0.0, 0.0, 1.0, -1.9375, 0.93847656]])
+    dc = DigitalController(sos, 100.0, "tustin", None, (np.zeros(0), np.zeros(0), 1.0))
+    with pytest.raises(ParameterError, match=r"word_bits=10 is invalid: expected a longer word: quantised to it, a "
+                                             r"pole moves onto the unit circle \(\|z\| = 1"):
+        fixed_point(dc, 10, 2.0)
+    assert fixed_point(dc, 16, 2.0).error_bound > 0
 
 
 def test_an_integrator_needs_a_horizon():

@@ -151,8 +151,13 @@ def _l1(sos: np.ndarray, n: int) -> float:
     return float(np.sum(np.abs(_impulse(sos, n))))
 
 
+def _radius(sos: np.ndarray) -> float:
+    """The largest pole radius of the sections."""
+    return max((float(np.max(np.abs(np.roots(r[3:])))) for r in sos if r[4] or r[5]), default=0.0)
+
+
 def _impulse_length(sos: np.ndarray, fs: float, horizon_s: float | None) -> tuple[int, int | None]:
-    radius = max((float(np.max(np.abs(np.roots(r[3:])))) for r in sos if r[4] or r[5]), default=0.0)
+    radius = _radius(sos)
     if horizon_s is not None:
         n = int(math.ceil(check_positive("horizon_s", horizon_s, "s") * fs))
         if n > _MAX_IMPULSE:
@@ -213,6 +218,9 @@ def fixed_point(dc: DigitalController, word_bits: int, full_scale: float = 1.0,
     if not q.stable:
         raise ParameterError("word_bits", w, "a word whose quantised poles stay inside the unit circle")
     sos = q.sos
+    if horizon_s is None and _radius(sos) >= 1.0 - 1e-9 > _radius(dc.sos):
+        raise ParameterError("word_bits", w, "a longer word: quantised to it, a pole moves onto the unit circle "
+                             f"(|z| = {_radius(sos):.12g}, from {_radius(dc.sos):.12g})")
     n, horizon = _impulse_length(sos, dc.fs, horizon_s)
     frac_in = _fraction_bits(full_scale, w, "the input")
     fo, f1, f2 = [], [], []

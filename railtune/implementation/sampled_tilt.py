@@ -249,7 +249,8 @@ def _within(values: dict[str, Any], continuous: dict[str, float], metrics: tuple
 
 def lowest_tilt_rate(evaluator: TiltEvaluator, controller: Any, continuous: dict[str, float],
                      metrics: tuple[str, ...] = TILT_IMPLEMENTATION_METRICS, tolerance: float = 0.01,
-                     rates: tuple[float, ...] | None = None) -> tuple[float | None, dict[float, dict[str, Any]]]:
+                     rates: tuple[float, ...] | None = None, method: str = "tustin", delay: int = 0
+                     ) -> tuple[float | None, dict[float, dict[str, Any]]]:
     """The lowest of ``rates`` [Hz] (default the standard rates) from which on (every higher rate too) each of
     ``metrics`` of the sampled loop is within ``tolerance`` (relative) of ``continuous``, and the metrics at every
     rate tried (from the top down, stopping at the first miss)."""
@@ -265,7 +266,7 @@ def lowest_tilt_rate(evaluator: TiltEvaluator, controller: Any, continuous: dict
     for fs in sorted(rates or STANDARD_RATES_HZ, reverse=True):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SampleRateWarning)
-            values[fs] = sampled_tilt_metrics(evaluator, controller, fs, only=only)
+            values[fs] = sampled_tilt_metrics(evaluator, controller, fs, method, delay, only=only)
         if not _within(values[fs], continuous, metrics, tolerance):
             break
         lowest = fs
@@ -273,15 +274,15 @@ def lowest_tilt_rate(evaluator: TiltEvaluator, controller: Any, continuous: dict
 
 
 def smallest_tilt_word(evaluator: TiltEvaluator, controller: Any, fs: float, continuous: dict[str, float],
-                       metrics: tuple[str, ...] = TILT_IMPLEMENTATION_METRICS, tolerance: float = 0.01
-                       ) -> tuple[int | None, dict[str, Any] | None]:
+                       metrics: tuple[str, ...] = TILT_IMPLEMENTATION_METRICS, tolerance: float = 0.01,
+                       method: str = "tustin", delay: int = 0) -> tuple[int | None, dict[str, Any] | None]:
     """The smallest coefficient word [bits] (per-section Q formats,
     :func:`~railtune.implementation.fixedpoint.quantise`) at ``fs`` whose sampled loop keeps each of ``metrics``
     within ``tolerance`` of ``continuous``, and its metrics; words are tried upwards (quantisation is not monotone
     in general: the first that passes is the answer)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SampleRateWarning)
-        dc = digital_controller(controller, fs, legacy="K")
+        dc = digital_controller(controller, fs, method, legacy="K")
     for w in range(WORD_BITS[0], WORD_BITS[1] + 1):
         try:
             q = quantise(dc, w)
@@ -292,7 +293,7 @@ def smallest_tilt_word(evaluator: TiltEvaluator, controller: Any, fs: float, con
         if not q.stable:
             continue
         dq = dataclasses.replace(dc, sos=q.sos, discrete=None)
-        values = sampled_tilt_metrics(evaluator, controller, fs, only=("curve", "rq"), digital=dq)
+        values = sampled_tilt_metrics(evaluator, controller, fs, method, delay, only=("curve", "rq"), digital=dq)
         if _within(values, continuous, metrics, tolerance):
             return w, values
     return None, None

@@ -29,15 +29,17 @@ from railtune.models.tilt import TABLE7_PERTURBATIONS, TiltEndView
 from railtune.params import parameters_of
 from railtune.studies.files.checks import MISSING, Checker
 from railtune.studies.files.common import constraints, outputs, params_section, variables
+from railtune.studies.files.implementation import normalise_implementation
 
 __all__ = ["TABLES", "FIGURES", "PLANTS", "DESIGN_FAMILIES", "normalise"]
 
-TABLES = ("assessment", "design", "optima", "robustness")
+TABLES = ("assessment", "design", "optima", "robustness", "implementation")
 FIGURES = ("assessment", "robustness")
 PLANTS = ("P0", *TABLE7_PERTURBATIONS)
 #: Tilt families a [design] can tune.
 DESIGN_FAMILIES = ("pid", "fopid", "precedence")
-_SECTIONS = ("study", "vehicle", "track", "assessment", "controllers", "design", "robustness", "outputs")
+_SECTIONS = ("study", "vehicle", "track", "assessment", "controllers", "design", "robustness", "implementation",
+             "outputs")
 _ASSESSMENT = ("weighting", "compensation", "pct_transition", "dt")
 _FACTORS = ("body_mass_factor", "secondary_stiffness_factor", "secondary_damping_factor")
 
@@ -83,7 +85,8 @@ def normalise(data: Mapping[str, Any], ck: Checker, kind: str = "tilt") -> dict[
         ck.keys("robustness", r, ("plants",))
         rob = {"plants": ck.string_list("robustness.plants", r, "plants", PLANTS, PLANTS)}
     return {"vehicle": vehicle, "track": track, "assessment": assessment, "controllers": controllers,
-            "design": design, "robustness": rob, "outputs": outputs(data, ck, TABLES, FIGURES)}
+            "design": design, "robustness": rob, "implementation": normalise_implementation(data, ck),
+            "outputs": outputs(data, ck, TABLES, FIGURES)}
 
 
 def _vehicle(ck: Checker, veh: Mapping[str, Any]) -> dict[str, Any]:

@@ -22,11 +22,13 @@ from railtune.design.quarter_car import Variable
 from railtune.interop import results_frame
 from railtune.metrics.scenario import TiltScenario
 from railtune.metrics.tilt import TILT_METRIC_KEYS, assess_tilt
+from railtune.metrics.tilt_evaluator import evaluator
 from railtune.metrics.tilt_precedence import with_fixed_kappa
 from railtune.models.tilt import TiltEndView
 from railtune.report import FigureBlock, KeyValueBlock, Paragraph, Section, TableBlock, new_figure, save_figure, style
 from railtune.robustness.tilt import perturbed_vehicle
 from railtune.studies.files.common import QUICK_LIMITS, describe, write_frame
+from railtune.studies.files.implementation import implementation_frame, implementation_section
 from railtune.track.curve import CurveProfile
 from railtune.track.lateral import LateralIrregularity
 
@@ -168,6 +170,15 @@ def run_tilt(study: Any, tmp: Path, quick: bool) -> list[Section]:
         blocks.append(FigureBlock(_bar_figure(assessment, tmp / "figures" / "assessment.png"),
                                   "P_CT (standing) and ride-quality degradation per controller"))
     sections.append(Section("Assessment", blocks))
+    if cfg.get("implementation") is not None and ctrls:
+        vehicle, curve, irr = tilt_scenario(cfg)
+        a = cfg["assessment"]
+        ev = evaluator(vehicle, curve, irr, a["weighting"], dt=a["dt"], compensation=a["compensation"],
+                       pct_transition=a["pct_transition"])
+        frame = implementation_frame(cfg["implementation"], ctrls, "tilt", ev)
+        if "implementation" in tables:
+            write_frame(frame, tmp / "tables" / "implementation.csv")
+        sections.append(implementation_section(frame, cfg["implementation"], "tilt"))
     if cfg["robustness"] is not None and ctrls:
         plants = cfg["robustness"]["plants"]
         frame = pd.DataFrame([{"plant": p, "controller": n, **_assess(cfg, c, p)} for p in plants

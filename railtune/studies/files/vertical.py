@@ -29,14 +29,15 @@ from railtune.models.registry import vehicle_class
 from railtune.params import parameters_of
 from railtune.studies.files.checks import MISSING, Checker
 from railtune.studies.files.common import constraints, outputs, params_section, variables
+from railtune.studies.files.implementation import normalise_implementation
 from railtune.studies.files.side_view_comparison import SCHEMES
 
 __all__ = ["TABLES", "FIGURES", "normalise", "MAX_GRID"]
 
-TABLES = ("assessment", "design", "optima", "sweep", "robustness", "comparison")
+TABLES = ("assessment", "design", "optima", "sweep", "robustness", "comparison", "implementation")
 FIGURES = ("sweep", "robustness", "trade_off")
 MAX_GRID = 100_000
-_SECTIONS = ("study", "vehicle", "track", "controller", "design", "sweep", "robustness", "outputs")
+_SECTIONS = ("study", "vehicle", "track", "controller", "design", "sweep", "robustness", "implementation", "outputs")
 #: the side view's further section (:mod:`railtune.studies.files.side_view_comparison`)
 _SIDE_VIEW_SECTIONS = ("comparison",)
 
@@ -80,9 +81,15 @@ def normalise(data: Mapping[str, Any], ck: Checker, kind: str) -> dict[str, Any]
     robustness = _robustness(data, ck, design, [p.name for p in veh_params])
     if robustness is not None and not complete and design is None:
         ck.add("robustness", data.get("robustness"), "a complete [controller] or a [design] to evaluate")
+    implementation = normalise_implementation(data, ck)
+    if implementation is not None and evaluation.name != "vertical":
+        ck.add("implementation", data.get("implementation"), f"no [implementation] for the {kind} vehicle (its "
+               "sampled-data assessment is not written yet)")
+    elif implementation is not None and not complete and design is None:
+        ck.add("implementation", data.get("implementation"), "a complete [controller] or a [design] to implement")
     out = {"vehicle": vehicle, "track": track,
            "controller": {"family": family, "params": params, "complete": complete},
-           "design": design, "sweep": sweep, "robustness": robustness,
+           "design": design, "sweep": sweep, "robustness": robustness, "implementation": implementation,
            "outputs": outputs(data, ck, TABLES, FIGURES)}
     if side_view:
         out["comparison"] = _comparison(data, ck)

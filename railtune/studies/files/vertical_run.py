@@ -29,6 +29,7 @@ from railtune.models.registry import vehicle_class
 from railtune.report import FigureBlock, KeyValueBlock, Paragraph, Section, TableBlock, new_figure, save_figure, style
 from railtune.robustness.quarter_car import count_within, perturbed_vehicles, plant_monte_carlo
 from railtune.studies.files.common import QUICK_LIMITS, describe, write_frame
+from railtune.studies.files.implementation import implementation_frame, implementation_section
 from railtune.studies.files.side_view_comparison import comparison_section, model_checks_section
 
 __all__ = ["run_vertical", "sweep_grid", "evaluate_sweep", "vertical_scenario", "study_setting"]
@@ -299,6 +300,12 @@ def run_vertical(study: Any, tmp: Path, quick: bool) -> list[Section]:
     if "assessment" in cfg["outputs"]["tables"]:
         write_frame(assessment, tmp / "tables" / "assessment.csv")
     sections.append(Section("Assessment", [TableBlock(assessment, "tables/assessment.csv", float_format=".5g")]))
+    if cfg.get("implementation") is not None:
+        _, ev = vertical_scenario(cfg, kind)
+        frame = implementation_frame(cfg["implementation"], {n: c for n, (c, _) in schemes.items()}, "vertical", ev)
+        if "implementation" in cfg["outputs"]["tables"]:
+            write_frame(frame, tmp / "tables" / "implementation.csv")
+        sections.append(implementation_section(frame, cfg["implementation"], "vertical"))
     if cfg["sweep"] is not None:
         sections.append(_sweep_section(cfg, kind, tmp, quick, base))
     if cfg["robustness"] is not None:
