@@ -13,7 +13,7 @@ from typing import Any
 
 __all__ = ["brentq", "minimize_scalar", "minimize", "least_squares", "matrix_balance",
            "solve_continuous_lyapunov", "expm", "eigvals", "eigh", "lfilter", "gammaln", "rgamma",
-           "chdtri", "sosfilt", "sosfilt_zi", "bilinear_zpk", "zpk2sos", "sos2zpk", "sosfreqz",
+           "chdtri", "sosfilt", "sosfilt_zi", "bilinear_zpk", "zpk2sos", "sos2zpk", "sosfreqz", "butter",
            "solve_discrete_lyapunov"]
 
 
@@ -44,5 +44,6 @@ sosfilt_zi = _lazy("scipy.signal", "sosfilt_zi")
 bilinear_zpk = _lazy("scipy.signal", "bilinear_zpk")
 zpk2sos = _lazy("scipy.signal", "zpk2sos")
 sos2zpk = _lazy("scipy.signal", "sos2zpk")
+butter = _lazy("scipy.signal", "butter")
 sosfreqz = _lazy("scipy.signal", "sosfreqz")
 solve_discrete_lyapunov = _lazy("scipy.linalg", "solve_discrete_lyapunov")

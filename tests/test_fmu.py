@@ -253,3 +253,30 @@ def test_no_warning_on_an_equilibrium(quarter_car_fmus):
         warnings.simplefilter("error")
         v = FmuVehicle(fmu=str(quarter_car_fmus["directional"]), start="m=35e3", **MAPPING)
     assert v.state_space().A[1, 0] == pytest.approx(-700e3 / 35e3, rel=1e-12)
+
+
+def test_study_file_with_the_fmu_as_vehicle(quarter_car_fmus, tmp_path):
+    """kind = "fmu": the FMU path relative to the study file's folder; assessment and a design equal the built-in
+    quarter car's (the same design problem on both vehicles)."""
+    import pandas as pd
+
+    from railtune.studies.files import load_study, run_study
+
+    folder = tmp_path / "project"
+    folder.mkdir()
+    shutil.copy(quarter_car_fmus["directional"], folder / "car.fmu")
+    mapping = "\n".join(f'{k} = "{v}"' for k, v in MAPPING.items())
+    body = ('[controller]\nfamily = "self-zero-skyhook"\nc_t = 79.61e3\nw_fc = 1.59\n\n[design]\n'
+            'objective = "ride_quality_pct_g"\nn_starts = 2\n\n[[design.constraints]]\nmetric = "max_deflection_mm"\n'
+            'upper = 60.0\n\n[design.variables.c_t]\nlow = 50e3\nhigh = 200e3\n')
+    (folder / "fmu.toml").write_text(f'[study]\nname = "on-fmu"\nkind = "fmu"\nseed = 2\n\n[vehicle]\nfmu = "car.fmu"\n'
+                                     f"{mapping}\n\n{body}")
+    (folder / "qc.toml").write_text(f'[study]\nname = "on-qc"\nkind = "quarter-car"\nseed = 2\n\n{body}')
+    out = tmp_path / "out"
+    for name in ("fmu.toml", "qc.toml"):
+        run_study(load_study(folder / name), out)
+    a = pd.read_csv(out / "on-fmu" / "tables" / "assessment.csv").set_index("scheme")
+    b = pd.read_csv(out / "on-qc" / "tables" / "assessment.csv").set_index("scheme")
+    for scheme in ("controller", "design"):
+        for k in ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak"):
+            assert a.loc[scheme, k] == pytest.approx(b.loc[scheme, k], rel=1e-6), (scheme, k)

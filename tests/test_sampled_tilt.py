@@ -105,7 +105,7 @@ def test_cli_assess_tilt_with_a_sample_rate(cf8, capsys):
     assert main(["assess", "tilt", "--controller", "table4", "--set", "row=CF8", "fs=500", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert list(out) == [*TILT_METRIC_KEYS, *TILT_EXTRA_KEYS, "fs_hz", "c2d", "delay", "substeps",
-                         "ride_quality_abs_error_pct_g"]
+                         "ride_quality_abs_error_pct_g", "aa_hz"]
     direct = sampled_tilt_metrics(ev, ctrl, 500.0)
     for k in COMPARED:
         assert out[k] == pytest.approx(direct[k], rel=1e-12), k
@@ -125,3 +125,52 @@ def test_smallest_coefficient_word_keeps_the_metrics(cf8):
     assert word == 14                                                   # measured on this evaluator
     for k in ("pct_standing", "ride_quality_pct_g"):
         assert abs(values[k] / cont[k] - 1.0) <= 0.01
+
+
+def test_antialias_filter_is_the_butterworth():
+    from railtune.implementation.sampled import antialias_filter
+
+    for order in (1, 2, 4):
+        F = antialias_filter(50.0, order)
+        w = 2.0 * np.pi * np.array([1e-6, 50.0, 500.0])
+        g = np.abs(F.freqresp(w)[:, 0, 0])
+        assert g[0] == pytest.approx(1.0, rel=1e-9) and g[1] == pytest.approx(2 ** -0.5, rel=1e-9)
+        assert g[2] == pytest.approx(10.0 ** -order, rel=0.01)             # n-th order roll-off
+    for kwargs, fragment in (({"aa_hz": 0.0}, "aa_hz=0.0 is invalid"), ({"aa_hz": 50.0, "order": 9},
+                                                                           "aa_order=9 is invalid")):
+        with pytest.raises(Exception, match=fragment.replace("(", r"\(")):
+            antialias_filter(**kwargs)
+
+
+def test_antialias_filter_in_the_sampled_loops(cf8):
+    """Vertical: the Lyapunov-exact ride quality with the filter equals the aliasing formula with the filter on the
+    measurement path; a filter far above the band changes nothing (1e-4). Tilt: a low cut-off costs phase."""
+    from railtune.implementation.sampled import antialias_filter, with_antialias
+
+    qc, irr, fs = QuarterCar(), VerticalIrregularity(), 50.0
+    ctrl = make_controller("skyhook", {"c_t": 79.61e3})
+    exact = sampled_metrics(qc, ctrl, fs, irregularity=irr, aa_hz=10.0, aa_order=2)
+    plain = sampled_metrics(qc, ctrl, fs, irregularity=irr)
+    far = sampled_metrics(qc, ctrl, fs, irregularity=irr, aa_hz=1e5)
+    assert far["ride_quality_pct_g"] == pytest.approx(plain["ride_quality_pct_g"], rel=1e-4)
+    P, F = qc.state_space(), antialias_filter(10.0, 2)
+    iy, iu, iw = P.output_index("zm_dot"), P.input_index("f_a"), P.input_index("zr_dot")
+    A, Bu, _, Cy, Dyu = with_antialias(P.A, P.B[:, [iu]], P.B[:, [iw]], P.C[iy], 0.0, P.D[iy, [iw]], F)
+    f = np.geomspace(1e-4, 2e4, 40000)
+    w = 2.0 * np.pi * f
+    z = np.exp(1j * w / fs)
+    dc = digital_controller(ctrl, fs, legacy="-K")
+
+    def resp(out, inp):
+        return lambda nu: P.select(inputs=inp, outputs=out).freqresp(np.asarray(nu, float))[:, 0, 0]
+
+    Pew = resp("zm_dot", "zr_dot")(w) * F.freqresp(w)[:, 0, 0]
+    power, _ = aliased_power(w, resp("zm_ddot", "zr_dot")(w), resp("zm_ddot", "f_a"), Pew,
+                             _discrete_plant(A, Bu[:, 0], Cy, Dyu, 1.0 / fs, z), dc.freqresp(w), fs, 100)
+    rq = to_pct_g(math.sqrt(float(np.trapezoid(power, f)) * irr.velocity_psd_level))
+    assert rq == pytest.approx(exact["ride_quality_pct_g"], rel=1e-3)
+    assert abs(exact["ride_quality_pct_g"] / plain["ride_quality_pct_g"] - 1.0) > 1e-3   # the filter matters
+    ev, tilt, _ = cf8
+    low = sampled_tilt_metrics(ev, tilt, 500.0, only=("loop",), aa_hz=2.0)
+    none = sampled_tilt_metrics(ev, tilt, 500.0, only=("loop",))
+    assert low["phase_margin_deg"] < none["phase_margin_deg"] - 1.0

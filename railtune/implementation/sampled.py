@@ -20,6 +20,9 @@ fundamental-harmonic approximation:
 * **‖S‖∞**: S = 1/(1 + K_d P_d) on the unit circle, P_d the sampled plant u_k → y_k (ZOH, the sampling convention
   and the delay included), on 4 000 log-spaced frequencies up to Nyquist.
 
+An anti-aliasing filter (``aa_hz``, ``aa_order``: an analog Butterworth between the measurement and the sampler,
+:func:`antialias_filter`) joins the plant as further states, so every metric above includes it exactly.
+
 As f_s grows every metric tends to the continuous design's (tested); a zero controller gives the continuous
 open-loop values exactly (tested).
 """
@@ -33,9 +36,9 @@ from typing import Any
 
 import numpy as np
 
-from railtune._scipy_lazy import expm, matrix_balance, solve_discrete_lyapunov
+from railtune._scipy_lazy import butter, expm, matrix_balance, solve_discrete_lyapunov
 from railtune.comfort.ride_quality import to_pct_g
-from railtune.errors import ParameterError, check_int
+from railtune.errors import ParameterError, check_int, check_positive
 from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
 from railtune.lti.c2d import C2D_METHODS
 from railtune.lti.statespace import StateSpace
@@ -43,8 +46,9 @@ from railtune.lti.timeresp import foh_matrices
 from railtune.params import Param
 from railtune.track import GradientProfile, VerticalIrregularity
 
-__all__ = ["SampledLoop", "sampled_loop", "lifted_loop", "sampled_metrics", "lowest_sample_rate", "SAMPLED_METRICS",
-           "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics", "assess_sampled"]
+__all__ = ["SampledLoop", "sampled_loop", "lifted_loop", "antialias_filter", "with_antialias", "sampled_metrics",
+           "lowest_sample_rate", "SAMPLED_METRICS", "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics",
+           "assess_sampled"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,19 +88,58 @@ def _hold(A: np.ndarray, B: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndar
 
 
 def _noise_cov(A: np.ndarray, BWB: np.ndarray, tau: float) -> np.ndarray:
-    """∫₀^τ e^{As} BWBᵀ e^{Aᵀs} ds by Van Loan's block exponential."""
+    """∫₀^τ e^{As} BWBᵀ e^{Aᵀs} ds by Van Loan's block exponential; on a stiff plant (‖A‖₁τ > 4, e.g. a fast
+    anti-aliasing filter, where the block's e^{−Aτ} would overflow) over τ/2^k and doubled k times,
+    Q(2h) = Q(h) + e^{Ah} Q(h) e^{Aᵀh}."""
     n = A.shape[0]
+    norm = float(np.max(np.sum(np.abs(A), axis=0))) * tau if n else 0.0
+    k = max(0, math.ceil(math.log2(norm / 4.0))) if norm > 4.0 else 0
+    h = tau / 2.0 ** k
     M = np.zeros((2 * n, 2 * n))
     M[:n, :n], M[:n, n:], M[n:, n:] = -A, BWB, A.T
-    E = expm(M * tau)
+    E = expm(M * h)
     Q = E[n:, n:].T @ E[:n, n:]
+    Phi = E[n:, n:].T                                     # e^{Ah}
+    for _ in range(k):
+        Q = Q + Phi @ Q @ Phi.T
+        Phi = Phi @ Phi
     return 0.5 * (Q + Q.T)
 
 
+def antialias_filter(aa_hz: float, order: int = 2) -> StateSpace:
+    """The analog anti-aliasing filter before the sampler: Butterworth of ``order`` (1–8) with its −3 dB cut-off at
+    ``aa_hz`` [Hz] (:func:`scipy.signal.butter`, analog), unit DC gain."""
+    aa_hz = check_positive("aa_hz", aa_hz, "Hz")
+    if not math.isfinite(aa_hz):
+        raise ParameterError("aa_hz", aa_hz, "a finite cut-off frequency in Hz")
+    order = check_int("aa_order", order, 1)
+    if order > 8:
+        raise ParameterError("aa_order", order, "an integer in [1, 8]")
+    z, p, k = butter(order, 2.0 * math.pi * aa_hz, analog=True, output="zpk")
+    return StateSpace.from_zpk(z, p, float(k))
+
+
+def with_antialias(A: np.ndarray, Bu: np.ndarray, Bw: np.ndarray, Cy: np.ndarray, Dyu: float, Dyw: np.ndarray,
+                   F: StateSpace | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """(A, B_u, B_w, C_y, D_yu) of the plant with the filter ``F`` between its measurement and the sampler
+    (states: the plant's, then the filter's); unchanged when ``F`` is None. The filter is strictly proper or not:
+    its feedthrough D_f carries into C_y and D_yu."""
+    if F is None:
+        return A, Bu, Bw, Cy, Dyu
+    n, nf = A.shape[0], F.nstates
+    bf, cf, df = F.B[:, 0], F.C[0], float(F.D[0, 0])
+    Aa = np.zeros((n + nf, n + nf))
+    Aa[:n, :n], Aa[n:, :n], Aa[n:, n:] = A, np.outer(bf, Cy), F.A
+    Bua = np.vstack([Bu.reshape(n, -1), (bf * Dyu).reshape(nf, -1)])
+    Bwa = np.vstack([Bw.reshape(n, -1), np.outer(bf, np.atleast_1d(Dyw))])
+    return Aa, Bua, Bwa, np.concatenate([df * Cy, cf]), df * Dyu
+
+
 def sampled_loop(vehicle: Any, controller: Any, fs: float, method: str = "tustin", delay: int = 0,
-                 prewarp_hz: float | None = None) -> SampledLoop:
+                 prewarp_hz: float | None = None, aa_hz: float = 0.0, aa_order: int = 2) -> SampledLoop:
     """The sampled-data loop of a vertical ``vehicle`` (one actuator, one disturbance) with ``controller`` run at
-    ``fs`` [Hz] by ``method``, ``delay`` samples of computation delay (0 or 1)."""
+    ``fs`` [Hz] by ``method``, ``delay`` samples of computation delay (0 or 1), an anti-aliasing Butterworth of
+    ``aa_order`` at ``aa_hz`` before the sampler (0: none, :func:`antialias_filter`)."""
     delay = check_int("delay", delay, 0)
     if delay > 1:
         raise ParameterError("delay", delay, "0 or 1 sample")
@@ -111,11 +154,13 @@ def sampled_loop(vehicle: Any, controller: Any, fs: float, method: str = "tustin
     if P.D[iy, iw] != 0.0:
         raise ParameterError("measured", meas, "a measurement without direct feedthrough from the track input")
     rows = [P.output_index("zm_ddot"), P.output_index("deflection")]
-    A, Bu, Bw = P.A, P.B[:, [iu]], P.B[:, [iw]]
-    Cy, Dyu = P.C[iy], float(P.D[iy, iu])
+    aa = antialias_filter(aa_hz, aa_order) if aa_hz else None
+    A, Bu, Bw, Cy, Dyu = with_antialias(P.A, P.B[:, [iu]], P.B[:, [iw]], P.C[iy], float(P.D[iy, iu]),
+                                        P.D[iy, [iw]], aa)
+    Cz = np.hstack([P.C[rows], np.zeros((len(rows), A.shape[0] - P.A.shape[0]))])
     Phi, Gam = _hold(A, Bu, 1.0 / dc.fs)
     Abig, F = lifted_loop(Phi, Gam, Cy, Dyu, K, delay)
-    return SampledLoop(dc, A, Bw, Bu, P.C[rows], P.D[rows][:, [iu]], Abig, F, A.shape[0], delay, Cy, Dyu, Phi, Gam)
+    return SampledLoop(dc, A, Bw, Bu, Cz, P.D[rows][:, [iu]], Abig, F, A.shape[0], delay, Cy, Dyu, Phi, Gam)
 
 
 def lifted_loop(Phi: np.ndarray, Gam: np.ndarray, Cy: np.ndarray, Dyu: float, K: StateSpace,
@@ -210,7 +255,8 @@ STANDARD_RATES_HZ = (25.0, 50.0, 100.0, 200.0, 250.0, 500.0, 1000.0, 2000.0, 500
 def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tustin", delay: int = 0,
                     irregularity: VerticalIrregularity | None = None, gradient: GradientProfile | None = None,
                     prewarp_hz: float | None = None, order: int = 24, substeps: int = 8,
-                    duration_s: float = 10.0, only: tuple[str, ...] = SAMPLED_METRICS) -> dict[str, Any]:
+                    duration_s: float = 10.0, only: tuple[str, ...] = SAMPLED_METRICS, aa_hz: float = 0.0,
+                    aa_order: int = 2) -> dict[str, Any]:
     """Ride quality [%g] (with its quadrature error), max deflection on the gradient [mm], min damping [%],
     ‖S‖∞ and stability of the sampled-data loop (module docstring); ``None`` metrics when unstable; ``only``
     the metrics asked for."""
@@ -221,8 +267,9 @@ def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tus
         else irregularity
     irregularity.require_white("the sampled-data ride quality")
     gradient = GradientProfile() if gradient is None else gradient
-    loop = sampled_loop(vehicle, controller, fs, method, delay, prewarp_hz)
-    out: dict[str, Any] = {"stable": loop.stable(), "fs_hz": loop.digital.fs, "method": method, "delay": delay}
+    loop = sampled_loop(vehicle, controller, fs, method, delay, prewarp_hz, aa_hz, aa_order)
+    out: dict[str, Any] = {"stable": loop.stable(), "fs_hz": loop.digital.fs, "method": method, "delay": delay,
+                           "aa_hz": aa_hz}
     if not out["stable"]:
         return {**out, "ride_quality_pct_g": None, "ride_quality_abs_error_pct_g": None, "max_deflection_mm": None,
                 "min_damping_pct": None, "sensitivity_peak": None}
@@ -285,6 +332,9 @@ IMPLEMENTATION_PARAMS: tuple[Param, ...] = (
     Param("c2d", "tustin", "-", "discretisation of the controller", "issue 17", kind="choice", choices=C2D_METHODS),
     Param("delay", 0, "-", "computation delay [samples]", "issue 17", low=0, high=1, kind="int"),
     Param("prewarp_hz", 0.0, "Hz", "Tustin prewarp frequency (0: none)", "issue 17", low=0.0),
+    Param("aa_hz", 0.0, "Hz", "cut-off of the anti-aliasing Butterworth before the sampler (0: none)", "issue 17",
+          low=0.0),
+    Param("aa_order", 2, "-", "order of the anti-aliasing Butterworth", "issue 17", low=1, high=8, kind="int"),
 )
 
 
@@ -306,15 +356,16 @@ class SampledMetrics:
         v = self.values
         keys = ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak", "stable")
         return {**{k: v.get(k) for k in keys}, "n_mv": None, "fs_hz": v["fs_hz"], "c2d": v["method"],
-                "delay": v["delay"], "ride_quality_abs_error_pct_g": v.get("ride_quality_abs_error_pct_g")}
+                "delay": v["delay"], "ride_quality_abs_error_pct_g": v.get("ride_quality_abs_error_pct_g"),
+                "aa_hz": v.get("aa_hz", 0.0)}
 
 
 def assess_sampled(evaluator: Any, controller: Any, fs: float, c2d: str = "tustin", delay: int = 0,
-                   prewarp_hz: float = 0.0) -> SampledMetrics:
+                   prewarp_hz: float = 0.0, aa_hz: float = 0.0, aa_order: int = 2) -> SampledMetrics:
     """The sampled-data metrics of ``controller`` on a vertical ``evaluator``'s vehicle, gradient and track."""
     if getattr(evaluator, "band_hz", None) is not None:
         raise ParameterError("rq_band", evaluator.band_hz, "no band for the sampled-data ride quality (exact H2)")
     if controller is None:
         raise ParameterError("fs", fs, "0 for the passive vehicle (it has no digital controller)")
     return SampledMetrics(sampled_metrics(evaluator.vehicle, controller, fs, c2d, delay, evaluator.irregularity,
-                                          evaluator.gradient, prewarp_hz or None))
+                                          evaluator.gradient, prewarp_hz or None, aa_hz=aa_hz, aa_order=aa_order))

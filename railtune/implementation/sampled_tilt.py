@@ -24,6 +24,9 @@ Every tilt metric of :class:`~railtune.metrics.tilt_evaluator.TiltEvaluator` is 
   Nyquist (a phase crossover at Nyquist itself, where L is real, is the limit ω → ∞ of the margins); ‖W_δ T‖∞
   (a continuous-time multiplicative-uncertainty weight) and N_MV are not defined here (null).
 
+An anti-aliasing Butterworth (``aa_hz``, ``aa_order``, :func:`railtune.implementation.sampled.antialias_filter`)
+between y_ecd and the sampler joins the model as further states, in every metric above.
+
 As f_s grows every metric tends to the continuous design's (tested).
 """
 
@@ -44,9 +47,10 @@ from railtune.comfort.weighting import weighting_filter
 from railtune.errors import ParameterError, check_int
 from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
 from railtune.implementation.fixedpoint import WORD_BITS, quantise
-from railtune.implementation.sampled import _hold, lifted_loop
+from railtune.implementation.sampled import _hold, antialias_filter, lifted_loop, with_antialias
 from railtune.lti import StateSpace, pwl_response
 from railtune.lti.margins import bandwidth_from_sensitivity, loop_margins, sensitivity_peak
+from railtune.lti.statespace import series
 from railtune.metrics.tilt_evaluator import TILT_EXTRA_KEYS, TILT_METRIC_KEYS, TiltEvaluator
 from railtune.metrics.tilt_precedence import is_command_driven
 
@@ -65,6 +69,31 @@ def on_grid(evaluator: TiltEvaluator, step: float) -> TiltEvaluator:
     ev._forced_step = step
     ev._curve_grid()
     return ev
+
+
+@dataclass(frozen=True, eq=False)
+class _Channel:
+    """The full model with the anti-aliasing filter (if any) between y_ecd and the sampler: states the model's
+    then the filter's; outputs y_ecd, ÿ_vm, roll gyro (the evaluator's) and the sampled measurement (row 3)."""
+
+    A: np.ndarray
+    Bu: np.ndarray
+    Bw: np.ndarray
+    C: np.ndarray
+    Du: np.ndarray
+    Dw: np.ndarray
+    filter: StateSpace | None
+
+
+def _channel(ev: TiltEvaluator, aa_hz: float, aa_order: int) -> _Channel:
+    F = antialias_filter(aa_hz, aa_order) if aa_hz else None
+    ie = ev.ie
+    A, Bu, Bw, Cy, Dyu = with_antialias(ev.A, ev.Bu.reshape(-1, 1), ev.Bw, ev.Cc[ie], float(ev.Duc[ie]),
+                                        ev.Dwc[ie], F)
+    nf = A.shape[0] - ev.A.shape[0]
+    df = 1.0 if F is None else float(F.D[0, 0])
+    C = np.vstack([np.hstack([ev.Cc, np.zeros((ev.Cc.shape[0], nf))]), Cy[None, :]])
+    return _Channel(A, Bu[:, 0], Bw, C, np.append(ev.Duc, Dyu), np.vstack([ev.Dwc, df * ev.Dwc[ie][None, :]]), F)
 
 
 def _discrete_plant(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float, T: float, z: np.ndarray) -> np.ndarray:
@@ -121,7 +150,7 @@ def aliased_power(w: np.ndarray, P_aw: np.ndarray, P_au: Any, P_ew: np.ndarray, 
     return out[0], out[1]
 
 
-def _ride_quality(ev: TiltEvaluator, dc: Any, delay: int, aliases: int) -> tuple[float, float, float]:
+def _ride_quality(ev: TiltEvaluator, ch: _Channel, dc: Any, delay: int, aliases: int) -> tuple[float, float, float]:
     T = 1.0 / dc.fs
     w = ev.rq_w
     W = weighting_filter(ev.weighting) if isinstance(ev.weighting, str) else ev.weighting
@@ -131,10 +160,11 @@ def _ride_quality(ev: TiltEvaluator, dc: Any, delay: int, aliases: int) -> tuple
 
     base = ev.rq_weight / weight(w)
     z = np.exp(1j * w * T)
-    Pd = _discrete_plant(ev.A, ev.Bu, ev.Cc[ev.ie], float(ev.Duc[ev.ie]), T, z)
+    Pd = _discrete_plant(ch.A, ch.Bu, ch.C[3], float(ch.Du[3]), T, z)
     Kz = dc.freqresp(w) * z ** (-delay)
     P_au = ev.vehicle.state_space(tilting=True).select(inputs="delta_ti", outputs="accel_passenger")
-    power, half = aliased_power(w, ev.P_ay, lambda nu: P_au.freqresp(nu)[:, 0, 0], ev.P_ey, Pd, Kz, dc.fs, aliases,
+    P_ey = ev.P_ey if ch.filter is None else ev.P_ey * ch.filter.freqresp(w)[:, 0, 0]
+    power, half = aliased_power(w, ev.P_ay, lambda nu: P_au.freqresp(nu)[:, 0, 0], P_ey, Pd, Kz, dc.fs, aliases,
                                 weight)
     k = ev.rq_split
 
@@ -145,15 +175,15 @@ def _ride_quality(ev: TiltEvaluator, dc: Any, delay: int, aliases: int) -> tuple
     return fine, abs(fine - coarse) + abs(fine - trunc), 100.0 * (fine / ev.rq0 - 1.0)
 
 
-def _curve(ev: TiltEvaluator, K: StateSpace, fs: float, delay: int) -> tuple[dict[str, float], int]:
+def _curve(ev: TiltEvaluator, ch: _Channel, K: StateSpace, fs: float, delay: int) -> tuple[dict[str, float], int]:
     T = 1.0 / fs
     m = max(1, int(math.ceil(T / ev.dt - 1e-9)))
     grid = on_grid(ev, T / m)
-    A, Bu, Cc, Duc = ev.A, ev.Bu.reshape(-1, 1), ev.Cc, ev.Duc
-    y = pwl_response(StateSpace(A, ev.Bw, Cc, ev.Dwc), grid.tk, grid.uk, grid.t)[0]   # the track, δ_ti = 0
+    A, Bu, Cc, Duc = ch.A, ch.Bu.reshape(-1, 1), ch.C, ch.Du
+    y = pwl_response(StateSpace(A, ch.Bw, Cc, ch.Dw), grid.tk, grid.uk, grid.t)[0]   # the track, δ_ti = 0
     Ph, Gh = _hold(A, Bu, T / m)
     n = A.shape[0]
-    Ms, Ns = np.empty((m, 3, n)), np.empty((m, 3))
+    Ms, Ns = np.empty((m, 4, n)), np.empty((m, 4))
     P, G = np.eye(n), np.zeros(n)
     for i in range(m):
         Ms[i], Ns[i] = Cc @ P, Cc @ G + Duc
@@ -161,10 +191,11 @@ def _curve(ev: TiltEvaluator, K: StateSpace, fs: float, delay: int) -> tuple[dic
     PhiT, GamT = P, G                                   # e^{AT} and ∫₀ᵀ e^{Aτ}dτ B_u
     x, xc, y_prev = np.zeros(n), np.zeros(K.nstates), 0.0
     Ka, Kb, Kc, Kd = K.A, K.B[:, 0], K.C[0], float(K.D[0, 0])
-    ce = Cc[ev.ie]
+    ce, de = Cc[3], float(Duc[3])
+    u = 0.0
     for k in range(int(math.ceil(grid.n / m))):
         j = k * m
-        y_k = float(y[j, ev.ie] + ce @ x)
+        y_k = float(y[j, 3] + ce @ x + de * u)         # sampled just before the update (u: the previous command)
         y_in = y_prev if delay else y_k
         u = -(float(Kc @ xc) + Kd * y_in)
         xc = Ka @ xc + Kb * y_in
@@ -172,7 +203,7 @@ def _curve(ev: TiltEvaluator, K: StateSpace, fs: float, delay: int) -> tuple[dic
         rows = min(m, grid.n - j)
         y[j:j + rows] += Ms[:rows] @ x + Ns[:rows] * u
         x = PhiT @ x + GamT * u
-    return grid._curve_metrics(y, {})[0], m
+    return grid._curve_metrics(y[:, :3], {})[0], m
 
 
 @dataclass(frozen=True)
@@ -187,13 +218,14 @@ class SampledTiltMetrics:
         v = self.values
         return {**{k: v.get(k) for k in (*TILT_METRIC_KEYS, *TILT_EXTRA_KEYS)}, "fs_hz": v["fs_hz"],
                 "c2d": v["method"], "delay": v["delay"], "substeps": v.get("substeps"),
-                "ride_quality_abs_error_pct_g": v.get("ride_quality_abs_error_pct_g")}
+                "ride_quality_abs_error_pct_g": v.get("ride_quality_abs_error_pct_g"), "aa_hz": v.get("aa_hz", 0.0)}
 
 
 def sampled_tilt_metrics(evaluator: TiltEvaluator, controller: Any, fs: float, method: str = "tustin",
                          delay: int = 0, prewarp_hz: float | None = None, aliases: int = 40,
                          only: tuple[str, ...] = ("curve", "rq", "loop"),
-                         digital: DigitalController | None = None) -> dict[str, Any]:
+                         digital: DigitalController | None = None, aa_hz: float = 0.0,
+                         aa_order: int = 2) -> dict[str, Any]:
     """The tilt metrics of ``controller`` run at ``fs`` [Hz] on ``evaluator``'s vehicle, curve and track (module
     docstring); ``None`` metrics when the sampled loop is unstable; ``only`` the groups asked for. ``digital``:
     this digital controller instead of discretising ``controller`` (e.g. quantised coefficients)."""
@@ -207,20 +239,21 @@ def sampled_tilt_metrics(evaluator: TiltEvaluator, controller: Any, fs: float, m
     dc = digital or digital_controller(controller, fs, method, prewarp_hz, legacy="K")
     K = StateSpace.from_zpk(*(dc.discrete if dc.discrete is not None else sos2zpk(dc.sos)))
     T = 1.0 / dc.fs
-    PhiT, GamT = _hold(evaluator.A, evaluator.Bu.reshape(-1, 1), T)
-    Abig, _ = lifted_loop(PhiT, GamT, evaluator.Cc[evaluator.ie], float(evaluator.Duc[evaluator.ie]), K, delay)
-    out: dict[str, Any] = {"fs_hz": dc.fs, "method": method, "delay": delay,
+    ch = _channel(evaluator, aa_hz, aa_order)
+    PhiT, GamT = _hold(ch.A, ch.Bu.reshape(-1, 1), T)
+    Abig, _ = lifted_loop(PhiT, GamT, ch.C[3], float(ch.Du[3]), K, delay)
+    out: dict[str, Any] = {"fs_hz": dc.fs, "method": method, "delay": delay, "aa_hz": aa_hz,
                            "stable": bool(np.all(np.abs(np.linalg.eigvals(Abig)) < 1.0 - 1e-12))}
     if not out["stable"]:
         return out
     if "curve" in only:
-        curve, out["substeps"] = _curve(evaluator, K, dc.fs, delay)
+        curve, out["substeps"] = _curve(evaluator, ch, K, dc.fs, delay)
         out.update(curve)
     if "rq" in only:
-        rq, err, deg = _ride_quality(evaluator, dc, delay, aliases)
+        rq, err, deg = _ride_quality(evaluator, ch, dc, delay, aliases)
         out.update(ride_quality_pct_g=rq, ride_quality_abs_error_pct_g=err, ride_quality_degradation_pct=deg)
     if "loop" in only:
-        G = _loop_plant_ss(evaluator)
+        G = _loop_plant_ss(evaluator) if ch.filter is None else series(_loop_plant_ss(evaluator), ch.filter)
         # up to just below Nyquist, where L is real (z = −1): rounding decides the sign of Im L exactly there
         w = np.geomspace(1e-3, 0.9999 * math.pi * dc.fs, 4000)
 
@@ -237,9 +270,10 @@ def sampled_tilt_metrics(evaluator: TiltEvaluator, controller: Any, fs: float, m
 
 
 def assess_sampled_tilt(evaluator: TiltEvaluator, controller: Any, fs: float, c2d: str = "tustin", delay: int = 0,
-                        prewarp_hz: float = 0.0) -> SampledTiltMetrics:
+                        prewarp_hz: float = 0.0, aa_hz: float = 0.0, aa_order: int = 2) -> SampledTiltMetrics:
     """Every sampled-data tilt metric of ``controller`` (``railtune assess tilt … --set fs=500``)."""
-    return SampledTiltMetrics(sampled_tilt_metrics(evaluator, controller, fs, c2d, delay, prewarp_hz or None))
+    return SampledTiltMetrics(sampled_tilt_metrics(evaluator, controller, fs, c2d, delay, prewarp_hz or None,
+                                                   aa_hz=aa_hz, aa_order=aa_order))
 
 
 def _within(values: dict[str, Any], continuous: dict[str, float], metrics: tuple[str, ...], tolerance: float) -> bool:
@@ -249,8 +283,8 @@ def _within(values: dict[str, Any], continuous: dict[str, float], metrics: tuple
 
 def lowest_tilt_rate(evaluator: TiltEvaluator, controller: Any, continuous: dict[str, float],
                      metrics: tuple[str, ...] = TILT_IMPLEMENTATION_METRICS, tolerance: float = 0.01,
-                     rates: tuple[float, ...] | None = None, method: str = "tustin", delay: int = 0
-                     ) -> tuple[float | None, dict[float, dict[str, Any]]]:
+                     rates: tuple[float, ...] | None = None, method: str = "tustin", delay: int = 0,
+                     aa_hz: float = 0.0, aa_order: int = 2) -> tuple[float | None, dict[float, dict[str, Any]]]:
     """The lowest of ``rates`` [Hz] (default the standard rates) from which on (every higher rate too) each of
     ``metrics`` of the sampled loop is within ``tolerance`` (relative) of ``continuous``, and the metrics at every
     rate tried (from the top down, stopping at the first miss)."""
@@ -266,7 +300,8 @@ def lowest_tilt_rate(evaluator: TiltEvaluator, controller: Any, continuous: dict
     for fs in sorted(rates or STANDARD_RATES_HZ, reverse=True):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SampleRateWarning)
-            values[fs] = sampled_tilt_metrics(evaluator, controller, fs, method, delay, only=only)
+            values[fs] = sampled_tilt_metrics(evaluator, controller, fs, method, delay, only=only, aa_hz=aa_hz,
+                                              aa_order=aa_order)
         if not _within(values[fs], continuous, metrics, tolerance):
             break
         lowest = fs
@@ -275,7 +310,8 @@ def lowest_tilt_rate(evaluator: TiltEvaluator, controller: Any, continuous: dict
 
 def smallest_tilt_word(evaluator: TiltEvaluator, controller: Any, fs: float, continuous: dict[str, float],
                        metrics: tuple[str, ...] = TILT_IMPLEMENTATION_METRICS, tolerance: float = 0.01,
-                       method: str = "tustin", delay: int = 0) -> tuple[int | None, dict[str, Any] | None]:
+                       method: str = "tustin", delay: int = 0, aa_hz: float = 0.0, aa_order: int = 2
+                       ) -> tuple[int | None, dict[str, Any] | None]:
     """The smallest coefficient word [bits] (per-section Q formats,
     :func:`~railtune.implementation.fixedpoint.quantise`) at ``fs`` whose sampled loop keeps each of ``metrics``
     within ``tolerance`` of ``continuous``, and its metrics; words are tried upwards (quantisation is not monotone
@@ -293,7 +329,8 @@ def smallest_tilt_word(evaluator: TiltEvaluator, controller: Any, fs: float, con
         if not q.stable:
             continue
         dq = dataclasses.replace(dc, sos=q.sos, discrete=None)
-        values = sampled_tilt_metrics(evaluator, controller, fs, method, delay, only=("curve", "rq"), digital=dq)
+        values = sampled_tilt_metrics(evaluator, controller, fs, method, delay, only=("curve", "rq"), digital=dq,
+                                      aa_hz=aa_hz, aa_order=aa_order)
         if _within(values, continuous, metrics, tolerance):
             return w, values
     return None, None

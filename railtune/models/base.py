@@ -68,6 +68,8 @@ class Vehicle:
     legacy_sign_convention: ClassVar[str] = "K"
     #: The measurement a controller reads when it names none.
     default_measurement: ClassVar[str] = ""
+    #: Parameters that are file paths (e.g. an FMU): a study file gives them relative to its own folder.
+    file_parameters: ClassVar[tuple[str, ...]] = ()
     #: Where :meth:`close` applies the feedback's minus sign: ``"input"`` (the controller reads −y) or
     #: ``"output"`` (it drives −K y). The same loop; each vehicle keeps the realisation of its first-wave
     #: closed loop, so its results stay bitwise what they were.

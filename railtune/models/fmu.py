@@ -55,6 +55,7 @@ class FmuVehicle(Vehicle):
     performance: ClassVar[tuple[Signal, ...]] = (Signal("zm_ddot", "m/s^2", "body vertical acceleration"),
                                                   Signal("deflection", "m", "suspension deflection"))
     default_measurement: ClassVar[str] = "zm_ddot"
+    file_parameters: ClassVar[tuple[str, ...]] = ("fmu",)
 
     fmu: str = param(REQUIRED, "-", "path of the FMI 2.0 model-exchange FMU", source=_SOURCE, kind="text")
     f_a: str = _signal("f_a", "the actuator force input [N]")

@@ -173,7 +173,7 @@ class Assessment:
                 raise ParameterError("fs", fs, f"0 for the {self.kind} vehicle: the sampled-data assessment is written "
                                      "for the vertical and tilt evaluations so far")
             return sampled(self.evaluator(), self.controller, fs, imp.get("c2d", "tustin"), imp.get("delay", 0),
-                           imp.get("prewarp_hz", 0.0))
+                           imp.get("prewarp_hz", 0.0), imp.get("aa_hz", 0.0), imp.get("aa_order", 2))
         ev = evaluation_of(vehicle_class(self.kind))
         keys = frozenset({*ev.metric_keys, *(m.key for m in ev.metrics)})
         if not keys & COMFORT_KEYS:

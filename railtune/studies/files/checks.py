@@ -89,9 +89,11 @@ class StudySyntaxError(StudyFileError):
 class Checker:
     """Collects :class:`Problem` s; the ``lines`` map locates each key path in the source text."""
 
-    def __init__(self, lines: Mapping[str, int]) -> None:
+    def __init__(self, lines: Mapping[str, int], base_dir: str | None = None) -> None:
         self.lines = dict(lines)
         self.problems: list[Problem] = []
+        #: the study file's folder: file paths in it (a vehicle's ``file_parameters``) are relative to it
+        self.base_dir = base_dir
 
     # ------------------------------------------------------------------ recording
     def add(self, path: str, value: Any, expected: str) -> None:

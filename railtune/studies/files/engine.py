@@ -79,7 +79,8 @@ def parse_study(text: str, source: str = "<study>") -> Study:
         if m:
             message = f"{message[:m.start()]}{message[m.end():]} (column {m.group(2)})"
         raise StudySyntaxError(source, message, line) from None
-    ck = Checker(key_lines(text))
+    origin = Path(source)
+    ck = Checker(key_lines(text), str(origin.resolve().parent) if origin.is_file() else None)
     config = normalise(data, ck)
     if ck.problems:
         problems = sorted(ck.problems, key=lambda p: (p.line if p.line is not None else 10 ** 9, p.path))

@@ -5,6 +5,8 @@
     c2d = "tustin"           # tustin | zoh | matched
     delay = 0                # computation delay [samples], 0 or 1
     prewarp_hz = 0.0         # Tustin prewarp frequency (0: none)
+    aa_hz = 0.0              # anti-aliasing Butterworth before the sampler: cut-off [Hz] (0: none) ...
+    aa_order = 2             # ... and order (1-8)
     tolerance = 0.01         # relative tolerance of the searches below
     lowest_rate = true       # the lowest standard rate keeping the key metrics within tolerance
     smallest_word = true     # at that rate, the smallest coefficient word doing the same
@@ -36,7 +38,7 @@ from railtune.studies.files.checks import MISSING, Checker
 
 __all__ = ["normalise_implementation", "implementation_frame", "implementation_section", "KEYS", "COMPARED"]
 
-KEYS = ("fs", "c2d", "delay", "prewarp_hz", "tolerance", "lowest_rate", "smallest_word")
+KEYS = ("fs", "c2d", "delay", "prewarp_hz", "aa_hz", "aa_order", "tolerance", "lowest_rate", "smallest_word")
 #: The metrics listed per evaluation (the first ones are the searches' key metrics).
 COMPARED = {"vertical": ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak"),
             "tilt": ("pct_standing", "ride_quality_pct_g", "peak_lateral_accel_pct_g", "gain_margin_db",
@@ -67,6 +69,8 @@ def normalise_implementation(data: Mapping[str, Any], ck: Checker) -> dict[str, 
             "c2d": ck.choice("implementation.c2d", t, "c2d", C2D_METHODS, "tustin"),
             "delay": ck.integer("implementation.delay", t, "delay", 0, 0, 1),
             "prewarp_hz": ck.number("implementation.prewarp_hz", t, "prewarp_hz", 0.0, low=0.0, unit="Hz"),
+            "aa_hz": ck.number("implementation.aa_hz", t, "aa_hz", 0.0, low=0.0, unit="Hz"),
+            "aa_order": ck.integer("implementation.aa_order", t, "aa_order", 2, 1, 8),
             "tolerance": ck.number("implementation.tolerance", t, "tolerance", 0.01, low=0.0, high=1.0,
                                    low_open=True, high_open=True),
             "lowest_rate": ck.boolean("implementation.lowest_rate", t, "lowest_rate", True),
@@ -78,7 +82,7 @@ def _search(evaluation: str, ev: Any, ctrl: Any, cont: dict[str, Any], cfg: Mapp
     tol = cfg["tolerance"]
     if not cfg["lowest_rate"]:
         return None, None
-    how = {"method": cfg["c2d"], "delay": cfg["delay"]}
+    how = {"method": cfg["c2d"], "delay": cfg["delay"], "aa_hz": cfg["aa_hz"], "aa_order": cfg["aa_order"]}
     if evaluation == "tilt":
         lowest, _ = lowest_tilt_rate(ev, ctrl, cont, tolerance=tol, **how)
         word = smallest_tilt_word(ev, ctrl, lowest, cont, tolerance=tol, **how)[0] \
@@ -108,9 +112,10 @@ def implementation_frame(cfg: Mapping[str, Any], schemes: Mapping[str, Any], eva
         for fs in cfg["fs"]:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", SampleRateWarning)
-                s = sampled_of(ev, ctrl, fs, cfg["c2d"], cfg["delay"], cfg["prewarp_hz"]).as_dict()
+                s = sampled_of(ev, ctrl, fs, cfg["c2d"], cfg["delay"], cfg["prewarp_hz"], cfg["aa_hz"],
+                               cfg["aa_order"]).as_dict()
             row: dict[str, Any] = {"scheme": name, "fs_hz": fs, "c2d": cfg["c2d"], "delay": cfg["delay"],
-                                   "stable": bool(s["stable"])}
+                                   "aa_hz": cfg["aa_hz"], "stable": bool(s["stable"])}
             for k in COMPARED[evaluation]:
                 c, v = cont.get(k), s.get(k)
                 row[f"{k} (continuous)"] = c
@@ -125,7 +130,9 @@ def implementation_frame(cfg: Mapping[str, Any], schemes: Mapping[str, Any], eva
 def implementation_section(frame: pd.DataFrame, cfg: Mapping[str, Any], evaluation: str) -> Section:
     key = " and ".join(_KEY_METRICS[evaluation])
     about = (f"The controllers as digital controllers: {cfg['c2d']} K(z), the command held (ZOH), the measurement "
-             f"sampled before the update, {cfg['delay']} sample(s) of computation delay, every metric of the "
+             "sampled before the update" + (f" through a Butterworth of order {cfg['aa_order']} at "
+                                             f"{cfg['aa_hz']:g} Hz" if cfg["aa_hz"] else "")
+             + f", {cfg['delay']} sample(s) of computation delay, every metric of the "
              f"sampled-data loop computed exactly. The lowest standard rate keeps {key} within "
              f"{100 * cfg['tolerance']:g} % of the continuous design at every rate above it; the word is the smallest "
              "coefficient word (per-section Q formats) at that rate doing the same"

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 from railtune.controllers.registry import FAMILIES, families_for
@@ -116,6 +117,8 @@ def _vehicle(ck: Checker, cls: Any, table: Mapping[str, Any]) -> dict[str, Any]:
     """Every parameter value of the ``[vehicle]`` section's vehicle: the defaults — or, for a vehicle with named
     parameter sets, the chosen ``parameter_set``'s values — with the given keys on top."""
     options = {p.name: p for p in cls.options()}
+    table = {k: (str(Path(ck.base_dir) / v) if k in cls.file_parameters and isinstance(v, str) and v
+                 and ck.base_dir and not Path(v).is_absolute() else v) for k, v in table.items()}
     given = params_section(ck, "vehicle", {k: v for k, v in table.items() if k not in options}, cls.parameters())
     if "parameter_set" in options:
         name = ck.param("vehicle.parameter_set", table, "parameter_set", options["parameter_set"]) \
