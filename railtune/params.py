@@ -42,7 +42,7 @@ from railtune.errors import (
 )
 
 __all__ = ["REQUIRED", "Param", "param", "param_field", "parameters_of", "validate_fields", "check_known",
-           "param_table", "suggest"]
+           "param_table", "suggest", "VALIDITY_SPAN", "span"]
 
 
 class _Required:
@@ -66,6 +66,17 @@ class _Required:
 REQUIRED: Any = _Required()
 
 KINDS = ("real", "int", "bool", "choice", "text")
+
+#: Validity span of a physical model parameter around its published value: six decades either way. Beyond it an
+#: entry of a model overflows or its modes separate by more than the solvers resolve (issue 19's fuzzing: k_sy =
+#: 1e300 overflowed a square, m_c = 5e-324 a division). Limits of the model, not design ranges.
+VALIDITY_SPAN = 1e6
+
+
+def span(default: float) -> dict[str, float]:
+    """``low``/``high`` keywords of :func:`param` for a positive parameter: within :data:`VALIDITY_SPAN` of
+    ``default`` either way."""
+    return {"low": default / VALIDITY_SPAN, "high": default * VALIDITY_SPAN}
 
 
 @dataclass(frozen=True)

@@ -82,7 +82,7 @@ def test_console_script_no_traceback():
                            "--set", "m=0"], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
-    assert "m=0.0 is invalid: expected a finite number > 0 kg" in proc.stderr
+    assert "m=0.0 is invalid: expected a number in [1, 1e+06] kg" in proc.stderr
 
 
 def test_version_is_printed(capsys):

@@ -182,7 +182,7 @@ def test_decoupled_side_view_is_two_quarter_cars(family, params):
     metrics over each bogie are the quarter car's with m = m_c/2 (same k_s, c_s, k_d and controller). The centre
     sees the average of the two, delayed by 2 l_c / v, so it is not a quarter car's."""
     m_c, l_c = 32e3, 9.5
-    v = SideView(flexible=False, J_c=m_c * l_c ** 2, m_b=0.1, J_b=1e-8, k_p=1e12, c_p=7e5, l_w=1e-5)
+    v = SideView(flexible=False, J_c=m_c * l_c ** 2, m_b=0.1, J_b=1476e-6, k_p=1e12, c_p=7e5, l_w=1e-5)
     sa = assessment("side-view", family, {**params, **{k: getattr(v, k) for k in ("flexible", "J_c", "m_b", "J_b",
                                                                                   "k_p", "c_p", "l_w")}})
     side = sa.assess()

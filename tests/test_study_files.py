@@ -62,7 +62,7 @@ def test_three_mistakes_reported_together():
     assert isinstance(err, ParameterError) and isinstance(err, ValueError)
     got = {p.path: p for p in err.problems}
     assert set(got) == {"vehicle.m", "track.sped", "design.objective"}
-    assert got["vehicle.m"].value == -30e3 and "> 0" in got["vehicle.m"].expected and got["vehicle.m"].line == 6
+    assert got["vehicle.m"].value == -30e3 and "[1, 1e+06]" in got["vehicle.m"].expected and got["vehicle.m"].line == 6
     assert got["track.sped"].line == 9 and "speed" in got["track.sped"].expected
     assert got["design.objective"].value == "comfort" and "ride_quality_pct_g" in got["design.objective"].expected
     assert got["design.objective"].line == 17

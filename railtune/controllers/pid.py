@@ -50,7 +50,8 @@ class PID:
     ti: float = param(unit="s", doc="integral time constant", source="tilt-pid-2017 eq. (10)", low=0.0,
                       low_open=True)
     td: float = param(0.0, "s", "derivative time constant (0: PI)", source="tilt-pid-2017 eq. (10)", low=0.0)
-    N: float = param(1000.0, "rad/s", "derivative filter corner", source="tilt-pid-2017 §4", low=0.0, low_open=True)
+    # validity: N = 1e-300 rad/s overflowed the realisation
+    N: float = param(1000.0, "rad/s", "derivative filter corner", source="tilt-pid-2017 §4", low=1e-3)
     sign_convention = "K"
 
     def __post_init__(self) -> None:

@@ -92,8 +92,8 @@ class PrecedenceTilt:
         servo of eq. (A6) alone is the local loop).
     """
 
-    cutoff_hz: float = param(0.5, "Hz", "low-pass corner of the command filter", source=SRC, low=0.0,
-                             low_open=True, high=100.0, aliases=("fc", "f_c"))
+    cutoff_hz: float = param(0.5, "Hz", "low-pass corner of the command filter", source=SRC, low=1e-3,
+                             high=100.0, aliases=("fc", "f_c"))    # 1e-30 Hz overflowed the filter's lag
     filter_order: int = param(2, "-", "order of the command filter", source=SRC, low=1, high=4, kind="int",
                               aliases=("order",))
     filter_type: str = param("butterworth", "-", "command filter shape", source=SRC, kind="choice",
@@ -117,6 +117,10 @@ class PrecedenceTilt:
 
     def __post_init__(self) -> None:
         validate_fields(self)
+        for name in ("local_kp", "local_ki"):       # 1e-300 made the local loop's balancing overflow
+            v = getattr(self, name)
+            if 0.0 < v < 1e-9:
+                raise ParameterError(name, v, "0 (no local PI) or at least 1e-09")
 
     # ------------------------------------------------------------------ the filter
     @property

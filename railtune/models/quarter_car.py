@@ -61,12 +61,15 @@ class QuarterCar(Vehicle):
     sign_at: ClassVar[str] = "output"
     default_measurement: ClassVar[str] = "zm_ddot"
 
-    m: float = param(30e3, "kg", "body mass", source=_SOURCE, low=0.0, low_open=True)
-    k_s: float = param(700e3, "N/m", "secondary suspension stiffness", source=_SOURCE, low=0.0, low_open=True)
+    # validity limits, not design ranges (k_s = 1e300 N/m made the H2 Lyapunov equation singular, m = 5e-324 kg
+    # overflowed the model)
+    m: float = param(30e3, "kg", "body mass", source=_SOURCE, low=1.0, high=1e6)
+    k_s: float = param(700e3, "N/m", "secondary suspension stiffness", source=_SOURCE, low=0.0, low_open=True,
+                       high=1e10)
     c_s: float = param(50e3, "N s/m", "passive secondary damper (passive vehicle only)", source=_SOURCE, low=0.0,
-                       low_open=True)
+                       low_open=True, high=1e9)
     k_d: float = param(7e6, "N/m", "damper end stiffness in series with c_s (passive vehicle only)", source=_SOURCE,
-                       low=0.0, low_open=True)
+                       low=0.0, low_open=True, high=1e11)
 
     def replace(self, **changes: float) -> QuarterCar:
         """A copy with some parameters changed (validated; unknown names raise :class:`ParameterError`)."""

@@ -40,7 +40,15 @@ from railtune.errors import ParameterError, check_choice, check_in_range, check_
 from railtune.lti import StateSpace
 from railtune.lti.statespace import connect
 from railtune.models.base import Signal, Vehicle, controller_realisation
-from railtune.params import Param, check_known, param, suggest, validate_fields
+from railtune.params import (
+    VALIDITY_SPAN,
+    Param,
+    check_known,
+    param,
+    span,
+    suggest,
+    validate_fields,
+)
 
 __all__ = ["SideView", "SIDE_VIEW_PRESETS", "bending_mode_shape", "BEAM_BETA", "BEAM_SIGMA", "POSITIONS",
            "ModalSkyhook", "MODE_NAMES"]
@@ -72,6 +80,10 @@ def bending_mode_shape(x_m: Any, length_m: float) -> np.ndarray:
 #: Pole names of the passive vehicle's modes, in :meth:`SideView.modes` order.
 MODE_NAMES = ("body bounce", "body pitch", "body bending", "bogie bounce (in phase)", "bogie bounce (anti-phase)",
               "bogie pitch (front)", "bogie pitch (rear)")
+
+
+#: The longest wheelset delay the side view accepts [s] (a speed so low that the track passes in a day).
+MAX_DELAY_S = 1e5
 
 
 @dataclass(frozen=True)
@@ -109,31 +121,30 @@ class SideView(Vehicle):
     legacy_sign_convention: ClassVar[str] = "-K"
     default_measurement: ClassVar[str] = "zm_ddot"
 
-    m_c: float = param(32e3, "kg", "car body mass", source=_MANCHESTER, low=0.0, low_open=True)
-    J_c: float = param(1.97e6, "kg m^2", "car body pitch inertia", source=_MANCHESTER, low=0.0, low_open=True)
+    m_c: float = param(32e3, "kg", "car body mass", source=_MANCHESTER, **span(32e3))
+    J_c: float = param(1.97e6, "kg m^2", "car body pitch inertia", source=_MANCHESTER, **span(1.97e6))
     L: float = param(25.0, "m", "car body length (beam of the bending mode)", source=_ASSUMED + "; TTB-2D pads 3 m "
-                     "past each pivot", low=0.0, low_open=True)
+                     "past each pivot", **span(25.0))
     f_b: float = param(10.0, "Hz", "first vertical bending frequency of the free body", source=_ASSUMED,
-                       low=0.0, low_open=True)
+                       low=0.0, low_open=True, high=1e4, note="(above 10 kHz: flexible = false, the rigid body)")
     zeta_b: float = param(0.02, "-", "modal damping ratio of the bending mode", source=_ASSUMED, low=0.0, high=1.0,
                           note="(damping ratio)")
     flexible: bool = param(True, "-", "include the bending mode (false: rigid body, EI -> infinity)",
                            source="railtune", kind="bool")
-    l_c: float = param(9.5, "m", "half distance between the bogie centres", source=_MANCHESTER, low=0.0,
-                       low_open=True)
-    l_w: float = param(1.28, "m", "half wheelbase of a bogie", source=_MANCHESTER, low=0.0, low_open=True)
-    m_b: float = param(2615.0, "kg", "bogie frame mass", source=_MANCHESTER, low=0.0, low_open=True)
-    J_b: float = param(1476.0, "kg m^2", "bogie frame pitch inertia", source=_MANCHESTER, low=0.0, low_open=True)
+    l_c: float = param(9.5, "m", "half distance between the bogie centres", source=_MANCHESTER, **span(9.5))
+    l_w: float = param(1.28, "m", "half wheelbase of a bogie", source=_MANCHESTER, **span(1.28))
+    m_b: float = param(2615.0, "kg", "bogie frame mass", source=_MANCHESTER, **span(2615.0))
+    J_b: float = param(1476.0, "kg m^2", "bogie frame pitch inertia", source=_MANCHESTER, **span(1476.0))
     k_p: float = param(2.4e6, "N/m", "primary vertical stiffness per wheelset (2 x 1.2 MN/m per axlebox)",
-                       source=_MANCHESTER, low=0.0, low_open=True)
+                       source=_MANCHESTER, **span(2.4e6))
     c_p: float = param(8e3, "N s/m", "primary vertical damping per wheelset (2 x 4 kN s/m per axlebox)",
-                       source=_MANCHESTER, low=0.0)
+                       source=_MANCHESTER, low=0.0, high=8e3 * VALIDITY_SPAN)
     k_s: float = param(860e3, "N/m", "secondary vertical stiffness per bogie (2 x 430 kN/m per side)",
-                       source=_MANCHESTER, low=0.0, low_open=True)
+                       source=_MANCHESTER, **span(860e3))
     c_s: float = param(40e3, "N s/m", "passive secondary damper per bogie (2 x 20 kN s/m per side; passive only)",
-                       source=_MANCHESTER, low=0.0, low_open=True)
+                       source=_MANCHESTER, **span(40e3))
     k_d: float = param(7e6, "N/m", "damper end stiffness in series with c_s, per bogie (passive only)", source=_QC,
-                       low=0.0, low_open=True)
+                       **span(7e6))
     series_damper: bool = param(True, "-", "passive damper acts through k_d (false: directly, as the benchmark)",
                                 source="railtune", kind="bool")
 
@@ -184,6 +195,10 @@ class SideView(Vehicle):
         """Delays τ_j of the wheelset inputs behind the leading one at ``speed_m_s`` [s]: (x_1 − x_j)/v."""
         v = check_positive("speed", speed_m_s, "m/s")
         x = self.wheelset_positions
+        slowest = float(x[0] - x[-1]) / MAX_DELAY_S
+        if v < slowest:       # 1e-300 m/s overflowed the delays' frequency responses
+            raise ParameterError("speed", v, f"at least {slowest:.3g} m/s (the wheelset delays stay below "
+                                 f"{MAX_DELAY_S:g} s)")
         return (x[0] - x) / v
 
     def position_x(self, position: str | float) -> float:

@@ -35,7 +35,8 @@ from railtune.lti.plant import SisoPlant, as_siso_plant
 from railtune.lti.statespace import StateSpace
 from railtune.lti.zpk import SortedZpk
 from railtune.models.base import Signal, Vehicle, controller_realisation, controller_response
-from railtune.params import Param, param
+from railtune.params import VALIDITY_SPAN, Param, param, span
+from railtune.track.limits import MAX_SPEED_M_S
 
 __all__ = [
     "TiltEndView", "TILT_STATES", "TILT_INPUTS", "TRACK_INPUTS", "TILT_OUTPUTS", "TABLE7_PERTURBATIONS",
@@ -53,12 +54,15 @@ TILT_OUTPUTS = ("y_ecd", "accel_passenger", "theta_2sr", "roll_gyro", "theta_v",
 
 
 def _p(default: float, unit: str, source: str, doc: str, bound: str = "") -> Any:
-    """A parameter field: ``bound`` "positive" (> 0), "nonnegative" (>= 0) or "" (any finite number)."""
+    """A parameter field: ``bound`` "positive" (within :data:`~railtune.params.VALIDITY_SPAN` of the default
+    either way), "nonnegative" (0 up to the span times the default) or "" (signed, within the span times
+    max(|default|, 1))."""
     if bound == "positive":
-        return param(default, unit, doc, source=source, low=0.0, low_open=True)
+        return param(default, unit, doc, source=source, **span(default))
     if bound == "nonnegative":
-        return param(default, unit, doc, source=source, low=0.0)
-    return param(default, unit, doc, source=source)
+        return param(default, unit, doc, source=source, low=0.0, high=default * VALIDITY_SPAN)
+    signed = VALIDITY_SPAN * max(abs(default), 1.0)
+    return param(default, unit, doc, source=source, low=-signed, high=signed)
 
 
 SEED = "seed (paper Appendix 1/3)"
@@ -138,7 +142,7 @@ class TiltEndView(Vehicle):
     h_g2: float = _p(0.50, "m", ASSUMED, "bogie c.o.g. above rail (theta0_ddot term only)")
     lambda1: float = _p(0.6154, "-", IDENT, "acceleration weight of eq. (7)")
     lambda2: float = _p(0.3852, "-", IDENT, "secondary roll weight of eq. (7)")
-    speed: float = _p(58.0, "m/s", "paper Table 2 / §2.2", "forward speed", "nonnegative")
+    speed: float = param(58.0, "m/s", "forward speed", source="paper Table 2 / §2.2", low=0.0, high=MAX_SPEED_M_S)
     g: float = _p(9.81, "m/s^2", "standard", "gravitational acceleration", "positive")
     actuator_c1: float = _p(22.0, "1/s", SEED, "eq. (A6) velocity coefficient", "positive")
     actuator_c0: float = _p(483.6, "1/s^2", SEED, "eq. (A6) position coefficient", "positive")

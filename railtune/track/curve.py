@@ -45,6 +45,7 @@ import numpy as np
 
 from railtune.errors import ParameterError, check_in_range, check_positive
 from railtune.params import param, validate_fields
+from railtune.track.limits import MAX_SPEED_M_S, MIN_SPEED_M_S
 
 __all__ = ["CurveProfile", "CURVE_SIGNALS"]
 
@@ -95,12 +96,13 @@ class CurveProfile:
     """
 
     max_cant_deg: float = param(6.0, "deg", "steady-curve cant", source=_T2, low=0.0, high=15.0)
-    radius_m: float = param(1000.0, "m", "steady-curve radius", source=_T2, low=0.0, low_open=True)
+    # validity: a curvature above 1/m overflowed the inputs (1e-300 m); 1e6 m is as straight as it gets
+    radius_m: float = param(1000.0, "m", "steady-curve radius", source=_T2, low=1.0, high=1e6)
     transition_m: float = param(145.0, "m", "length of each linear transition", source=_T2, low=0.0, low_open=True)
     straight_before_m: float = param(100.0, "m", "straight track before the curve", source=_SPLIT, low=0.0)
     straight_after_m: float = param(100.0, "m", "straight track after the curve", source=_SPLIT, low=0.0)
     steady_m: float = param(710.0, "m", "length of steady curve", source=_SPLIT, low=0.0)
-    speed: float = param(58.0, "m/s", "vehicle speed", source=_T2, low=0.0, low_open=True)
+    speed: float = param(58.0, "m/s", "vehicle speed", source=_T2, low=MIN_SPEED_M_S, high=MAX_SPEED_M_S)
     g: float = param(9.81, "m/s^2", "gravitational acceleration", source="standard", low=0.0, low_open=True)
     corner_rounding_m: float = param(0.0, "m", "length over which the transition corners are rounded (0: sharp)",
                                      source="railtune (identified on Table 5: 29 m)", low=0.0)

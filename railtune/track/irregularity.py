@@ -11,6 +11,7 @@ import numpy as np
 from railtune.errors import ParameterError, check_int, check_positive
 from railtune.lti import StateSpace
 from railtune.params import param, validate_fields
+from railtune.track.limits import MAX_SPEED_M_S, MIN_SPEED_M_S
 from railtune.track.spectra import SIDEDNESS, TRACK_SPECTRA, TrackSpectrum
 
 __all__ = ["VerticalIrregularity"]
@@ -37,7 +38,8 @@ class VerticalIrregularity:
     A_r: float = param(2.5e-7, "m", "track roughness factor of A_r/n^2 (typical mainline)",
                        source="fo-skyhook-2018 §3.2", low=0.0, low_open=True, high=1.0,
                        note="1 m is 10^6 times the paper's track: beyond it the comfort statistics overflow")
-    speed: float = param(55.0, "m/s", "vehicle speed", source="fo-skyhook-2018 §3.2", low=0.0, low_open=True)
+    speed: float = param(55.0, "m/s", "vehicle speed", source="fo-skyhook-2018 §3.2",
+                         low=MIN_SPEED_M_S, high=MAX_SPEED_M_S)
     track: str = param("ar-n2", "-", "vertical track spectrum (A_r/n^2, ORE B176 low/high, FRA class 1-6)",
                        source="track-spectra.md", kind="choice", choices=tuple(TRACK_SPECTRA),
                        aliases=("spectrum",))

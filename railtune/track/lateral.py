@@ -26,6 +26,7 @@ import numpy as np
 
 from railtune.errors import ParameterError, ParameterTypeError, check_choice, check_int, check_positive
 from railtune.params import param, validate_fields
+from railtune.track.limits import MAX_SPEED_M_S, MIN_SPEED_M_S
 from railtune.track.spectra import SIDEDNESS, TRACK_SPECTRA, TrackSpectrum
 
 __all__ = ["LateralIrregularity", "LateralRealisation", "LATERAL_TRACKS"]
@@ -57,8 +58,9 @@ class LateralIrregularity:
     """
 
     omega_l: float = param(0.33e-8, "m", "roughness factor of Omega_l/n^3 (medium-quality track)",
-                           source="tilt-pid-2017 Table 2", low=0.0, low_open=True)
-    speed: float = param(58.0, "m/s", "vehicle speed", source="tilt-pid-2017 Table 2", low=0.0, low_open=True)
+                           source="tilt-pid-2017 Table 2", low=0.0, low_open=True, high=1e-2)   # 1e300 overflowed
+    speed: float = param(58.0, "m/s", "vehicle speed", source="tilt-pid-2017 Table 2",
+                         low=MIN_SPEED_M_S, high=MAX_SPEED_M_S)
     band_hz: tuple[float, float] = (0.1, 20.0)
     track: str = param("omega-l-n3", "-", "lateral track spectrum (the paper's Omega_l/n^3, or a catalogue "
                        "alignment spectrum)", source="tilt-pid-2017 Table 2; track-spectra.md", kind="choice",

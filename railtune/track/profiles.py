@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from railtune.params import param, validate_fields
+from railtune.track.limits import MAX_SPEED_M_S, MIN_SPEED_M_S
 
 __all__ = ["GradientProfile"]
 
@@ -29,12 +30,15 @@ class GradientProfile:
         Vehicle speed [m/s], > 0.
     """
 
+    # validity: a gradient of 1e-30 or a limit of 1e-300 m/s^2 made the transition a step of 1e-32 s (a peak search
+    # without end) or overflowed its duration; 100 % is a 45 degree slope
     gradient: float = param(0.01, "-", "change of vertical gradient (0.01 = 1 %)", source="fo-skyhook-2018 §3.2",
-                            low=0.0, low_open=True)
+                            low=1e-6, high=1.0)
     accel_limit: float = param(0.5, "m/s^2", "vertical acceleration limit of the transition",
-                               source="fo-skyhook-2018 §3.2", low=0.0, low_open=True, high=100.0,
+                               source="fo-skyhook-2018 §3.2", low=1e-3, high=100.0,
                                note="above 100 m/s^2 (10 g) the transition is a step and its grid would not fit")
-    speed: float = param(55.0, "m/s", "vehicle speed", source="fo-skyhook-2018 §3.2", low=0.0, low_open=True)
+    speed: float = param(55.0, "m/s", "vehicle speed", source="fo-skyhook-2018 §3.2",
+                         low=MIN_SPEED_M_S, high=MAX_SPEED_M_S)
 
     def __post_init__(self) -> None:
         validate_fields(self)
