@@ -2,10 +2,11 @@
 scenario or the family, set to any number (extremes of double precision, zero, negatives, non-finite), gives
 exit 0 with finite JSON or exit 2 with one line naming the value — never an internal error, a hang or a NaN.
 
-A scan of every numeric parameter at ±1e300, ±1e-300, 0, −1, 1e±30 found 30 internal errors before this issue's
-bounds (overflow in the tilt, side-view and quarter-car models, a peak search that never ended for a 1e-32 s
-gradient); the parameters now carry validity bounds and the scan finds none. This test keeps it so, with
-hypothesis choosing the names and values (warnings are errors, as in the whole suite)."""
+A scan of every numeric parameter at ±1e300, ±1e-300, 0, −1, 1e±30 (and this test's first run) found 28 failures
+before this issue's bounds: 25 internal errors (overflows in the tilt, side-view and quarter-car models), 2 hangs
+(a 1e-32 s gradient whose peak search never ended, one growing to 17 GB) and one error naming the wrong parameter
+(m = 5e-324 kg reported as a non-finite matrix A); the parameters now carry validity bounds and the scan finds none.
+This test keeps it so, with hypothesis choosing the names and values (warnings are errors, as in the whole suite)."""
 
 from __future__ import annotations
 
