@@ -147,7 +147,7 @@ def test_steady_curve_gives_60_percent_compensation(vehicle):
 
 
 def test_parameter_validation_names_the_parameter():
-    with pytest.raises(ParameterError, match=r"m_v=-1\.0.*> 0 kg"):
+    with pytest.raises(ParameterError, match=r"m_v=-1\.0.*\[0\.019, 1\.9e\+10\] kg"):
         TiltEndView(m_v=-1.0)
     with pytest.raises(ParameterError, match="c_sy"):
         TiltEndView(c_sy=-5.0)
