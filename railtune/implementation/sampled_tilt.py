@@ -47,7 +47,7 @@ from railtune.comfort.weighting import weighting_filter
 from railtune.errors import ParameterError, check_int
 from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
 from railtune.implementation.fixedpoint import WORD_BITS, quantise
-from railtune.implementation.sampled import _hold, antialias_filter, lifted_loop, with_antialias
+from railtune.implementation.sampled import STANDARD_RATES_HZ, _hold, antialias_filter, lifted_loop, with_antialias
 from railtune.lti import StateSpace, pwl_response
 from railtune.lti.margins import bandwidth_from_sensitivity, loop_margins, sensitivity_peak
 from railtune.lti.statespace import series
@@ -288,8 +288,6 @@ def lowest_tilt_rate(evaluator: TiltEvaluator, controller: Any, continuous: dict
     """The lowest of ``rates`` [Hz] (default the standard rates) from which on (every higher rate too) each of
     ``metrics`` of the sampled loop is within ``tolerance`` (relative) of ``continuous``, and the metrics at every
     rate tried (from the top down, stopping at the first miss)."""
-    from railtune.implementation.sampled import STANDARD_RATES_HZ
-
     if not (math.isfinite(tolerance) and tolerance > 0):
         raise ParameterError("tolerance", tolerance, "a finite number > 0")
     only = tuple(g for g, keys in (("curve", ("pct_standing", "pct_seated", "peak_lateral_accel_pct_g")),
