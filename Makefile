@@ -21,9 +21,12 @@ $(STAMP): requirements.lock pyproject.toml
 reproduce: $(STAMP)
 	$(BIN)/railtune reproduce all --out results
 
-# the tests compile the exported C controllers (issue 17): a C99 compiler from Debian when there is none
+# the tests compile the exported C controllers (issue 17): a C99 compiler from Debian when there is none;
+# they drive the explorer in a real headless browser (issue 18): Debian's chromium and its driver when missing
 tools:
 	@command -v cc >/dev/null 2>&1 || { apt-get update -qq && apt-get install -y -qq gcc libc6-dev; }
+	@{ command -v chromium && command -v chromedriver; } >/dev/null 2>&1 || { apt-get update -qq && \
+		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null; }
 
 test: $(STAMP) tools
 	$(BIN)/ruff check .

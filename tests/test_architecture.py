@@ -26,6 +26,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("interop",),
     ("spec",),
     ("studies",),
+    ("explore",),
     ("cli", "testing", "plugins"),
     ("__main__",),
 )

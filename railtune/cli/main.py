@@ -28,6 +28,7 @@ from collections.abc import Sequence
 
 from railtune.cli.args import parse_assignments
 from railtune.cli.comfort import add_comfort_parser
+from railtune.cli.explore import add_explore_parser
 from railtune.errors import RailtuneError
 
 __all__ = ["main", "parse_assignments"]
@@ -99,6 +100,7 @@ def _build_parser() -> _Parser:
     sub.add_parser("plugins", help="list the plugins loaded from installed packages")
     add_comfort_parser(sub)
     add_export_parser(sub)
+    add_explore_parser(sub)
     return p
 
 
@@ -238,6 +240,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _comfort(args)
         if args.command == "export":
             return _export(args)
+        if args.command == "explore":
+            from railtune.cli.explore import explore_server
+
+            explore_server(args, parse_assignments(args.set)).run(open_browser=not args.no_browser)
+            return 0
         if args.command == "sweep":
             from railtune.cli.sweep import sweep_command
 

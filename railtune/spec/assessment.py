@@ -162,9 +162,11 @@ class Assessment:
     def evaluator(self) -> Any:
         return self.evaluation.make(self.vehicle, self.scenario)
 
-    def assess(self) -> Any:
+    def assess(self, evaluator: Any = None) -> Any:
         """The metrics of the design point (an object with ``as_dict()``: the JSON of ``railtune assess``): every
-        metric the evaluation declares, EN 12299 N_MV included (evaluators skip it unless asked)."""
+        metric the evaluation declares, EN 12299 N_MV included (evaluators skip it unless asked). ``evaluator``:
+        one already made for this vehicle and scenario (the explorer keeps it while a controller value moves)."""
+        evaluator = self.evaluator() if evaluator is None else evaluator
         fs = self.implementation.get("fs", 0.0)
         if fs:
             imp = self.implementation
@@ -172,13 +174,13 @@ class Assessment:
             if sampled is None:
                 raise ParameterError("fs", fs, f"0 for the {self.kind} vehicle: the sampled-data assessment is written "
                                      "for the vertical and tilt evaluations so far")
-            return sampled(self.evaluator(), self.controller, fs, imp.get("c2d", "tustin"), imp.get("delay", 0),
+            return sampled(evaluator, self.controller, fs, imp.get("c2d", "tustin"), imp.get("delay", 0),
                            imp.get("prewarp_hz", 0.0), imp.get("aa_hz", 0.0), imp.get("aa_order", 2))
         ev = evaluation_of(vehicle_class(self.kind))
         keys = frozenset({*ev.metric_keys, *(m.key for m in ev.metrics)})
         if not keys & COMFORT_KEYS:
-            return self.evaluator().assess(self.controller)
-        return self.evaluator().assess(self.controller, only=keys)
+            return evaluator.assess(self.controller)
+        return evaluator.assess(self.controller, only=keys)
 
     def replace(self, **controller_params: Any) -> Assessment:
         """The same vehicle and scenario with other controller parameters."""
