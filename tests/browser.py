@@ -80,6 +80,7 @@ class Explorer:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait(10)
+        self.proc.stdout.close()
 
 
 _SHADOW_JS = """
@@ -114,14 +115,26 @@ def wait_for(predicate, timeout_s: float = 30.0, interval_s: float = 0.05):
     raise AssertionError(f"timed out after {timeout_s} s waiting for {predicate}")
 
 
+def text_of(driver, host_css: str, inner_css: str | None = None, attribute: str | None = None) -> str:
+    """The text (or ``attribute``) of an element, read in the page in one step: Bokeh re-creates a widget's DOM
+    when its content changes or it is shown, so a reference kept across steps goes stale."""
+    value = driver.execute_script(_SHADOW_JS.replace("return deep(host.shadowRoot || host, arguments[1]);",
+                                                     "const el = deep(host.shadowRoot || host, arguments[1]);"
+                                                     "return el && (arguments[2] ? el.getAttribute(arguments[2])"
+                                                     " : el.innerText);")
+                                  .replace("if (!arguments[1]) return host;",
+                                           "if (!arguments[1]) return host.innerText;"),
+                                  host_css, inner_css, attribute)
+    return value or ""
+
+
 def evaluations(driver) -> int:
-    el = shadow(driver, ".rt-status", "[data-evaluations]")
-    return int(el.get_attribute("data-evaluations")) if el is not None else 0
+    n = text_of(driver, ".rt-status", "[data-evaluations]", "data-evaluations")
+    return int(n) if n else 0
 
 
 def metric_cell(driver, key: str) -> str:
-    el = shadow(driver, ".rt-metrics-table", f"tr[data-metric='{key}'] td.value")
-    return el.text if el is not None else ""
+    return text_of(driver, ".rt-metrics-table", f"tr[data-metric='{key}'] td.value")
 
 
 def model_value(driver, name: str):

@@ -164,3 +164,25 @@ def test_bad_vehicle_or_family_fails_before_serving() -> None:
     r = subprocess.run([sys.executable, "-m", "railtune", "explore", "tram", "--no-browser"], capture_output=True,
                        text=True, timeout=120)
     assert r.returncode != 0 and "quarter-car" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_choices_switch_the_approximation_and_the_plant_case() -> None:
+    s = ExploreSession.start("quarter-car", "fo-skyhook")
+    names = {c[0]: c for c in s.choices()}
+    assert names["approx"][2] == ("exact", "oustaloup", "refined-oustaloup") and names["approx"][3] == "exact"
+    assert s.control("approx_order").owner == "setting"           # a number box, not a slider
+    exact = s.metrics()["ride_quality_pct_g"]
+    s.set("approx", "oustaloup")
+    assert s.metrics()["ride_quality_pct_g"] != exact
+    assert s.metrics() == assess_command("quarter-car", "fo-skyhook", dict(s.values))
+    t = ExploreSession.start("tilt")
+    gm0 = t.metrics()["gain_margin_db"]
+    t.set("plant_case", "P2")
+    assert t.metrics()["gain_margin_db"] != gm0
+    assert t.metrics() == assess_command("tilt", "pid", dict(t.values))
+
+
+def test_cli_values_are_converted_as_railtune_assess_converts_them() -> None:
+    s = ExploreSession.start("quarter-car", "fo-skyhook", {"approx": "oustaloup", "approx_order": 5.0}, source="cli")
+    assert s.values["approx_order"] == 5.0
+    assert s.metrics() == assess_command("quarter-car", "fo-skyhook", {"approx": "oustaloup", "approx_order": 5.0})

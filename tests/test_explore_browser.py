@@ -24,6 +24,7 @@ from browser import (
     page_text,
     require_browser,
     shadow,
+    text_of,
     type_into,
     wait_for,
 )
@@ -93,9 +94,9 @@ def test_quarter_car_in_chromium(explorer_factory, tmp_path: Path) -> None:
         # a bad value is refused in the page, with the range; nothing reaches the model
         n = evaluations(driver)
         type_into(driver, "rt-box-c_t", "-5")
-        err = wait_for(lambda: shadow(driver, ".rt-error-c_t"))
-        wait_for(lambda: "refused" in err.text)
-        assert "c_t = -5 refused (out of range): expected a finite number > 0 N s/m" in err.text
+        error = lambda: text_of(driver, ".rt-error-c_t", "div")  # noqa: E731
+        err = wait_for(lambda: error() if "refused" in error() else "")
+        assert "c_t = -5 refused (out of range): expected a finite number > 0 N s/m" in err
         time.sleep(1.0)
         assert evaluations(driver) == n and metric_cell(driver, "ride_quality_pct_g") == cell
 
@@ -108,18 +109,19 @@ def test_quarter_car_in_chromium(explorer_factory, tmp_path: Path) -> None:
 
         # save the design and run the saved study with railtune run
         _click(driver, ".rt-save")
-        msg = wait_for(lambda: re.search(r"saved (\S+\.toml)", shadow(driver, ".rt-message", "div").text or ""))
+        msg = wait_for(lambda: re.search(r"saved (\S+\.toml)", text_of(driver, ".rt-message", "div")))
         saved = Path(msg.group(1))
         r = subprocess.run([*RAILTUNE, "run", str(saved), "--out", str(tmp_path / "run")], capture_output=True,
                            text=True, timeout=300)
         assert r.returncode == 0, r.stderr
-        rows = list(csv.DictReader(open(tmp_path / "run" / saved.stem / "tables" / "assessment.csv")))
+        with open(tmp_path / "run" / saved.stem / "tables" / "assessment.csv", newline="") as fh:
+            rows = list(csv.DictReader(fh))
         ours = [row for row in rows if row.get("scheme") == "controller"] or rows[-1:]
         assert f"{float(ours[0]['ride_quality_pct_g']):.6g}" == metric_cell(driver, "ride_quality_pct_g")
 
         # add a snapshot to the report
         _click(driver, ".rt-report")
-        wait_for(lambda: "added to" in (shadow(driver, ".rt-message", "div").text or ""))
+        wait_for(lambda: "added to" in text_of(driver, ".rt-message", "div"))
         report = tmp_path / "explore" / "report.html"
         assert "Snapshot 1" in report.read_text() and (tmp_path / "explore" / "snapshots" / "snapshot-1.png").exists()
 

@@ -43,7 +43,7 @@ def _session_factory(model: str | None, study: str | None, controller: str | Non
             for k, v in values.items():
                 s.set(k, v)
             return s
-        return ExploreSession.start(model or "quarter-car", controller, values)
+        return ExploreSession.start(model or "quarter-car", controller, values, source="cli")
 
     return make
 

@@ -35,6 +35,7 @@ from bokeh.models import (
     CustomJS,
     Div,
     Range1d,
+    Select,
     Slider,
     Span,
     TextInput,
@@ -154,7 +155,7 @@ class ExplorerPage:
         err = Div(text="", visible=False, name=f"error-{c.name}", styles={"color": "#cf222e"}, width=300,
                   css_classes=[f"rt-error-{c.name}"])
         self.boxes[c.name], self.errors[c.name] = box, err
-        if c.owner != "controller":
+        if c.owner != "controller":                # a setting, a vehicle or a scenario value: a number box
             self._validate(c, box, err, None)
             return column(box, err)
         lo, hi = _slider_position(c, c.slider_low), _slider_position(c, c.slider_high)
@@ -165,6 +166,14 @@ class ExplorerPage:
         self.sliders[c.name] = slider
         self._validate(c, box, err, slider)
         return column(row(slider, box), err)
+
+    def _choice_widget(self, name: str, options: tuple[str, ...], value: str) -> Any:
+        sel = Select(title=name, value=value, options=list(options), width=200, name=f"select-{name}",
+                     css_classes=[f"rt-select-{name}"])
+        err = Div(text="", visible=False, styles={"color": "#cf222e"}, width=300, css_classes=[f"rt-error-{name}"])
+        self.errors[name] = err
+        sel.on_change("value", lambda attr, old, new, name=name: self._change(name, new))
+        return column(sel, err)
 
     def _validate(self, c: Control, box: TextInput, err: Div, slider: Slider | None) -> None:
         box.js_on_change("value", CustomJS(args=dict(box=box, err=err, commit=self.commit, slider=slider),
@@ -229,10 +238,13 @@ class ExplorerPage:
         head = Div(text=_CSS + f"<h2>railtune explore — {html.escape(self.session.kind)} / "
                    f"{html.escape(self.session.family)}</h2><p>{html.escape(self.session.title)}</p>"
                    + "".join(f"<p>goal: {html.escape(g)}</p>" for g in self.session.goal_text()), width=860)
+        choices = self.session.choices()
         ctrl = column(Div(text=f"<b>controller</b> {html.escape(a.family.description)}"),
-                      *[self._control_widgets(c) for c in controls if c.owner == "controller"])
+                      *[self._control_widgets(c) for c in controls if c.owner in ("controller", "setting")],
+                      *[self._choice_widget(n, o, v) for n, owner, o, v in choices if owner == "controller"])
         side = column(Div(text="<b>vehicle and track</b>"),
-                      *[self._control_widgets(c) for c in controls if c.owner != "controller"], width=330)
+                      *[self._choice_widget(n, o, v) for n, owner, o, v in choices if owner != "controller"],
+                      *[self._control_widgets(c) for c in controls if c.owner in ("vehicle", "scenario")], width=330)
         left = column(ctrl, row(save, report), self.message, self.metrics, self.status, self.commit)
         doc.title = f"railtune explore: {self.session.kind}"
         doc.add_root(column(head, row(left, self._figures(), side)))
@@ -275,7 +287,8 @@ class ExplorerPage:
             self.errors[name].visible = True
             return
         self.errors[name].visible = False
-        self.boxes[name].value = f"{value:.6g}"
+        if name in self.boxes:
+            self.boxes[name].value = f"{value:.6g}"
         if not self._pending:
             self._pending = True
             self.doc.add_next_tick_callback(self.refresh)

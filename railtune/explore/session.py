@@ -115,13 +115,19 @@ class ExploreSession:
 
     # ------------------------------------------------------------------ starting points
     @classmethod
-    def start(cls, kind: str, family: str | None = None, values: Mapping[str, Any] | None = None) -> ExploreSession:
+    def start(cls, kind: str, family: str | None = None, values: Mapping[str, Any] | None = None,
+              source: str = "python") -> ExploreSession:
         """A session on ``kind`` with ``family`` (default :data:`DEFAULT_FAMILY`) at the family's reference point
-        (its published optimum) updated with ``values``; everything is checked now."""
+        (its published optimum) updated with ``values`` (``source="cli"``: as parsed from ``--set``, converted
+        to what each parameter takes); everything is checked now."""
         if kind not in DEFAULT_FAMILY:
             raise ParameterError("vehicle", kind, "one of " + ", ".join(EXPLORE_KINDS))
         fam = family_for(kind, family or DEFAULT_FAMILY[kind])
-        s = cls(kind, fam.name, {**fam.reference, **dict(values or {})})
+        given = dict(values or {})
+        if source == "cli":
+            parts = split(ParamTable.of(kind, fam), given, "cli")
+            given = {k: v for owner in parts.values() for k, v in owner.items()}
+        s = cls(kind, fam.name, {**fam.reference, **given})
         s.assessment()
         return s
 
@@ -167,23 +173,45 @@ class ExploreSession:
     def table(self) -> ParamTable:
         return ParamTable.of(self.kind, FAMILIES[self.family])
 
-    def controls(self) -> list[Control]:
-        """The numeric parameters of the point: the controller's (sliders) then the vehicle's and the
-        scenario's (number boxes), each with its current value."""
-        table = self.table()
+    def _current(self) -> dict[str, Any]:
         a = self.assessment()
-        current = {**a.vehicle.values(), **dataclasses.asdict(a.scenario), **a.controller_params}
+        return {**a.vehicle.values(), **dataclasses.asdict(a.scenario), **a.controller_params, **self.values}
+
+    def controls(self) -> list[Control]:
+        """The numeric parameters of the point: the controller's design values (sliders), its numeric settings
+        (``setting``: a number box, e.g. an approximant's order), then the vehicle's and the scenario's (number
+        boxes), each with its current value."""
+        table = self.table()
+        current = self._current()
         out = []
         for owner, params in (("controller", table.controller), ("vehicle", table.vehicle),
                               ("scenario", table.scenario)):
             for p in params:
-                if not p.numeric or p.name in table.family.settings or p.name in table.family.alternatives:
+                if not p.numeric or p.name in table.family.alternatives:
                     continue
                 v = current.get(p.name, p.default)
                 if not isinstance(v, int | float) or isinstance(v, bool):
                     continue
                 lo, hi, log = _slider_range(p, float(v), self.design_ranges.get(p.name))
-                out.append(Control(p.name, owner, p, float(v), lo, hi, log))
+                kind = "setting" if owner == "controller" and p.name in table.family.settings else owner
+                out.append(Control(p.name, kind, p, float(v), lo, hi, log))
+        return out
+
+    def choices(self) -> list[tuple[str, str, tuple[str, ...], str]]:
+        """(name, owner, options, current) of the words the point takes from a list: the controller's settings
+        (an approximation method), the vehicle's options (the tilt plant case), the scenario's (track, weighting)."""
+        table = self.table()
+        current = self._current()
+        out = []
+        for owner, params in (("controller", table.controller), ("options", table.options),
+                              ("scenario", table.scenario)):
+            for p in params:
+                if p.kind == "choice":
+                    v = current.get(p.name, p.default)
+                    out.append((p.name, owner, tuple(p.choices), str(v if v is not None else p.choices[0])))
+                elif p.kind == "bool":
+                    v = bool(current.get(p.name, p.default))
+                    out.append((p.name, owner, ("false", "true"), "true" if v else "false"))
         return out
 
     def control(self, name: str) -> Control:
@@ -193,8 +221,11 @@ class ExploreSession:
         raise ParameterError("name", name, "a parameter of the page: " + ", ".join(c.name for c in self.controls()))
 
     def set(self, name: str, value: Any) -> None:
-        """Change one value; the point is rebuilt and checked (a bad value raises and leaves it as it was)."""
+        """Change one value; the point is rebuilt and checked (a bad value raises and leaves it as it was).
+        ``"true"``/``"false"`` set a boolean parameter."""
         before = dict(self.values)
+        if value in ("true", "false") and any(c[0] == name and c[2] == ("false", "true") for c in self.choices()):
+            value = value == "true"
         self.values[name] = value
         try:
             self.assessment()
