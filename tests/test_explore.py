@@ -186,3 +186,40 @@ def test_cli_values_are_converted_as_railtune_assess_converts_them() -> None:
     s = ExploreSession.start("quarter-car", "fo-skyhook", {"approx": "oustaloup", "approx_order": 5.0}, source="cli")
     assert s.values["approx_order"] == 5.0
     assert s.metrics() == assess_command("quarter-car", "fo-skyhook", {"approx": "oustaloup", "approx_order": 5.0})
+
+
+@pytest.mark.parametrize("kind,key", [("quarter-car", "max_deflection_mm"), ("side-view", "max_deflection_front_mm")])
+def test_drawn_deflection_peaks_at_the_metric(kind: str, key: str) -> None:
+    """The drawn gradient-entry response (400 samples, exact at each) peaks within 0.2 % below the metric's exact
+    peak (side view: every wheelset delayed exactly in both)."""
+    s = ExploreSession.start(kind)
+    drawn = float(np.max(np.abs(s.curves()["deflection_mm"])))
+    exact = float(s.metrics()[key])
+    assert exact * 0.998 <= drawn <= exact * (1 + 1e-9)
+
+
+def _at(sys, s: complex) -> complex:
+    """A SISO realisation's transfer function at the complex point ``s``."""
+    x = np.linalg.solve(s * np.eye(sys.nstates) - sys.A, sys.B[:, 0])
+    return complex(sys.C[0] @ x + sys.D[0, 0])
+
+
+@pytest.mark.parametrize("kind", ["quarter-car", "side-view"])
+def test_pole_zero_map_has_the_loop_zeros(kind: str) -> None:
+    """The zeros drawn beside the closed-loop poles are zeros of L = K G: at each, K or G (side view: the front
+    loop L itself) is a millionth of its size a little way off."""
+    from railtune.models.base import controller_realisation
+
+    s = ExploreSession.start(kind)
+    c = s.curves()
+    zeros = c["zero_re"] + 1j * c["zero_im"]
+    a = s.assessment()
+    if kind == "quarter-car":
+        systems = [controller_realisation(a.controller, a.vehicle.legacy_sign_convention),
+                   a.vehicle.loop_plant(a.vehicle.measured_signal(a.controller)).ss]
+    else:
+        systems = [a.vehicle.loop_at_a_time(a.controller, "front")]
+    assert len(zeros) >= 1
+    for z in zeros:
+        off = z * 1.1 + 0.1
+        assert min(abs(_at(g, z)) / abs(_at(g, off)) for g in systems) < 1e-6

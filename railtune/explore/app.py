@@ -144,7 +144,7 @@ class ExplorerPage:
         self.status = Div(text="", name="status", width=430, css_classes=["rt-status"])
         self.message = Div(text="", name="message", width=430, css_classes=["rt-message"])
         self.sources = {k: ColumnDataSource(data=dict(x=[], y=[])) for k in
-                        ("mag", "phase", "sens", "pole", "resp", "resp0", "psd", "psd0", "psdb", "approx")}
+                        ("mag", "phase", "sens", "pole", "zero", "resp", "resp0", "psd", "psd0", "psdb", "approx")}
         self.band = ColumnDataSource(data=dict(x=[], lo=[], hi=[]))
 
     # ------------------------------------------------------------------ building
@@ -196,9 +196,10 @@ class ExplorerPage:
                                         legend_label="perturbed plants")
         sens.line("x", "y", source=s["sens"], line_width=2, legend_label="nominal")
         sens.legend.location = "top_left"
-        poles = _figure("closed-loop poles", x_axis="linear", x_label="Re [1/s]", y_label="Im [rad/s]",
-                        name="fig-poles")
+        poles = _figure("closed-loop poles (×), zeros of L (○)", x_axis="linear", x_label="Re [1/s]",
+                        y_label="Im [rad/s]", name="fig-poles")
         poles.scatter("x", "y", source=s["pole"], marker="x", size=9, line_width=2)
+        poles.scatter("x", "y", source=s["zero"], marker="circle", size=8, fill_color=None, line_color="firebrick")
         poles.add_layout(Span(location=0.0, dimension="height", line_color="gray"))
         evaluation = self.session.assessment().evaluation.name
         resp_title, resp_label = (("passenger lateral acceleration on the curve", "[%g]") if evaluation == "tilt"
@@ -218,8 +219,9 @@ class ExplorerPage:
         self.approx_figure = approx
         s = self.sources
         #: figure → (x axis from these sources or fixed, y axis from these sources, log y)
+        pz = [s["pole"], s["zero"]]
         self.axes = [(mag, None, [s["mag"]], False), (phase, None, [s["phase"]], False),
-                     (sens, None, [s["sens"], self.band], False), (poles, [s["pole"]], [s["pole"]], False),
+                     (sens, None, [s["sens"], self.band], False), (poles, pz, pz, False),
                      (resp, [s["resp"], s["resp0"]], [s["resp"], s["resp0"]], False),
                      (psd, None, [s["psd"], s["psd0"], s["psdb"]], True), (approx, None, [s["approx"]], True)]
         # one toolbar for all figures: each toolbar of its own is a shadow DOM the page restyles on every redraw
@@ -345,6 +347,7 @@ class ExplorerPage:
         put("phase", "w", "loop_phase_deg")
         put("sens", "w", "sens_mag")
         put("pole", "pole_re", "pole_im")
+        put("zero", "zero_re", "zero_im")
         resp, resp0 = (("accel_pct_g", "accel_passive_pct_g") if "accel_passive_pct_g" in c
                        else ("deflection_mm", "deflection_passive_mm"))
         put("resp", "t", resp)

@@ -47,7 +47,9 @@ def snapshot_figure(curves: dict[str, Any], title: str) -> bytes:
     if "pole_re" in curves:
         ax[1, 1].plot(curves["pole_re"], curves["pole_im"], "x")
         ax[1, 1].axvline(0.0, color="gray")
-    ax[1, 1].set(title="closed-loop poles", xlabel="Re [1/s]", ylabel="Im [rad/s]")
+    if "zero_re" in curves:
+        ax[1, 1].plot(curves["zero_re"], curves["zero_im"], "o", mfc="none", color="firebrick")
+    ax[1, 1].set(title="closed-loop poles (×), zeros of L (○)", xlabel="Re [1/s]", ylabel="Im [rad/s]")
     resp, ref, label = (("accel_pct_g", "accel_passive_pct_g", "[%g]") if "accel_passive_pct_g" in curves
                         else ("deflection_mm", "deflection_passive_mm", "[mm]"))
     if ref in curves:

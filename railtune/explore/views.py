@@ -15,8 +15,10 @@ Every curve comes from the same objects the metrics do: the vehicle's loop plant
 * tilt: the passenger lateral acceleration on the curve [%g] and the roll-gyro rate, the passenger lateral-
   acceleration PSD on the lateral irregularity, the non-tilting vehicle beside it, and |S| over the Table 7 plant
   cases P1–P4 as a band;
-* side view: each loop broken at its actuator with the other closed, and the floor PSD at the body centre split
-  into its rigid and bending parts (:meth:`railtune.metrics.side_view.SideViewEvaluator.psd`).
+* side view: the front loop broken at its actuator with the rear closed, the front secondary deflection on the
+  gradient entry (every wheelset delayed exactly, :func:`railtune.lti.delayed.delayed_knots`), and the floor PSD
+  at the body centre split into its rigid and bending parts (:meth:`railtune.metrics.side_view.SideViewEvaluator.psd`);
+* beside the closed-loop poles, the zeros of L = K G (the controller's and the loop plant's).
 
 What depends on the vehicle and scenario alone is computed once per plant (:meth:`ExploreSession.memo`): a
 controller move recomputes only the controller's side. A curve that does not apply (the passive vehicle has no
@@ -29,6 +31,8 @@ from typing import Any
 
 import numpy as np
 
+from railtune.lti.delayed import delayed_knots
+from railtune.lti.minimal import minimal_zpk
 from railtune.lti.timeresp import pwl_response, siso_response
 from railtune.metrics.quarter_car_metrics import closed_loop_is_stable
 from railtune.models.base import controller_realisation, controller_response
@@ -87,6 +91,13 @@ def _poles(loop: Any) -> dict[str, np.ndarray]:
     return {"pole_re": p.real.copy(), "pole_im": p.imag.copy()}
 
 
+def _loop_zeros(controller: Any, plant_zeros: np.ndarray, legacy: str = "K") -> dict[str, np.ndarray]:
+    """The zeros of L = K G (the controller's and the loop plant's, each of its minimal realisation): where the
+    closed-loop poles go as the gain grows (the root locus), drawn beside the poles."""
+    z = np.concatenate([minimal_zpk(controller_realisation(controller, legacy))[0], np.asarray(plant_zeros, complex)])
+    return {"zero_re": z.real.copy(), "zero_im": z.imag.copy()}
+
+
 # ---------------------------------------------------------------------- vertical vehicles
 def _vertical_plant(session: Any) -> dict[str, Any]:
     """What a vertical point's figures need from the vehicle and scenario alone (computed once per plant)."""
@@ -134,6 +145,8 @@ def _vertical(session: Any) -> dict[str, Any]:
     rational, note = _rational(session, c)
     loop = vehicle.close(rational)
     out.update(_poles(loop))
+    out.update(_loop_zeros(rational, session.memo(f"Gz:{measured}", lambda: vehicle.loop_plant(measured).zeros()),
+                           vehicle.legacy_sign_convention))
     out["poles_note"] = note
     out.update(_approximant_error(session, c))
     if not session.stable():
@@ -163,7 +176,7 @@ def _tilt_plant(session: Any) -> dict[str, Any]:
     S_y = ev.irregularity.displacement_psd(f)
     t0, accel0, _ = ev.curve_signals(None)
     return {"Hp": Hp, "S_y": S_y, "psd_passive": np.abs(Hp[:, 1, 0]) ** 2 * S_y, "t0": t0, "accel0": accel0,
-            "G": ev.loop_plant.response(LOOP_W_RAD_S),
+            "G": ev.loop_plant.response(LOOP_W_RAD_S), "G_zeros": ev.loop_plant.zeros(),
             "bands": [perturbed_vehicle(pid, a.vehicle).loop_plant(which="model").response(LOOP_W_RAD_S)
                       for pid in PLANT_IDS[1:]]}
 
@@ -183,9 +196,11 @@ def _tilt(session: Any) -> dict[str, Any]:
         bands = [np.abs(1.0 / (1.0 + Kw * G)) for G in plant["bands"]]
         out["sens_band_low"], out["sens_band_high"] = np.min(bands, axis=0), np.max(bands, axis=0)
         out["band_label"] = "|S| over plant cases " + ", ".join(PLANT_IDS[1:]) + " (Table 7)"
-        A = ev.closed_loop(controller_realisation(_rational(session, c)[0], "K"))[0]
+        rational = _rational(session, c)[0]
+        A = ev.closed_loop(controller_realisation(rational, "K"))[0]
         lam = np.linalg.eigvals(A)
         out["pole_re"], out["pole_im"] = lam.real, lam.imag
+        out.update(_loop_zeros(rational, plant["G_zeros"]))
         out.update(_approximant_error(session, c))
     if not session.stable():
         return _finite(out)
@@ -212,15 +227,31 @@ def _side_view(session: Any) -> dict[str, Any]:
         out.update(_poles(a.vehicle.close(None)))
         return out
     rational, note = _rational(session, c)
-    out.update(_loop(siso_response(a.vehicle.loop_at_a_time(rational, "front"))(LOOP_W_RAD_S)))
+    front = a.vehicle.loop_at_a_time(rational, "front")
+    out.update(_loop(siso_response(front)(LOOP_W_RAD_S)))
     out["loop_label"] = "front loop, rear closed"
-    out.update(_poles(a.vehicle.close(rational)))
+    z = minimal_zpk(front)[0]                      # the loop's own zeros (its decoupled modes removed)
+    out["zero_re"], out["zero_im"] = z.real.copy(), z.imag.copy()
+    loop = a.vehicle.close(rational)
+    out.update(_poles(loop))
     out["poles_note"] = note
     out.update(_approximant_error(session, c))
     if session.stable():
         psd = ev.psd(c, f)
         out["psd"], out["psd_bending"] = psd["total"], psd["bending"]
+        t, knots = session.memo("side-view-knots", lambda: _side_view_knots(ev))
+        out["t"] = t
+        out["deflection_mm"] = 1e3 * pwl_response(loop.select(outputs="deflection_front"), *knots, t)[0][:, 0]
+        out["deflection_passive_mm"] = session.memo("side-view-passive-deflection", lambda: 1e3 * pwl_response(
+            a.vehicle.close(None).select(outputs="deflection_front"), *knots, t)[0][:, 0])
+        out["response_note"] = "front secondary deflection; " + note if note else "front secondary deflection"
     return _finite(out)
+
+
+def _side_view_knots(ev: Any) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """The gradient entry at every wheelset, each delayed exactly (still piecewise linear), and the times."""
+    knots = delayed_knots(*ev.scenario.gradient_profile().velocity_knots(), ev.delays)
+    return np.linspace(0.0, float(knots[0][-1]) + 8.0, 400), knots
 
 
 _VIEWS = {"vertical": _vertical, "tilt": _tilt, "side-view": _side_view}

@@ -31,13 +31,32 @@ def _reachable_basis(A: np.ndarray, B: np.ndarray, tol: float) -> np.ndarray:
     return basis
 
 
+def _vanishes(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, z: complex, rel: float = 1e-3) -> bool:
+    """True when the transfer function vanishes at ``z`` (a zero), i.e. |G(z)| is below ``rel`` times |G| one
+    per cent away; an infinite eigenvalue of the pencil computed as a large finite one does not (G ≈ k s^−r)."""
+    n = A.shape[0]
+    eye = np.eye(n)
+
+    def G(s: complex) -> complex:
+        return complex((C @ np.linalg.solve(s * eye - A, B))[0, 0] + D[0, 0])
+
+    with np.errstate(all="ignore"):
+        try:
+            near = G(z * (1.0 + 1e-2) + 1e-2)
+            at = G(z)
+        except np.linalg.LinAlgError:              # z on a pole: not a zero of the minimal system
+            return False
+    return bool(np.isfinite(at) and np.isfinite(near) and abs(at) <= rel * abs(near))
+
+
 def minimal_zpk(sys: StateSpace, input: str | None = None, output: str | None = None,
                 tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray, float]:
     """(zeros, poles, gain) of one SISO channel after removing uncontrollable and unobservable modes.
 
     Uncontrollable and unobservable modes are removed with orthogonal staircase projections (relative
     rank tolerance ``tol``), then the transmission zeros are the finite generalised eigenvalues of the
-    Rosenbrock pencil [[A, B], [C, D]] − s [[I, 0], [0, 0]], and the gain is read off the response at
+    Rosenbrock pencil [[A, B], [C, D]] − s [[I, 0], [0, 0]] at which the transfer function vanishes (the
+    pencil's infinite eigenvalues may come out large but finite) — and the gain is read off the response at
     test points away from every pole and zero: gain = G(s₀) Π(s₀ − p) / Π(s₀ − z).
     """
     chan = sys.select(inputs=input if input is not None else [sys.inputs[0]],
@@ -56,7 +75,10 @@ def minimal_zpk(sys: StateSpace, input: str | None = None, output: str | None = 
     N = np.zeros_like(M)
     N[:n, :n] = np.eye(n)
     z = eigvals(M, N) if n else np.zeros(0, complex)
-    zeros = z[np.isfinite(z) & (np.abs(z) < 1e8 * scale)]
+    z = z[np.isfinite(z) & (np.abs(z) < 1e8 * scale)]
+    # the pencil's infinite eigenvalues can come out large but finite (seen: ±2.8e7j for a 4-pole, 2-zero cascade
+    # of norm 7): keep the candidates at which the transfer function does vanish
+    zeros = np.array([x for x in z if _vanishes(A, B, C, D, x)], complex)
     mag = np.abs(np.concatenate([poles, zeros, [1.0]])).max()
     s0 = mag * np.array([1.5j + 0.3, 2.5j + 1.0, 4.0j])
     G = np.array([(C @ np.linalg.solve(s * np.eye(n) - A, B))[0, 0] + D[0, 0] for s in s0])

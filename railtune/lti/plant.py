@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from railtune.errors import ParameterError, ParameterTypeError
+from railtune.lti.minimal import minimal_zpk
 from railtune.lti.statespace import StateSpace
 from railtune.lti.zpk import SortedZpk
 
@@ -124,6 +125,15 @@ class SisoPlant:
             return self.ss.poles()
         wk = self.frf[0]
         return np.array([wk[0], wk[-1]], complex)
+
+    def zeros(self) -> np.ndarray:
+        """Zeros [rad/s]: of the zero-pole-gain form, else the transmission zeros of the minimal realisation
+        (:func:`railtune.lti.minimal.minimal_zpk`)."""
+        if self.zpk is not None:
+            return self.zpk.zeros.copy()
+        if self.ss is not None:
+            return minimal_zpk(self.ss)[0]
+        raise ParameterError("plant", self.label, "a plant with a model (an FRF has no zeros)")
 
     def poles(self) -> np.ndarray:
         if self.zpk is not None:

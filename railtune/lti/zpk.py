@@ -180,7 +180,8 @@ def zpk_sections(zeros: np.ndarray, poles: np.ndarray) -> list[tuple[list[comple
         use_pair = len(singles) >= 2 and (best_q is None or abs(singles[1]["lm"] - lz) < abs(best_q["lm"] - lz))
         if use_pair:
             a, b = singles[0], singles[1]
-            secs.remove(b)
+            # by identity: sections with the same poles compare equal (list.remove would drop a instead of b)
+            del secs[next(i for i, sec in enumerate(secs) if sec is b)]
             a["p"] = a["p"] + b["p"]
             a["lm"] = 0.5 * (a["lm"] + b["lm"])
             best_q = a
