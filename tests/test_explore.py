@@ -128,7 +128,7 @@ def test_band_over_the_studys_perturbed_plants_holds_the_nominal() -> None:
     nominal is its centre, so the band holds the nominal curve)."""
     s = ExploreSession.from_study(EXAMPLES / "heavy-vehicle-fo-skyhook.toml")
     c = s.curves()
-    assert s.spread == 0.2 and "± 20 %" in c["band_label"]
+    assert s.spread == 0.2 and c["band_label"].startswith("|S| over m, k_s ± 20 %")
     assert np.all(c["sens_band_low"] <= c["sens_mag"] + 1e-12) and np.all(c["sens_mag"] <= c["sens_band_high"] + 1e-12)
     assert np.max(c["sens_band_high"] - c["sens_band_low"]) > 0.01
 
@@ -223,3 +223,12 @@ def test_pole_zero_map_has_the_loop_zeros(kind: str) -> None:
     for z in zeros:
         off = z * 1.1 + 0.1
         assert min(abs(_at(g, z)) / abs(_at(g, off)) for g in systems) < 1e-6
+
+
+def test_side_view_band_over_the_studys_parameters() -> None:
+    """The side-view study perturbs m_c and k_s by ± 20 %: the front loop's |S| over the 3 × 3 grid holds the
+    nominal."""
+    s = ExploreSession.from_study(EXAMPLES / "side-view-self-zero-skyhook.toml")
+    c = s.curves()
+    assert s.perturbed == ("m_c", "k_s") and c["band_label"].startswith("|S| over m_c, k_s ± 20 %")
+    assert np.all(c["sens_band_low"] <= c["sens_mag"] + 1e-12) and np.all(c["sens_mag"] <= c["sens_band_high"] + 1e-12)

@@ -34,6 +34,7 @@ from railtune.params import Param
 from railtune.spec import Assessment, ParamTable, assessment, family_for
 from railtune.spec.assessment import split
 from railtune.studies.files import load_study
+from railtune.studies.files.vertical_run import perturbed_parameters
 
 __all__ = ["Control", "ExploreSession", "shown", "DEFAULT_FAMILY", "EXPLORE_KINDS"]
 
@@ -109,8 +110,10 @@ class ExploreSession:
     #: design-variable ranges of the study (slider ranges)
     design_ranges: dict[str, tuple[float, float]] = dataclasses.field(default_factory=dict)
     title: str = ""
-    #: the study's ±spread of the perturbed plants (vertical vehicles: |S| band over the m, k_s corners)
+    #: the study's ±spread of the perturbed plants and the two parameters it perturbs (vertical vehicles: the |S|
+    #: band over a 3 × 3 grid of them)
     spread: float = 0.0
+    perturbed: tuple[str, ...] = ("m", "k_s")
     _cache: dict[str, Any] = dataclasses.field(default_factory=dict, repr=False)
 
     # ------------------------------------------------------------------ starting points
@@ -165,7 +168,8 @@ class ExploreSession:
             values["band"] = ":".join(f"{float(x):g}" for x in values["band"])
         s = cls(study.kind, fam.name, values, [dict(c) for c in design.get("constraints", [])],
                 {v["name"]: (float(v["low"]), float(v["high"])) for v in design.get("variables", [])},
-                cfg["study"].get("title") or study.name, float((cfg.get("robustness") or {}).get("spread") or 0.0))
+                cfg["study"].get("title") or study.name, float((cfg.get("robustness") or {}).get("spread") or 0.0),
+                perturbed_parameters(cfg) if cfg.get("robustness") and "vehicle" in cfg else ("m", "k_s"))
         s.assessment()
         return s
 

@@ -6,7 +6,7 @@ Every curve comes from the same objects the metrics do: the vehicle's loop plant
 (:meth:`~railtune.models.base.Vehicle.close`) and the evaluator's scenario (gradient, curve, irregularity).
 
 * loop L = K G on ω [rad/s] (magnitude [dB], phase [deg] unwrapped) and |S| = |1/(1 + L)|, with its band over a
-  study's perturbed plants (vertical: m, k_s ± the ``[robustness]`` spread on a 3 × 3 grid);
+  study's perturbed plants (vertical and side view: its ``[robustness]`` parameters ± its spread on a 3 × 3 grid);
 * poles of the closed loop (a fractional controller evaluated exactly: those of its Oustaloup approximant of the
   same order, labelled so);
 * vertical vehicles: the suspension deflection on the gradient entry [mm] (exact piecewise-linear response) and
@@ -114,14 +114,18 @@ def _vertical_plant(session: Any) -> dict[str, Any]:
             "passive_poles": passive.poles()}
 
 
-def _vertical_band(session: Any, measured: str) -> list[np.ndarray]:
-    """G(jω) of the perturbed vehicles: ±spread on m and k_s (3 × 3 grid, the study's [robustness] spread)."""
+def _perturbed(session: Any) -> list[Any]:
+    """The study's perturbed vehicles: ± its ``[robustness]`` spread on its two parameters, a 3 × 3 grid (the
+    nominal at its centre left out); none without a spread."""
     vehicle = session.assessment().vehicle
-    names = {p.name for p in vehicle.parameters()}
-    if session.spread <= 0.0 or not {"m", "k_s"} <= names:
+    names = tuple(session.perturbed)
+    if session.spread <= 0.0 or not set(names) <= {p.name for p in vehicle.parameters()}:
         return []
-    return [v.loop_plant(measured).response(LOOP_W_RAD_S)
-            for v in perturbed_vehicles(vehicle, n=9, spread=session.spread, sampling="grid")[1:]]
+    return perturbed_vehicles(vehicle, names, n=9, spread=session.spread, sampling="grid")[1:]
+
+
+def _band_label(session: Any) -> str:
+    return f"|S| over {', '.join(session.perturbed)} ± {100 * session.spread:g} % (3 × 3 grid)"
 
 
 def _vertical(session: Any) -> dict[str, Any]:
@@ -137,11 +141,12 @@ def _vertical(session: Any) -> dict[str, Any]:
     G = session.memo(f"G:{measured}", lambda: vehicle.loop_plant(measured).response(LOOP_W_RAD_S))
     Kw = K(LOOP_W_RAD_S)
     out.update(_loop(Kw * G))
-    bands = [np.abs(1.0 / (1.0 + Kw * Gp)) for Gp in session.memo(f"band:{measured}",
-                                                                    lambda: _vertical_band(session, measured))]
+    plants = session.memo(f"band:{measured}", lambda: [v.loop_plant(measured).response(LOOP_W_RAD_S)
+                                                        for v in _perturbed(session)])
+    bands = [np.abs(1.0 / (1.0 + Kw * Gp)) for Gp in plants]
     if bands:
         out["sens_band_low"], out["sens_band_high"] = np.min(bands, axis=0), np.max(bands, axis=0)
-        out["band_label"] = f"|S| over m, k_s ± {100 * session.spread:g} % (3 × 3 grid)"
+        out["band_label"] = _band_label(session)
     rational, note = _rational(session, c)
     loop = vehicle.close(rational)
     out.update(_poles(loop))
@@ -232,6 +237,11 @@ def _side_view(session: Any) -> dict[str, Any]:
     out["loop_label"] = "front loop, rear closed"
     z = minimal_zpk(front)[0]                      # the loop's own zeros (its decoupled modes removed)
     out["zero_re"], out["zero_im"] = z.real.copy(), z.imag.copy()
+    bands = [np.abs(1.0 / (1.0 + siso_response(v.loop_at_a_time(rational, "front"))(LOOP_W_RAD_S)))
+             for v in session.memo("perturbed", lambda: _perturbed(session))]
+    if bands:
+        out["sens_band_low"], out["sens_band_high"] = np.min(bands, axis=0), np.max(bands, axis=0)
+        out["band_label"] = _band_label(session)
     loop = a.vehicle.close(rational)
     out.update(_poles(loop))
     out["poles_note"] = note

@@ -31,18 +31,20 @@ def _reachable_basis(A: np.ndarray, B: np.ndarray, tol: float) -> np.ndarray:
     return basis
 
 
-def _vanishes(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, z: complex, rel: float = 1e-3) -> bool:
-    """True when the transfer function vanishes at ``z`` (a zero), i.e. |G(z)| is below ``rel`` times |G| one
-    per cent away; an infinite eigenvalue of the pencil computed as a large finite one does not (G ≈ k s^−r)."""
+def _vanishes(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, z: complex, rel: float = 1e-2) -> bool:
+    """True when the transfer function vanishes at ``z`` (a zero): |G(z)| below ``rel`` times |G| a short way off
+    (1 % of max(1, |z|), off the real axis). The pencil's infinite eigenvalues, computed as finite ones of size
+    about ε^(−1/r) times the system's (r the relative degree: only 5 times its largest pole for r = 8), are not
+    zeros of G: there G ≈ k s^−r changes by a per cent, not by orders of magnitude."""
     n = A.shape[0]
     eye = np.eye(n)
 
     def G(s: complex) -> complex:
-        return complex((C @ np.linalg.solve(s * eye - A, B))[0, 0] + D[0, 0])
+        return complex(C[0] @ np.linalg.solve(s * eye - A, B)[:, 0] + D[0, 0])
 
     with np.errstate(all="ignore"):
         try:
-            near = G(z * (1.0 + 1e-2) + 1e-2)
+            near = G(z + 1e-2 * max(1.0, abs(z)) * np.exp(1j * np.pi / 3))   # off the real axis: never z itself
             at = G(z)
         except np.linalg.LinAlgError:              # z on a pole: not a zero of the minimal system
             return False

@@ -249,14 +249,21 @@ def _sweep_section(cfg: dict[str, Any], kind: str, tmp: Path, quick: bool, base:
     return Section("Sweep", blocks)
 
 
+def perturbed_parameters(cfg: dict[str, Any]) -> tuple[str, ...]:
+    """The two vehicle parameters ``[robustness]`` perturbs: its ``parameters``, else body mass and secondary
+    stiffness (``m``/``m_c`` and ``k_s``), else the first two of ``[vehicle]``."""
+    r = cfg.get("robustness") or {}
+    pairs = [pair for pair in (("m", "k_s"), ("m_c", "k_s")) if all(k in cfg["vehicle"] for k in pair)]
+    return tuple(r.get("parameters") or (pairs[0] if pairs else list(cfg["vehicle"])[:2]))
+
+
 def _robustness_section(cfg: dict[str, Any], kind: str, study: Any, tmp: Path, quick: bool,
                         schemes: dict) -> Section:
     tables, figures = cfg["outputs"]["tables"], cfg["outputs"]["figures"]
     r = cfg["robustness"]
     n = min(r["plants"], QUICK_LIMITS["plants"]) if quick else r["plants"]
     vehicle, scenario, ev = study_setting(cfg, kind)
-    pairs = [pair for pair in (("m", "k_s"), ("m_c", "k_s")) if all(k in cfg["vehicle"] for k in pair)]
-    names = tuple(r.get("parameters") or (pairs[0] if pairs else list(cfg["vehicle"])[:2]))
+    names = perturbed_parameters(cfg)
     vehicles = perturbed_vehicles(vehicle, names, n, r["spread"], study.seed, r["sampling"])
     ctrls = {k: c for k, (c, _) in schemes.items() if k != "passive"}
     if _other(kind):
