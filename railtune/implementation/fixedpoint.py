@@ -22,6 +22,7 @@ What quantisation of the *signals and states* (the arithmetic) adds is :mod:`rai
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,7 +31,7 @@ from railtune.errors import ParameterError, check_int
 from railtune.implementation.digital import DigitalController
 from railtune.lti.c2d import sos_response
 
-__all__ = ["QuantisedCoefficients", "quantise", "smallest_word", "WORD_BITS"]
+__all__ = ["QuantisedCoefficients", "quantise", "quantisations", "smallest_word", "WORD_BITS"]
 
 #: Valid word lengths [bits].
 WORD_BITS = (8, 64)
@@ -119,6 +120,18 @@ def quantise(dc: DigitalController, word_bits: int, band_hz: tuple[float, float]
                                  float(np.nanmax(phase)), (lo, hi))
 
 
+def quantisations(dc: DigitalController, band_hz: tuple[float, float] | None = None
+                  ) -> Iterator[tuple[int, QuantisedCoefficients]]:
+    """(word, quantisation) for every word of :data:`WORD_BITS` upwards that can hold the coefficients (a word too
+    short for a section's integer part is skipped): the one search order of every smallest-word finder."""
+    for w in range(WORD_BITS[0], WORD_BITS[1] + 1):
+        try:
+            yield w, quantise(dc, w, band_hz)
+        except ParameterError as exc:
+            if exc.name != "word_bits":
+                raise
+
+
 def smallest_word(dc: DigitalController, tolerance: float = 0.01, band_hz: tuple[float, float] | None = None
                   ) -> QuantisedCoefficients:
     """The quantisation with the smallest word in [8, 64] bits that is stable and changes |K| by at most
@@ -126,13 +139,7 @@ def smallest_word(dc: DigitalController, tolerance: float = 0.01, band_hz: tuple
     if not (math.isfinite(tolerance) and tolerance > 0):
         raise ParameterError("tolerance", tolerance, "a finite number > 0")
     last = None
-    for w in range(WORD_BITS[0], WORD_BITS[1] + 1):
-        try:
-            q = quantise(dc, w, band_hz)
-        except ParameterError as exc:
-            if exc.name != "word_bits":
-                raise
-            continue
+    for _, q in quantisations(dc, band_hz):
         last = q
         if q.stable and q.max_gain_change <= tolerance and math.radians(q.max_phase_change_deg) <= tolerance:
             return q

@@ -47,8 +47,8 @@ from railtune.params import Param
 from railtune.track import GradientProfile, VerticalIrregularity
 
 __all__ = ["SampledLoop", "sampled_loop", "lifted_loop", "antialias_filter", "with_antialias", "sampled_metrics",
-           "lowest_sample_rate", "SAMPLED_METRICS", "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics",
-           "assess_sampled"]
+           "descending_rates", "lowest_sample_rate", "SAMPLED_METRICS", "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS",
+           "SampledMetrics", "assess_sampled"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -301,14 +301,22 @@ def lowest_sample_rate(vehicle: Any, controller: Any, continuous: float, metric:
         raise ParameterError("tolerance", tolerance, "a finite number > 0")
     if metric not in SAMPLED_METRICS:
         raise ParameterError("metric", metric, "one of " + ", ".join(SAMPLED_METRICS))
-    values: dict[float, float | None] = {}
+    return descending_rates(rates, lambda fs: sampled_metrics(vehicle, controller, fs, only=(metric,),
+                                                              **options).get(metric),
+                            lambda v: v is not None and abs(v / continuous - 1.0) <= tolerance)
+
+
+def descending_rates(rates: Any, evaluate: Any, within: Any) -> tuple[float | None, dict[float, Any]]:
+    """The lowest of ``rates`` from which on every higher rate is ``within`` (a predicate on ``evaluate(fs)``),
+    and the values at every rate tried, from the top down, stopping at the first miss: the one search of every
+    lowest-rate finder (sample-rate warnings silenced: the search asks for low rates on purpose)."""
+    values: dict[float, Any] = {}
     lowest = None
     for fs in sorted(rates, reverse=True):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SampleRateWarning)
-            v = sampled_metrics(vehicle, controller, fs, only=(metric,), **options).get(metric)
-        values[fs] = v
-        if v is None or abs(v / continuous - 1.0) > tolerance:
+            values[fs] = evaluate(fs)
+        if not within(values[fs]):
             break
         lowest = fs
     return lowest, dict(sorted(values.items()))

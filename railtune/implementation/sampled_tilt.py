@@ -46,8 +46,15 @@ from railtune.comfort.ride_quality import to_pct_g
 from railtune.comfort.weighting import weighting_filter
 from railtune.errors import ParameterError, check_int
 from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
-from railtune.implementation.fixedpoint import WORD_BITS, quantise
-from railtune.implementation.sampled import STANDARD_RATES_HZ, _hold, antialias_filter, lifted_loop, with_antialias
+from railtune.implementation.fixedpoint import quantisations
+from railtune.implementation.sampled import (
+    STANDARD_RATES_HZ,
+    _hold,
+    antialias_filter,
+    descending_rates,
+    lifted_loop,
+    with_antialias,
+)
 from railtune.lti import StateSpace, pwl_response
 from railtune.lti.margins import bandwidth_from_sensitivity, loop_margins, sensitivity_peak
 from railtune.lti.statespace import series
@@ -293,17 +300,10 @@ def lowest_tilt_rate(evaluator: TiltEvaluator, controller: Any, continuous: dict
     only = tuple(g for g, keys in (("curve", ("pct_standing", "pct_seated", "peak_lateral_accel_pct_g")),
                                    ("rq", ("ride_quality_pct_g", "ride_quality_degradation_pct")))
                  if set(keys) & set(metrics)) or ("curve", "rq")
-    values: dict[float, dict[str, Any]] = {}
-    lowest = None
-    for fs in sorted(rates or STANDARD_RATES_HZ, reverse=True):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", SampleRateWarning)
-            values[fs] = sampled_tilt_metrics(evaluator, controller, fs, method, delay, only=only, aa_hz=aa_hz,
-                                              aa_order=aa_order)
-        if not _within(values[fs], continuous, metrics, tolerance):
-            break
-        lowest = fs
-    return lowest, dict(sorted(values.items()))
+    return descending_rates(rates or STANDARD_RATES_HZ,
+                            lambda fs: sampled_tilt_metrics(evaluator, controller, fs, method, delay, only=only,
+                                                            aa_hz=aa_hz, aa_order=aa_order),
+                            lambda v: _within(v, continuous, metrics, tolerance))
 
 
 def smallest_tilt_word(evaluator: TiltEvaluator, controller: Any, fs: float, continuous: dict[str, float],
@@ -317,13 +317,7 @@ def smallest_tilt_word(evaluator: TiltEvaluator, controller: Any, fs: float, con
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SampleRateWarning)
         dc = digital_controller(controller, fs, method, legacy="K")
-    for w in range(WORD_BITS[0], WORD_BITS[1] + 1):
-        try:
-            q = quantise(dc, w)
-        except ParameterError as exc:
-            if exc.name != "word_bits":
-                raise
-            continue
+    for w, q in quantisations(dc):
         if not q.stable:
             continue
         dq = dataclasses.replace(dc, sos=q.sos, discrete=None)
