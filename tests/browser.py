@@ -115,17 +115,18 @@ def wait_for(predicate, timeout_s: float = 30.0, interval_s: float = 0.05):
     raise AssertionError(f"timed out after {timeout_s} s waiting for {predicate}")
 
 
-def text_of(driver, host_css: str, inner_css: str | None = None, attribute: str | None = None) -> str:
+_TEXT_JS = _SHADOW_JS.split("const host")[0] + """
+const host = deep(document, arguments[0]);
+const el = host && deep(host.shadowRoot || host, arguments[1]);
+if (!el) return "";
+return arguments[2] ? el.getAttribute(arguments[2]) : el.innerText;
+"""
+
+
+def text_of(driver, host_css: str, inner_css: str, attribute: str | None = None) -> str:
     """The text (or ``attribute``) of an element, read in the page in one step: Bokeh re-creates a widget's DOM
     when its content changes or it is shown, so a reference kept across steps goes stale."""
-    value = driver.execute_script(_SHADOW_JS.replace("return deep(host.shadowRoot || host, arguments[1]);",
-                                                     "const el = deep(host.shadowRoot || host, arguments[1]);"
-                                                     "return el && (arguments[2] ? el.getAttribute(arguments[2])"
-                                                     " : el.innerText);")
-                                  .replace("if (!arguments[1]) return host;",
-                                           "if (!arguments[1]) return host.innerText;"),
-                                  host_css, inner_css, attribute)
-    return value or ""
+    return driver.execute_script(_TEXT_JS, host_css, inner_css, attribute) or ""
 
 
 def evaluations(driver) -> int:

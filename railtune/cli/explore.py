@@ -35,6 +35,8 @@ def add_explore_parser(sub: Any) -> None:
 def _session_factory(model: str | None, study: str | None, controller: str | None,
                      values: Mapping[str, Any]) -> Any:
     """A maker of fresh sessions (one per browser tab) at the given starting point."""
+    # here, not at the top: railtune.cli.main imports this module for its parser, and the explorer's modules
+    # (spec, evaluators, Bokeh) cost 1.9 s of imports that no other command should pay (measured, -X importtime)
     from railtune.explore.session import ExploreSession
 
     def make() -> ExploreSession:
@@ -50,7 +52,7 @@ def _session_factory(model: str | None, study: str | None, controller: str | Non
 
 def explore_server(args: argparse.Namespace, values: Mapping[str, Any]) -> Any:
     """The server of ``railtune explore`` (the point checked, the port chosen; not started)."""
-    from railtune.explore.server import ExploreServer
+    from railtune.explore.server import ExploreServer  # 1.9 s of imports: only for this command
 
     return ExploreServer(_session_factory(args.model, args.study, args.controller, values), Path(args.out),
                          args.address, args.port, args.keep_alive)

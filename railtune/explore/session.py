@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,6 +30,7 @@ from railtune.controllers.registry import FAMILIES
 from railtune.errors import ParameterError
 from railtune.explore import DEFAULT_FAMILY, EXPLORE_KINDS
 from railtune.explore.toml_out import study_text
+from railtune.explore.views import design_curves
 from railtune.params import Param
 from railtune.spec import Assessment, ParamTable, assessment, family_for
 from railtune.spec.assessment import split
@@ -238,18 +239,16 @@ class ExploreSession:
             raise
 
     # ------------------------------------------------------------------ the point
-    def _key(self, owners: Sequence[str]) -> tuple:
-        parts = split(self.table(), self.values, source="python")
-        return tuple((o, tuple(sorted((k, repr(v)) for k, v in parts[o].items()))) for o in owners)
-
     def assessment(self) -> Assessment:
         """The validated point; the vehicle and scenario are rebuilt only when one of their values changed."""
-        key = self._key(("scenario", "vehicle", "options", "controller"))
+        parts = split(self.table(), self.values, source="python")
+        key = tuple((o, tuple(sorted((k, repr(v)) for k, v in parts[o].items())))
+                    for o in ("scenario", "vehicle", "options", "controller"))
         if self._cache.get("key") == key:
             return self._cache["assessment"]
         plant_key = key[:3]
         if self._cache.get("plant_key") == plant_key:
-            a = self._cache["assessment"].replace(**split(self.table(), self.values, "python")["controller"])
+            a = self._cache["assessment"].replace(**parts["controller"])
         else:
             a = assessment(self.kind, self.family, self.values)
             self._cache.clear()
@@ -310,8 +309,6 @@ class ExploreSession:
 
     def curves(self) -> dict[str, Any]:
         """The figures' data of the point (:func:`railtune.explore.views.design_curves`), cached."""
-        from railtune.explore.views import design_curves
-
         if self._cache.get("curves") is None:
             self._cache["curves"] = design_curves(self)
         return self._cache["curves"]
