@@ -31,12 +31,20 @@ from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS
 from railtune.track import CurveProfile, LateralIrregularity
 
 
-def python_control_point(pid: PID) -> dict:
-    veh = TiltEndView()
+def python_control_point(pid: PID, veh: TiltEndView | None = None) -> dict:
+    """The design point plainly with python-control; ``veh`` (default nominal): a perturbed vehicle, whose loop
+    is its own δ_ti → y_ecd channel (the nominal's is eq. (6)); ``ms`` is ‖S‖∞ on the 4000-point grid."""
+    veh = TiltEndView() if veh is None else veh
     ss = veh.state_space().to_control()
     K = control.tf(*pid.transfer_function())
-    plant = tilt_design_plant().to_control()
-    gm, pm = control.stability_margins(control.frd(plant * K, np.logspace(-2, 3, 4000)))[:2]
+    if veh.has_design_plant:
+        plant = tilt_design_plant().to_control()
+    else:
+        i_u, i_y = ss.input_labels.index("delta_ti"), ss.output_labels.index("y_ecd")
+        plant = control.ss(ss.A, ss.B[:, [i_u]], ss.C[[i_y], :], ss.D[[i_y]][:, [i_u]])
+    L = control.frd(plant * K, np.logspace(-2, 3, 4000))
+    gm, pm = control.stability_margins(L)[:2]
+    ms = float(np.max(np.abs(1.0 / (1.0 + L.frdata[0, 0]))))
     # closed loop delta_ti = K(-y_ecd) around the full model, connected by signal names
     plant_ss = control.ss(ss.A, ss.B, ss.C, ss.D, inputs=ss.input_labels, outputs=ss.output_labels, name="veh")
     Kc = control.ss(K)
@@ -45,14 +53,14 @@ def python_control_point(pid: PID) -> dict:
     others = [i for i in range(ss.ninputs) if ss.input_labels[i] != "delta_ti"]
     cl = control.interconnect([plant_ss, Kc, neg], inplist=[ss.input_labels[i] for i in others],
                               outlist=list(ss.output_labels))
-    curve = CurveProfile()
+    curve = CurveProfile(speed=veh.speed)
     t = np.arange(0.0, curve.duration, 0.005)
     tk, uk = curve.input_knots([ss.input_labels[i] for i in others])
     U = np.stack([np.interp(t, tk, uk[:, j]) for j in range(uk.shape[1])])
     acc = ss.output_labels.index("accel_passenger")
     resp = control.forced_response(cl[acc, :], t, U)
     peak = float(np.max(np.abs(resp.outputs))) / 9.81 * 100
-    irr = LateralIrregularity()
+    irr = LateralIrregularity(speed=veh.speed)
     f = np.logspace(np.log10(irr.band_hz[0]), np.log10(irr.band_hz[1]), 4000)
     W = sperling_by().to_control()
     y0 = ss.input_labels.index("y0")
@@ -61,7 +69,7 @@ def python_control_point(pid: PID) -> dict:
     S = irr.displacement_psd(f)
     rq_t = np.sqrt(np.trapezoid(S * H_t ** 2, f))
     rq_n = np.sqrt(np.trapezoid(S * H_n ** 2, f))
-    return {"gm": gm, "pm": pm, "peak": peak, "rqd": 100 * (rq_t / rq_n - 1)}
+    return {"gm": gm, "pm": pm, "ms": ms, "peak": peak, "rqd": 100 * (rq_t / rq_n - 1)}
 
 
 def best_of(fn, repeat: int) -> float:

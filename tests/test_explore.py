@@ -117,7 +117,8 @@ def test_saved_design_parses_and_gives_the_same_point(kind: str, tmp_path: Path)
 def test_example_studies_open_with_their_goals(name: str) -> None:
     s = ExploreSession.from_study(EXAMPLES / name)
     data = tomllib.loads((EXAMPLES / name).read_text())
-    goals = data.get("design", {}).get("constraints", [])
+    design = data.get("design", {})
+    goals = design.get("constraints", []) + [g for g in design.get("goals", []) if g.get("kind", "hard") == "hard"]
     verdicts = [r for r in s.metric_rows() if r[3]]
     assert len(verdicts) == len(goals)
     assert _all_finite(s.curves())

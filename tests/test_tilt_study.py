@@ -19,7 +19,8 @@ COLUMNS = "table,row,quantity,unit,paper,ours,deviation,tolerance,status,note"
 SEED = 7
 FIGURES = ("fig4", "fig5ab", "fig5c", "fig6", "fig7ace", "fig7bdf", "fig12", "fig13", "ranking", "fig14", "fig15",
            "precedence")
-TABLES = ("table4", "table5", "table6", "table8", "table9", "cf_designs", "comfort", "precedence", "implementation")
+TABLES = ("table4", "table5", "table6", "table8", "table9", "cf_designs", "comfort", "precedence", "implementation",
+          "robust")
 ERRATA = {("CF1", "gain margin GM"), ("CF2", "gain margin GM"), ("CF2", "phase margin PM"),
           ("CF2", "sensitivity peak ||S||inf")}
 

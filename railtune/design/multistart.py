@@ -21,9 +21,13 @@ import numpy as np
 from railtune.errors import ParameterError, check_choice, check_int
 
 __all__ = ["Constraint", "LocalOptimum", "MultiStartResult", "multistart_minimize", "draw_starts", "feasible",
-           "Transform", "EvaluationCache", "LocalSolve", "run_starts"]
+           "Transform", "EvaluationCache", "LocalSolve", "run_starts", "MARGIN_CAP"]
 
 Evaluate = Callable[[np.ndarray], "dict[str, float] | None"]
+
+#: Value reported for an infinite gain margin (absolute) / phase margin (deg) — no crossover — so that optimisers
+#: see a finite, satisfied value.
+MARGIN_CAP = 1.0e3
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,7 @@ from railtune.controllers.pid import PID, ziegler_nichols
 from railtune.controllers.registry import FAMILIES, families_for, family
 from railtune.controllers.ultimate import ultimate_gain
 from railtune.design import multistart as ms_
-from railtune.design.multistart import Constraint, LocalOptimum, LocalSolve, MultiStartResult, Transform
+from railtune.design.multistart import MARGIN_CAP, Constraint, LocalOptimum, LocalSolve, MultiStartResult, Transform
 from railtune.design.quarter_car import Variable
 from railtune.errors import ParameterError, ParameterTypeError, check_choice, check_int, check_positive
 from railtune.lti.plant import SisoPlant, as_siso_plant
@@ -63,8 +63,6 @@ __all__ = [
 
 #: Objectives accepted by :class:`TiltDesignProblem` (Table 3's f(x): ITAE, IAE, P_CT standing).
 OBJECTIVES: tuple[str, ...] = ("itae", "iae", "pct_standing", "pct_seated", "n_mv")   # n_mv: EN 12299 (issue 14)
-#: Value reported for an infinite gain margin (absolute) / phase margin (deg) — no crossover.
-MARGIN_CAP = 1.0e3
 
 #: "At least absolute stability" (paper §4.2 remark (i)): GM ≥ 1.2 (absolute) and PM ≥ 20°.
 ABSOLUTE_STABILITY: tuple[Constraint, ...] = (Constraint("gain_margin", lower=1.2),

@@ -161,13 +161,18 @@ class ExploreSession:
                 values.pop(k)
         else:
             values.pop("plant", None)
-        values.update({k: v for k, v in (design.get("fixed") or {}).items() if v is not None})
+        if design.get("family") in (None, family):    # the design's fixed values belong to the design's family
+            values.update({k: v for k, v in (design.get("fixed") or {}).items() if v is not None})
         values.update({k: v for k, v in (ctrl.get("params") or {}).items() if v is not None})
         fam = family_for(study.kind, family)
         values = {**{k: v for k, v in fam.reference.items() if k not in values}, **values}
         if isinstance(values.get("band"), list | tuple):
             values["band"] = ":".join(f"{float(x):g}" for x in values["band"])
-        s = cls(study.kind, fam.name, values, [dict(c) for c in design.get("constraints", [])],
+        # a robust design's hard goals are the goals too, judged here on the study's own (nominal) point
+        goals = [dict(c) for c in design.get("constraints", [])] + [
+            {"metric": g["metric"], "upper": g.get("upper"), "lower": g.get("lower")} for g in design.get("goals", [])
+            if g.get("kind", "hard") == "hard"]
+        s = cls(study.kind, fam.name, values, goals,
                 {v["name"]: (float(v["low"]), float(v["high"])) for v in design.get("variables", [])},
                 cfg["study"].get("title") or study.name, float((cfg.get("robustness") or {}).get("spread") or 0.0),
                 perturbed_parameters(cfg) if cfg.get("robustness") and "vehicle" in cfg else ("m", "k_s"))

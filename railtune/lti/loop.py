@@ -15,7 +15,10 @@ scalar searches of the peaks and the bandwidth.
 
 from __future__ import annotations
 
+import collections
+import threading
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -26,7 +29,8 @@ from railtune.lti.plant import SisoPlant
 from railtune.lti.statespace import StateSpace
 from railtune.lti.zpk import SortedZpk
 
-__all__ = ["ControllerResponse", "loop_metrics", "extend_below_gain_crossover", "closed_loop_T"]
+__all__ = ["LoopMemo", "LOOP_MEMO", "ControllerResponse", "loop_metrics", "extend_below_gain_crossover",
+           "closed_loop_T"]
 
 
 class ControllerResponse:
@@ -209,3 +213,35 @@ def _robust_part(K: StateSpace, G: SisoPlant, w: np.ndarray, weight: SortedZpk |
     else:
         rs = float("inf")
     return {"robust_stability_peak": rs, "closed_loop_stable": stable}
+
+
+class LoopMemo:
+    """The last few loop metrics by a key (loop-plant numbers, controller, parts): evaluators of one loop plant
+    (a robust design's models at several speeds share the tilt plant's δ_ti → y_ecd channel, which the speed does
+    not enter) compute the same margins and peaks once per controller. Unhashable keys are not memoised; the
+    values are shared, read them only."""
+
+    def __init__(self, size: int = 16) -> None:
+        self.size, self.items = size, collections.OrderedDict()
+        self.lock = threading.Lock()
+
+    def get(self, key: tuple, compute: Any) -> dict[str, Any]:
+        try:
+            hash(key)
+        except TypeError:
+            return compute()
+        with self.lock:
+            hit = self.items.get(key)
+            if hit is not None:
+                self.items.move_to_end(key)
+                return hit
+        value = compute()
+        with self.lock:
+            self.items[key] = value
+            while len(self.items) > self.size:
+                self.items.popitem(last=False)
+        return value
+
+
+#: The process's loop-metrics memo (:class:`LoopMemo`).
+LOOP_MEMO = LoopMemo()

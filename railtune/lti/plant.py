@@ -48,6 +48,8 @@ class SisoPlant:
     label: str = "state space"
     frf: tuple[np.ndarray, np.ndarray] | None = None
     _siso: tuple | None = field(default=None, init=False, repr=False)
+    #: (poles, residues, d) of the realisation once checked (:meth:`_modal`); False: not usable, use solves
+    _modal_form: Any = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.ss is None and self.zpk is None and self.frf is None:
@@ -96,14 +98,45 @@ class SisoPlant:
         if self.zpk is not None:
             return self.zpk.response(1j * w)
         if self.ss is not None:
+            modal = self._modal()
+            if modal:
+                lam, r, d = modal
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    return (r / (1j * w[..., None] - lam)).sum(axis=-1) + d
             return self.ss.freqresp(w)[:, 0, 0]
         return self._frf_response(w)
+
+    def _modal(self) -> tuple[np.ndarray, np.ndarray, float] | bool:
+        """G(s) = Σ rᵢ/(s − λᵢ) + d from the eigen-decomposition of A, used only when it reproduces the
+        LU-solved response (rel. 1e-10 on 80 frequencies across and beyond the poles): a defective or
+        ill-conditioned A keeps the solves. O(n) per frequency instead of an n×n solve (a 13-state tilt channel
+        in a margin search: ~4× faster)."""
+        if self._modal_form is None:
+            A, b, c, d = self._siso
+            form: Any = False
+            if A.shape[0]:
+                lam, V = np.linalg.eig(A)
+                if np.linalg.cond(V) < 1e8:
+                    r = (c @ V) * np.linalg.solve(V, b.astype(complex))
+                    mags = np.abs(lam[lam != 0])
+                    lo, hi = (mags.min(), mags.max()) if mags.size else (1.0, 1.0)
+                    wt = np.logspace(np.log10(lo) - 2, np.log10(hi) + 2, 80)
+                    exact = self.ss.freqresp(wt)[:, 0, 0]
+                    approx = (r / (1j * wt[:, None] - lam)).sum(axis=1) + d
+                    if np.all(np.abs(approx - exact) <= 1e-10 * np.maximum(np.abs(exact), 1e-3 * np.abs(exact).max())):
+                        form = (lam, r, d)
+            object.__setattr__(self, "_modal_form", form)
+        return self._modal_form
 
     def point(self, w: float) -> complex:
         """G(jω) at one frequency ω [rad/s] in plain complex arithmetic (no NumPy temporaries)."""
         if self.zpk is not None:
             return self.zpk.point(1j * w)
         if self.ss is not None:
+            modal = self._modal()
+            if modal:
+                s = 1j * w
+                return sum(ri / (s - li) for li, ri in zip(modal[0].tolist(), modal[1].tolist())) + modal[2]
             A, b, c, d = self._siso
             x = np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, b) if A.shape[0] else np.zeros(0)
             return complex(c @ x + d)

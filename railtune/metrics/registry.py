@@ -45,6 +45,9 @@ class Metric:
     unit: str
     doc: str
     better: str = "lower"
+    #: the smallest value the metric can take (``None``: any real, e.g. a margin in dB); a design goal's bound
+    #: below it is a mistake the goal check names
+    low: float | None = 0.0
 
 
 @dataclass(frozen=True)
@@ -95,8 +98,8 @@ METRICS: dict[str, tuple[Metric, ...]] = {
         Metric("ride_quality_bending_pct_g", "%g", "r.m.s. of the bending part φ(0) q̈ of the centre acceleration"),
         Metric("sensitivity_peak_front", "-", "‖S‖∞ of the front loop (rear closed)"),
         Metric("sensitivity_peak_rear", "-", "‖S‖∞ of the rear loop (front closed)"),
-        Metric("gain_margin_db", "dB", "smaller gain margin of the two loops", "higher"),
-        Metric("phase_margin_deg", "deg", "smaller phase margin of the two loops", "higher"),
+        Metric("gain_margin_db", "dB", "smaller gain margin of the two loops", "higher", None),
+        Metric("phase_margin_deg", "deg", "smaller phase margin of the two loops", "higher", None),
         Metric("disk_margin_alpha", "-", "smaller disk margin alpha of the two loops", "higher"),
         Metric("actuator_force_rms_front_kn", "kN", "r.m.s. front actuator force"),
         Metric("actuator_force_rms_rear_kn", "kN", "r.m.s. rear actuator force"),
@@ -107,8 +110,8 @@ METRICS: dict[str, tuple[Metric, ...]] = {
         Metric("n_mv_rear", "-", "EN 12299 N_MV of the floor above the rear bogie"),
     ),
     "tilt": (
-        Metric("gain_margin_db", "dB", "gain margin of L = K G (loop plant)", "higher"),
-        Metric("phase_margin_deg", "deg", "phase margin of L = K G", "higher"),
+        Metric("gain_margin_db", "dB", "gain margin of L = K G (loop plant)", "higher", None),
+        Metric("phase_margin_deg", "deg", "phase margin of L = K G", "higher", None),
         Metric("bandwidth_rad_s", "rad/s", "omega_B: |S| first reaches 1/sqrt 2", "higher"),
         Metric("sensitivity_peak", "-", "‖S‖∞"),
         Metric("robust_stability_peak", "-", "‖W_δ T‖∞ (≤ 1: robustly stable, eq. (15))"),
@@ -123,6 +126,7 @@ METRICS: dict[str, tuple[Metric, ...]] = {
         Metric("ride_quality_degradation_pct", "%", "ride quality against the non-tilting vehicle"),
         Metric("itae", "rad s^2", "integral of t |e| over the run, e = -y_ecd (eq. (11))"),
         Metric("iae", "rad s", "integral of |e| over the run (eq. (12))"),
+        Metric("n_mv", "-", "EN 12299 N_MV of the passenger lateral acceleration (W_d, χ² P95; the stochastic part)"),
     ),
 }
 

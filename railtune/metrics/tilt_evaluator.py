@@ -49,7 +49,7 @@ from railtune.comfort.ride_quality import G, to_pct_g
 from railtune.comfort.weighting import weighting_filter
 from railtune.errors import ParameterError, check_choice
 from railtune.lti import StateSpace, default_omega, pwl_response, timeresp
-from railtune.lti.loop import loop_metrics
+from railtune.lti.loop import LOOP_MEMO, loop_metrics
 from railtune.lti.plant import as_siso_plant, plant_key
 from railtune.lti.pwl_uniform import itae_iae, refined_peak, uniform_pwl_response
 from railtune.lti.timeresp import ModalForm
@@ -129,13 +129,8 @@ class TiltMetrics:
 
     def as_dict(self) -> dict[str, float | bool | None]:
         """:data:`TILT_METRIC_KEYS` then :data:`TILT_EXTRA_KEYS`; non-finite numbers become ``None``."""
-        out: dict[str, float | bool | None] = {}
-        for key in (*TILT_METRIC_KEYS, *TILT_EXTRA_KEYS):
-            v = getattr(self, key)
-            if isinstance(v, float) and not math.isfinite(v):
-                v = None
-            out[key] = v
-        return out
+        return {k: (None if isinstance(v := getattr(self, k), float) and not math.isfinite(v) else v)
+                for k in (*TILT_METRIC_KEYS, *TILT_EXTRA_KEYS)}
 
 
 def unstable_metrics(details: dict[str, Any]) -> TiltMetrics:
@@ -251,6 +246,7 @@ class TiltEvaluator:
             self.loop_plant = self.vehicle.loop_plant(which=loop_plant)
         else:
             self.loop_plant = as_siso_plant(loop_plant)
+        self._plant_fp = plant_key(self.loop_plant)
         self.plant_name = ("design plant eq. (6)" if self.loop_plant.label == "design plant eq. (6)"
                            else ("model delta_ti -> y_ecd" if self.loop_plant.label.startswith("tilt ")
                                  else self.loop_plant.label))
@@ -410,7 +406,8 @@ class TiltEvaluator:
             return None
         out: dict[str, Any] = {}
         want = {g for g in groups if g in _LOOP_PART} | {"stability"}
-        lm = loop_metrics(K, self.loop_plant, self.loop_grid(K.poles()), w_delta_zpk(), want=want, k_resp=k_resp)
+        lm = LOOP_MEMO.get((self._plant_fp, controller, frozenset(want)), lambda: loop_metrics(
+            K, self.loop_plant, self.loop_grid(K.poles()), w_delta_zpk(), want=want, k_resp=k_resp))
         out["_loop_plant_stable"] = lm["closed_loop_stable"]
         for g in groups:
             if g in _LOOP_PART:
@@ -431,9 +428,13 @@ class TiltEvaluator:
                 details["ride_quality_abs_error_pct_g"] = rq_err
         return out
 
-    def evaluate(self, controller: Any, groups: Sequence[str] | None = None) -> dict[str, float] | None:
-        """The metrics of ``groups`` (default all of :data:`GROUPS`); ``None`` when a closed loop is unstable
+    def evaluate(self, controller: Any, groups: Sequence[str] | None = None,
+                 only: frozenset[str] | None = None) -> dict[str, float] | None:
+        """The metrics of ``groups`` (default all of :data:`GROUPS`), or of the groups holding the metric keys
+        ``only`` (the vertical and side-view evaluators' argument); ``None`` when a closed loop is unstable
         (around the full model, or around the loop plant when that is not the model's own channel)."""
+        if only is not None:
+            groups = tuple(g for g in GROUPS if set(GROUPS[g]) & set(only))
         groups = tuple(GROUPS) if groups is None else tuple(groups)
         for g in groups:
             check_choice("group", g, tuple(GROUPS))
@@ -447,9 +448,10 @@ class TiltEvaluator:
         """:meth:`evaluate` (the first wave's name)."""
         return self.evaluate(controller, groups)
 
-    def assess(self, controller: Any):
+    def assess(self, controller: Any, only: frozenset[str] | None = None):
         """Every metric as :class:`railtune.metrics.tilt.TiltMetrics` (``stable=False``, all ``None``, when the
-        closed loop around the full model is unstable)."""
+        closed loop around the full model is unstable); ``only`` is accepted as the other evaluators' ``assess``
+        takes it, and every group is computed regardless (N_MV included: it is cheap here)."""
         details: dict[str, Any] = {"loop_plant": self.plant_name,
                                    "weighting": self.weighting if isinstance(self.weighting, str)
                                    else repr(self.weighting), "band_hz": self.irregularity.band_hz}

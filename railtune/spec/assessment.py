@@ -38,7 +38,7 @@ from railtune.models.registry import vehicle_class
 from railtune.params import Param, parameters_of, suggest
 from railtune.registry import choices_text
 
-__all__ = ["Assessment", "assessment", "family_for", "coerce", "split", "build_vehicle", "ParamTable"]
+__all__ = ["Assessment", "assessment", "point", "family_for", "coerce", "split", "build_vehicle", "ParamTable"]
 
 
 def family_for(kind: str, name: str, flag: str = "--controller") -> Family:
@@ -188,15 +188,23 @@ class Assessment:
         return dataclasses.replace(self, controller=self.family.make(values, self.vehicle), controller_params=values)
 
 
-def assessment(kind: str, family: str, params: Mapping[str, Any] | None = None, source: str = "python",
-               flag: str = "--controller") -> Assessment:
-    """The design point ``family`` on a ``kind`` vehicle with the flat named values ``params`` (module
-    docstring); ``source="cli"`` converts command-line values first."""
+def point(kind: str, family: str, params: Mapping[str, Any] | None = None, source: str = "python",
+          flag: str = "--controller") -> tuple[Family, ParamTable, dict[str, dict[str, Any]], Vehicle, Any]:
+    """(family, parameter table, values by owner, vehicle, scenario) of the flat named values ``params``: what
+    :func:`assessment` builds before the controller (a model set builds many vehicles for one controller)."""
     fam = family_for(kind, family, flag)
     table = ParamTable.of(kind, fam)
     parts = split(table, dict(params or {}), source)
     scenario = evaluation_of(vehicle_class(kind)).scenario(**parts["scenario"])
     vehicle = build_vehicle(kind, parts["vehicle"], parts["options"], scenario)
+    return fam, table, parts, vehicle, scenario
+
+
+def assessment(kind: str, family: str, params: Mapping[str, Any] | None = None, source: str = "python",
+               flag: str = "--controller") -> Assessment:
+    """The design point ``family`` on a ``kind`` vehicle with the flat named values ``params`` (module
+    docstring); ``source="cli"`` converts command-line values first."""
+    fam, table, parts, vehicle, scenario = point(kind, family, params, source, flag)
     controller = fam.make(parts["controller"], vehicle)
     implementation = {p.name: p.check(parts["implementation"][p.name]) for p in table.implementation
                       if p.name in parts["implementation"]}

@@ -1,5 +1,5 @@
 """What the study kinds share: the quick limits, the CSV writer, and the schema of the sections every kind has
-([design] constraints and variables, [outputs]) and of the sections made of declared parameters.
+([design] constraints, variables, goals and models, [outputs]) and of the sections made of declared parameters.
 """
 
 from __future__ import annotations
@@ -10,10 +10,16 @@ from typing import Any
 
 import pandas as pd
 
+from railtune.design.goals import check_goals
+from railtune.errors import ParameterError, ParameterTypeError
+from railtune.metrics.registry import evaluation_of
 from railtune.params import Param
+from railtune.spec.assessment import point
+from railtune.spec.robust import model_set
 from railtune.studies.files.checks import MISSING, Checker
 
-__all__ = ["QUICK_LIMITS", "write_frame", "params_section", "constraints", "variables", "outputs", "describe"]
+__all__ = ["QUICK_LIMITS", "write_frame", "params_section", "constraints", "variables", "outputs", "describe",
+           "goals_and_models"]
 
 #: Caps applied by ``quick=True`` (tests, smoke runs): starts, robustness plants, points per sweep axis.
 QUICK_LIMITS = {"n_starts": 1, "plants": 9, "sweep_count": 3}
@@ -70,6 +76,31 @@ def constraints(ck: Checker, path: str, table: Mapping[str, Any], metrics: list[
             ck.add(f"{p}.lower", lower, f"a bound <= upper = {upper:g}")
         out.append({"metric": metric, "upper": upper, "lower": lower})
     return out
+
+
+def goals_and_models(ck: Checker, path: str, table: Mapping[str, Any], kind: str, family: str | None,
+                     base: Mapping[str, Any]) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """``[[design.goals]]`` and ``[design.models]``, checked by what they build: the goals on the vehicle's
+    evaluation (:func:`railtune.design.goals.check_goals`) and the models around the study's point ``base``
+    (:func:`railtune.spec.robust.model_set`), each problem with its key path (``design.goals[1].upper``)."""
+    raw_goals = table.get("goals", [])
+    raw_models = table.get("models", {})
+    if not isinstance(raw_goals, list) or not all(isinstance(g, Mapping) for g in raw_goals):
+        ck.add(f"{path}.goals", raw_goals, "an array of tables [[design.goals]] with metric, kind, upper/lower, "
+               "weight, aggregate")
+        return [], {}
+    if not isinstance(raw_models, Mapping):
+        ck.add(f"{path}.models", raw_models, "a table [design.models] of lists, factors, cases, sample")
+        return [], {}
+    if family is None or ck.problems:
+        return [dict(g) for g in raw_goals], dict(raw_models)
+    try:
+        _, _, _, vehicle, _ = point(kind, family, base)
+        check_goals(raw_goals, evaluation_of(vehicle).name, f"{path}.goals")
+        model_set(kind, family, base, raw_models, f"{path}.models")
+    except (ParameterError, ParameterTypeError) as exc:
+        ck.add(str(exc.name), exc.value, str(exc.valid))
+    return [dict(g) for g in raw_goals], dict(raw_models)
 
 
 def variables(ck: Checker, path: str, table: Mapping[str, Any], allowed: list[str],

@@ -7,7 +7,9 @@
     [assessment]       weighting, compensation, pct_transition (alias transition), dt
     [controllers.NAME] family = a tilt family of the registry and its parameters
     [design]           family, objective, [[design.constraints]], [design.variables.NAME], [design.fixed],
-                       n_starts, method, log_scale
+                       n_starts, method, log_scale; or, for a robust design, [[design.goals]] (metric, kind =
+                       "hard"/"soft", upper/lower, weight, aggregate = "worst"/"mean") over [design.models]
+                       (lists, factors, cases, sample: :mod:`railtune.spec.robust`) instead of objective/constraints
     [robustness]       plants = the Table 7 cases every controller is assessed on
     [outputs]          tables, figures
 
@@ -28,12 +30,12 @@ from railtune.metrics.tilt_evaluator import DESIGN_METRICS
 from railtune.models.tilt import TABLE7_PERTURBATIONS, TiltEndView
 from railtune.params import parameters_of
 from railtune.studies.files.checks import MISSING, Checker
-from railtune.studies.files.common import constraints, outputs, params_section, variables
+from railtune.studies.files.common import constraints, goals_and_models, outputs, params_section, variables
 from railtune.studies.files.implementation import normalise_implementation
 
-__all__ = ["TABLES", "FIGURES", "PLANTS", "DESIGN_FAMILIES", "normalise"]
+__all__ = ["TABLES", "FIGURES", "PLANTS", "DESIGN_FAMILIES", "normalise", "base_values"]
 
-TABLES = ("assessment", "design", "optima", "robustness", "implementation")
+TABLES = ("assessment", "design", "optima", "robustness", "implementation", "goals", "models", "verdicts")
 FIGURES = ("assessment", "robustness")
 PLANTS = ("P0", *TABLE7_PERTURBATIONS)
 #: Tilt families a [design] can tune.
@@ -76,7 +78,8 @@ def normalise(data: Mapping[str, Any], ck: Checker, kind: str = "tilt") -> dict[
             if not fam.needs_vehicle and not ck.problems:
                 _try_controller(ck, p, family, params)
         controllers[name] = {"family": family, "params": params}
-    design = _design(data, ck, [f for f in DESIGN_FAMILIES if f in fitting])
+    base = None if ck.problems else base_values({"vehicle": vehicle, "track": track, "assessment": assessment})
+    design = _design(data, ck, [f for f in DESIGN_FAMILIES if f in fitting], base)
     if not controllers and design is None:
         ck.add("controllers", MISSING, "at least one [controllers.NAME] table or a [design]")
     rob = None
@@ -113,12 +116,29 @@ def _try_controller(ck: Checker, path: str, family: str, params: Mapping[str, An
         ck.add(f"{path}.{key}", params.get(key, exc.value), str(exc.valid))
 
 
-def _design(data: Mapping[str, Any], ck: Checker, families: list[str]) -> dict | None:
+def base_values(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """The study's vehicle, track and assessment as the flat named values of the spec layer (``railtune assess
+    tilt --set``): the point a model set varies."""
+    v = dict(cfg["vehicle"])
+    out: dict[str, Any] = {"speed": v.pop("speed"), "include_theta0_ddot": bool(v.pop("theta0_ddot"))}
+    plant = v.pop("plant")
+    factors = {f: v.pop(f) for f in _FACTORS}
+    if any(x != 1.0 for x in factors.values()):
+        out.update({f: x for f, x in factors.items() if x != 1.0})
+    else:
+        out["plant_case"] = plant
+    out.update(v)
+    for k, x in {**cfg["track"], **cfg["assessment"]}.items():
+        out[k] = tuple(x) if isinstance(x, list) else x
+    return out
+
+
+def _design(data: Mapping[str, Any], ck: Checker, families: list[str], base: dict[str, Any] | None) -> dict | None:
     if "design" not in data:
         return None
     d = ck.table("design", data, "design")
     ck.keys("design", d, ("family", "objective", "constraints", "variables", "fixed", "n_starts", "method",
-                          "log_scale"))
+                          "log_scale", "goals", "models"))
     family = ck.choice("design.family", d, "family", tuple(families), "pid")
     fam = FAMILIES[family or "pid"]
     allowed = [p.name for p in fam.params if p.kind == "real"] + list(fam.alternatives)
@@ -133,8 +153,20 @@ def _design(data: Mapping[str, Any], ck: Checker, families: list[str]) -> dict |
         elif k in fixable:
             fixed[k] = ck.param(f"design.fixed.{k}", fixed_raw, k, fam.param(k))
     metrics = list(DESIGN_METRICS)
-    return {"family": family, "objective": ck.choice("design.objective", d, "objective", OBJECTIVES),
-            "constraints": constraints(ck, "design.constraints", d, metrics),
+    goals: list = []
+    models: dict = {}
+    if "goals" in d:
+        for key in ("objective", "constraints"):
+            if key in d:
+                ck.add(f"design.{key}", d[key], "no objective or constraints beside [[design.goals]] (soft goals are "
+                       "the objective, hard goals the constraints)")
+        goals, models = goals_and_models(ck, "design", d, "tilt", family if base is not None else None, base or {})
+    elif "models" in d:
+        ck.add("design.goals", MISSING, "[[design.goals]] with [design.models] (each goal says how the models "
+               "aggregate)")
+    return {"family": family, "goals": goals, "models": models,
+            "objective": None if goals else ck.choice("design.objective", d, "objective", OBJECTIVES),
+            "constraints": [] if goals else constraints(ck, "design.constraints", d, metrics),
             "variables": variables(ck, "design.variables", d, allowed, positive=log_scale),
             "fixed": {"N": 1000.0, **fixed} if family == "pid" else fixed,
             "n_starts": ck.integer("design.n_starts", d, "n_starts", 4, 1, 1000),

@@ -3,6 +3,7 @@
 Output under ``out/tilt-pid-2017/``: ``tables/table5.csv`` and ``tables/table6.csv`` (scorecards),
 ``tables/precedence.csv`` (beyond the paper: tilt with precedence beside the nulling controllers),
 ``tables/implementation.csv`` (beyond the paper: CF7/CF8's lowest sample rate and word length),
+``tables/robust.csv`` (beyond the paper: the robust PID / FO-PID and CF7/CF8 on P0-P4 × three speeds),
 ``figures/*.png``, ``report.html`` (self-contained), ``report.md`` and ``manifest.json``.
 """
 
@@ -27,7 +28,7 @@ from railtune.report import (
     write_reports,
 )
 from railtune.studies.papers.tilt_pid_2017 import figures as figs
-from railtune.studies.papers.tilt_pid_2017 import implementation, precedence
+from railtune.studies.papers.tilt_pid_2017 import implementation, precedence, robust
 from railtune.studies.papers.tilt_pid_2017.comfort import comfort_frame
 from railtune.studies.papers.tilt_pid_2017.compute import StudyResults, compute
 from railtune.studies.papers.tilt_pid_2017.config import NAME, StudyConfig
@@ -136,6 +137,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         ddata = design.compute_design_study(bool(quick), cfg.seed, map_fn=ex.map, vehicle=cfg.vehicle,
                                              curve=cfg.curve)
         impl = implementation.implementation_table(cfg, map_fn=ex.map)
+        rob = robust.robust_data(bool(quick), cfg.seed, map_fn=ex.map)
     dtables = design_tables(bool(quick), cfg.seed, data=ddata)
     fo = ((ddata.get("fopid") or {}).get("CF8") or {}).get("result")
     prec = precedence.precedence_data(cfg.vehicle, cfg.curve, bool(quick), cfg.seed,
@@ -151,6 +153,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         t6.write_csv(tmp / "tables" / "table6.csv")
         precedence.write_frame(prec["frame"], tmp / "tables" / "precedence.csv")
         (tmp / "tables" / "implementation.csv").write_text(impl.to_csv(index=False, float_format="%.10g"))
+        (tmp / "tables" / "robust.csv").write_text(rob["verdicts"].to_csv(index=False, float_format="%.10g"))
         (tmp / "tables" / "comfort.csv").write_text(comfort_frame(res).to_csv(index=False, float_format="%.10g"))
         for key, fname in (("Table 4", "table4.csv"), ("CF designs", "cf_designs.csv"), ("Table 8", "table8.csv"),
                            ("Table 9", "table9.csv")):
@@ -199,6 +202,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
             Section("Beyond the paper - fractional-order PID", [KeyValueBlock(
                 {k: str(v) for k, v in _fopid_summary(ddata).items()}, "FO-PID under the CF7/CF8 constraints")]),
             precedence.precedence_section(prec, figp, "precedence.csv"),
+            robust.robust_section(rob, "robust.csv"),
             implementation.implementation_section(impl, "implementation.csv"),
         ]
         title = "railtune - tilt-pid-2017 reproduction"
