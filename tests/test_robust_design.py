@@ -17,6 +17,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from railtune.design.goals import Goal, aggregate, check_goals, goal_metrics
+from railtune.design.pareto import knee_index, non_dominated, pareto_front
 from railtune.errors import ParameterError
 from railtune.spec import assessment
 from railtune.spec.robust import model_set, robust_problem
@@ -239,3 +240,72 @@ def test_robust_study_file_writes_design_goals_models_and_verdicts(tmp_path) -> 
     assert np.allclose(mine["pct_standing"], models["pct_standing"], rtol=1e-9)
     ref = _assessed("tilt", "pid", {**design.to_dict(), "plant": "P4", "speed": 65.0})
     assert models.iloc[-1]["pct_standing"] == pytest.approx(ref["pct_standing"], rel=1e-8)
+
+
+# ---------------------------------------------------------------------------------------------- Pareto fronts
+SKYHOOK = [{"name": "c_t", "low": 2e3, "high": 4e5}, {"name": "w_fc", "low": 0.1, "high": 5.0},
+           {"name": "zeta", "low": 0.3, "high": 1.0}]
+FRONT_GOALS = [{"metric": "ride_quality_pct_g", "kind": "soft"}, {"metric": "ride_quality_pct_g", "upper": 5.0},
+               {"metric": "max_deflection_mm", "upper": 100.0}]
+
+
+@given(st.lists(st.tuples(st.floats(0, 10), st.floats(0, 10)), min_size=1, max_size=30))
+def test_non_dominated_mask(points: list[tuple[float, float]]) -> None:
+    v = np.array(points, float)
+    keep = non_dominated(v)
+    for i in range(len(v)):
+        dominated = any(np.all(v[j] <= v[i]) and np.any(v[j] < v[i]) for j in range(len(v)))
+        assert keep[i] == (not dominated)
+
+
+def test_knee_of_an_l_shaped_front_is_its_corner() -> None:
+    front = np.array([[0.0, 10.0], [0.2, 2.0], [1.0, 1.0], [5.0, 0.5], [10.0, 0.0]])
+    assert knee_index(front) == 2 and knee_index(front[:2]) is None
+
+
+def test_batched_models_equal_single_points() -> None:
+    pb = robust_problem("quarter-car", "self-zero-skyhook", SKYHOOK, FRONT_GOALS,
+                        {"factors": {"m": [0.8, 1.2], "k_s": [0.8, 1.0]}})
+    assert pb._batch_columns() is not None
+    x = [79.61e3, 1.59, 0.707]
+    for model, got in zip(pb.models, pb.model_metrics(x)):
+        ref = _assessed("quarter-car", "self-zero-skyhook", {"c_t": x[0], "w_fc": x[1], "zeta": x[2], **model.values})
+        for k in ("ride_quality_pct_g", "max_deflection_mm"):
+            assert got[k] == pytest.approx(ref[k], rel=1e-9), (model.name, k)
+
+
+def test_pareto_front_is_reproducible_feasible_and_non_dominated() -> None:
+    pb = robust_problem("quarter-car", "self-zero-skyhook", SKYHOOK, FRONT_GOALS, None)
+    objectives = [{"metric": "ride_quality_pct_g"}, {"metric": "max_deflection_mm"}]
+    a = pareto_front(pb, objectives, n_points=5, seed=3, quick=True)
+    b = pareto_front(pb, objectives, n_points=5, seed=3, quick=True)
+    assert a.points.to_csv(index=False) == b.points.to_csv(index=False)          # byte-identical with the seed
+    front = a.front
+    assert len(front) >= 5 and front["knee"].sum() == 1
+    rq, d = front["worst:ride_quality_pct_g"].to_numpy(), front["worst:max_deflection_mm"].to_numpy()
+    assert np.all(np.diff(rq) > 0) and np.all(np.diff(d) < 0)                       # a trade-off: sorted both ways
+    assert np.all(rq <= 5.0 + 1e-6) and np.all(d <= 100.0 + 1e-6)                   # the hard goals hold
+    for _, p in a.points.dropna(subset=["epsilon:worst:max_deflection_mm"]).iterrows():
+        if p["feasible"]:
+            assert p["worst:max_deflection_mm"] <= p["epsilon:worst:max_deflection_mm"] * (1 + 1e-6)
+
+
+def test_bad_front_objectives_are_clear_errors() -> None:
+    pb = robust_problem("quarter-car", "self-zero-skyhook", SKYHOOK, FRONT_GOALS, None)
+    with pytest.raises(ParameterError, match="two or three objectives"):
+        pareto_front(pb, [{"metric": "ride_quality_pct_g"}])
+    with pytest.raises(ParameterError, match="objectives\\[1\\].metric"):
+        pareto_front(pb, [{"metric": "ride_quality_pct_g"}, {"metric": "deflection"}])
+    with pytest.raises(ParameterError, match="distinct"):
+        pareto_front(pb, [{"metric": "ride_quality_pct_g"}, {"metric": "ride_quality_pct_g"}])
+
+
+def test_robust_front_study_file_quick(tmp_path) -> None:
+    path = EXAMPLE.parent / "skyhook-robust-front.toml"
+    files = run_study(parse_study(path.read_text(encoding="utf-8"), path.name), tmp_path, quick=True)
+    names = {f.name for f in files}
+    assert {"front.csv", "front.png", "goals.csv", "models.csv", "design.csv"} <= names
+    front = pd.read_csv(next(f for f in files if f.name == "front.csv"))
+    assert front["knee"].sum() == 1 and (front["feasible"] & ~front["dominated"]).sum() >= 3
+    models = pd.read_csv(next(f for f in files if f.name == "models.csv"))
+    assert len(models) == 9 and models["met"].all()

@@ -294,14 +294,11 @@ class RobustProblem:
                           for v in self.variables])
         return np.clip(x, [v.low for v in self.variables], [v.high for v in self.variables])
 
-    def _stable_everywhere(self, x: np.ndarray) -> bool:
-        per_model = self.model_metrics(x, frozenset())
-        return per_model is not None and all(m is not None for m in per_model)
-
     def starts(self, n_starts: int, seed: int, max_draws: int = 60, spread: float | None = None) -> np.ndarray:
-        """The reference point (when stable on every model) and seeded draws stable on every model: in the box
-        (log-uniform with ``log_scale``), or with ``spread`` around the reference, x0 × U(1 − spread, 1 + spread)
-        clipped to the box; ``n_starts`` of them, padded with plain draws if too few are."""
+        """``n_starts`` starts from the reference point and seeded draws — in the box (log-uniform with
+        ``log_scale``), or with ``spread`` around the reference, x0 × U(1 − spread, 1 + spread) clipped to the box:
+        those meeting every hard goal on every model first, then (of the first 10 × ``n_starts`` stable on every
+        model) the least violating, padded with plain draws if too few are stable."""
         n_starts = check_int("n_starts", n_starts, 1)
         bounds = [(v.low, v.high) for v in self.variables]
         x0 = self.reference_x()
@@ -311,12 +308,26 @@ class RobustProblem:
             u = np.random.default_rng(seed).uniform(1.0 - spread, 1.0 + spread, (n_starts * max_draws, x0.size))
             pool = np.clip(x0 * u, [b[0] for b in bounds], [b[1] for b in bounds])
         pool = np.vstack([x0[None, :], pool])
-        good: list[np.ndarray] = []
-        for x in pool:
-            if self._stable_everywhere(x):
-                good.append(x)
-                if len(good) == n_starts:
+        # feasible starts first (every hard goal met on every model), else the least violating stable ones: an
+        # SLSQP start far outside a worst-case constraint often ends at a linesearch failure, infeasible
+        feasible: list[np.ndarray] = []
+        stable: list[tuple[float, int, np.ndarray]] = []
+        cons = self.constraints()
+        for i, x in enumerate(pool):
+            if len(stable) >= 10 * n_starts:
+                break
+            v = self.evaluate(x)
+            if v is None:
+                continue
+            violation = float(sum(max(0.0, -c.slack(v[c.metric])) / max(abs(c.upper if c.upper is not None
+                                  else c.lower), 1.0) for c in cons))
+            if violation == 0.0:
+                feasible.append(x)
+                if len(feasible) == n_starts:
                     break
+            else:
+                stable.append((violation, i, x))
+        good = feasible + [x for _, _, x in sorted(stable, key=lambda t: t[:2])][:n_starts - len(feasible)]
         if len(good) < n_starts:
             good += list(pool[1:1 + n_starts - len(good)])
         return np.array(good)

@@ -19,7 +19,7 @@ from railtune.spec.robust import model_set
 from railtune.studies.files.checks import MISSING, Checker
 
 __all__ = ["QUICK_LIMITS", "write_frame", "params_section", "constraints", "variables", "outputs", "describe",
-           "goals_and_models"]
+           "goals_and_models", "pareto_spec"]
 
 #: Caps applied by ``quick=True`` (tests, smoke runs): starts, robustness plants, points per sweep axis.
 QUICK_LIMITS = {"n_starts": 1, "plants": 9, "sweep_count": 3}
@@ -101,6 +101,27 @@ def goals_and_models(ck: Checker, path: str, table: Mapping[str, Any], kind: str
     except (ParameterError, ParameterTypeError) as exc:
         ck.add(str(exc.name), exc.value, str(exc.valid))
     return [dict(g) for g in raw_goals], dict(raw_models)
+
+
+def pareto_spec(ck: Checker, path: str, table: Mapping[str, Any], evaluation: str | None) -> dict[str, Any] | None:
+    """``[design.pareto]``: ``objectives`` (two or three metric names, or tables {metric, aggregate}) and
+    ``points`` (default 9): the front of a robust design (:func:`railtune.design.pareto.pareto_front`)."""
+    if "pareto" not in table:
+        return None
+    raw = ck.table(path, table, "pareto")
+    ck.keys(path, raw, ("objectives", "points"), what="a Pareto front")
+    objs = raw.get("objectives", MISSING)
+    if objs is MISSING or not isinstance(objs, list) or not 2 <= len(objs) <= 3:
+        ck.add(f"{path}.objectives", objs, "two or three objectives (metric names or {metric, aggregate} tables)")
+        return None
+    goals = [{"metric": o} if isinstance(o, str) else dict(o) if isinstance(o, Mapping) else {"metric": o}
+             for o in objs]
+    if evaluation is not None:
+        try:
+            check_goals([{**g, "kind": "soft"} for g in goals], evaluation, f"{path}.objectives")
+        except (ParameterError, ParameterTypeError) as exc:
+            ck.add(str(exc.name), exc.value, str(exc.valid))
+    return {"objectives": goals, "points": ck.integer(f"{path}.points", raw, "points", 9, 3, 101)}
 
 
 def variables(ck: Checker, path: str, table: Mapping[str, Any], allowed: list[str],

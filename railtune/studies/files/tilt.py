@@ -9,7 +9,8 @@
     [design]           family, objective, [[design.constraints]], [design.variables.NAME], [design.fixed],
                        n_starts, method, log_scale; or, for a robust design, [[design.goals]] (metric, kind =
                        "hard"/"soft", upper/lower, weight, aggregate = "worst"/"mean") over [design.models]
-                       (lists, factors, cases, sample: :mod:`railtune.spec.robust`) instead of objective/constraints
+                       (lists, factors, cases, sample: :mod:`railtune.spec.robust`) instead of objective/constraints,
+                       and [design.pareto] objectives, points for a Pareto front
     [robustness]       plants = the Table 7 cases every controller is assessed on
     [outputs]          tables, figures
 
@@ -30,13 +31,20 @@ from railtune.metrics.tilt_evaluator import DESIGN_METRICS
 from railtune.models.tilt import TABLE7_PERTURBATIONS, TiltEndView
 from railtune.params import parameters_of
 from railtune.studies.files.checks import MISSING, Checker
-from railtune.studies.files.common import constraints, goals_and_models, outputs, params_section, variables
+from railtune.studies.files.common import (
+    constraints,
+    goals_and_models,
+    outputs,
+    params_section,
+    pareto_spec,
+    variables,
+)
 from railtune.studies.files.implementation import normalise_implementation
 
 __all__ = ["TABLES", "FIGURES", "PLANTS", "DESIGN_FAMILIES", "normalise", "base_values"]
 
-TABLES = ("assessment", "design", "optima", "robustness", "implementation", "goals", "models", "verdicts")
-FIGURES = ("assessment", "robustness")
+TABLES = ("assessment", "design", "optima", "robustness", "implementation", "goals", "models", "verdicts", "front")
+FIGURES = ("assessment", "robustness", "front")
 PLANTS = ("P0", *TABLE7_PERTURBATIONS)
 #: Tilt families a [design] can tune.
 DESIGN_FAMILIES = ("pid", "fopid", "precedence")
@@ -138,7 +146,7 @@ def _design(data: Mapping[str, Any], ck: Checker, families: list[str], base: dic
         return None
     d = ck.table("design", data, "design")
     ck.keys("design", d, ("family", "objective", "constraints", "variables", "fixed", "n_starts", "method",
-                          "log_scale", "goals", "models"))
+                          "log_scale", "goals", "models", "pareto"))
     family = ck.choice("design.family", d, "family", tuple(families), "pid")
     fam = FAMILIES[family or "pid"]
     allowed = [p.name for p in fam.params if p.kind == "real"] + list(fam.alternatives)
@@ -161,10 +169,12 @@ def _design(data: Mapping[str, Any], ck: Checker, families: list[str], base: dic
                 ck.add(f"design.{key}", d[key], "no objective or constraints beside [[design.goals]] (soft goals are "
                        "the objective, hard goals the constraints)")
         goals, models = goals_and_models(ck, "design", d, "tilt", family if base is not None else None, base or {})
-    elif "models" in d:
-        ck.add("design.goals", MISSING, "[[design.goals]] with [design.models] (each goal says how the models "
-               "aggregate)")
-    return {"family": family, "goals": goals, "models": models,
+    elif "models" in d or "pareto" in d:
+        key = "models" if "models" in d else "pareto"
+        ck.add("design.goals", MISSING, f"[[design.goals]] with [design.{key}] (each goal says how the models "
+               "aggregate; the soft goal is the front's starting objective)")
+    pareto = pareto_spec(ck, "design.pareto", d, "tilt") if goals else None
+    return {"family": family, "goals": goals, "models": models, "pareto": pareto,
             "objective": None if goals else ck.choice("design.objective", d, "objective", OBJECTIVES),
             "constraints": [] if goals else constraints(ck, "design.constraints", d, metrics),
             "variables": variables(ck, "design.variables", d, allowed, positive=log_scale),

@@ -27,9 +27,9 @@ from railtune.metrics.tilt_precedence import with_fixed_kappa
 from railtune.models.tilt import TiltEndView
 from railtune.report import FigureBlock, KeyValueBlock, Paragraph, Section, TableBlock, new_figure, save_figure, style
 from railtune.robustness.tilt import perturbed_vehicle
-from railtune.spec.robust import robust_problem
 from railtune.studies.files.common import QUICK_LIMITS, describe, write_frame
 from railtune.studies.files.implementation import implementation_frame, implementation_section
+from railtune.studies.files.robust_run import robust_blocks, solve_robust
 from railtune.studies.files.tilt import base_values
 from railtune.track.curve import CurveProfile
 from railtune.track.lateral import LateralIrregularity
@@ -130,50 +130,14 @@ def _robustness_figure(frame: pd.DataFrame, path: Path) -> Path:
 
 
 def _robust_section(cfg: dict[str, Any], study: Any, tmp: Path, quick: bool, ctrls: dict) -> Section:
-    """[[design.goals]] over [design.models]: the robust design, its goal table per model and per goal."""
-    d, tables = cfg["design"], cfg["outputs"]["tables"]
-    problem = robust_problem("tilt", d["family"], d["variables"], d["goals"], d["models"], base_values(cfg),
-                             d["fixed"], d["log_scale"], name=study.name)
-    n = min(d["n_starts"], QUICK_LIMITS["n_starts"]) if quick else d["n_starts"]
-    result = problem.solve(n_starts=n, seed=study.seed, method=d["method"], quick=quick)
-    blocks: list = [Paragraph(f"{len(problem.models)} models: " + ", ".join(m.name for m in problem.models) + ". "
-                              "Goals: " + "; ".join(g.label for g in problem.goals) + ".")]
+    """[[design.goals]] over [design.models] (and a [design.pareto] front): :mod:`railtune.studies.files.robust_run`."""
+    d, out = cfg["design"], cfg["outputs"]
+    problem, result = solve_robust("tilt", d, base_values(cfg), d["fixed"], d["family"], study.name, study.seed, quick)
     if result.best is not None:
         ctrls["design"] = with_fixed_kappa(result.controller, _vehicle(cfg))
-        per_model, per_goal = result.goal_table()
-        blocks.append(KeyValueBlock({"objective (soft goals)": result.best.objective,
-                                     **{f"x.{k}": v for k, v in (result.params or {}).items()},
-                                     "feasible optima": f"{result.multistart.n_feasible} of "
-                                                        f"{len(result.multistart.optima)}",
-                                     "seed": study.seed},
-                                    "best feasible robust design"))
-        blocks.append(TableBlock(per_goal, "every goal: its aggregate over the models and the worst model "
-                                 "(tables/goals.csv)", float_format=".5g"))
-        blocks.append(TableBlock(per_model, "every goal on every model (tables/models.csv)", float_format=".5g"))
-        for name, frame in (("design", pd.DataFrame([{"parameter": k, "value": v}
-                                                     for k, v in (result.params or {}).items()])),
-                            ("goals", per_goal), ("models", per_model)):
-            if name in tables:
-                write_frame(frame, tmp / "tables" / f"{name}.csv")
-    else:
-        blocks.append(Paragraph("No start ended at a design meeting every hard goal on every model: no 'design' "
-                                "controller is assessed."))
-    optima = results_frame(result)
-    if "optima" in tables:
-        write_frame(optima, tmp / "tables" / "optima.csv")
-    blocks.append(TableBlock(optima, "every local optimum (tables/optima.csv)", float_format=".6g"))
     others = {n: c for n, c in ctrls.items() if c is not None}
-    if others:
-        verdicts = problem.verdicts(others)
-        summary = verdicts.groupby("controller", sort=False).agg(
-            models=("model", "size"), unstable=("stable", lambda s: int((~s).sum())),
-            failing_a_hard_goal=("met", lambda s: int((~s).sum()))).reset_index()
-        if "verdicts" in tables:
-            write_frame(verdicts, tmp / "tables" / "verdicts.csv")
-        blocks += [Paragraph("Every controller on every model of the set: how many are unstable and how many miss "
-                             "a hard goal (tables/verdicts.csv has each model)."),
-                   TableBlock(summary, "controllers on the model set", float_format=".5g")]
-    return Section("Robust design", blocks)
+    return Section("Robust design", robust_blocks(problem, result, d, others, tmp, out["tables"], out["figures"],
+                                                 study.seed, quick))
 
 
 def _design_section(cfg: dict[str, Any], study: Any, tmp: Path, quick: bool, ctrls: dict) -> Section:

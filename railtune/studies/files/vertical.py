@@ -6,7 +6,8 @@ vehicle).
     [track]        the scenario of the vehicle's evaluation: speed, A_r, gradient, accel_limit, rq_band (the side
                    view: and weighting)
     [controller]   family = NAME and the family's parameters (approx, approx_order, band for fractional ones)
-    [design]       objective, [[design.constraints]], [design.variables.NAME], n_starts, method, routh_hurwitz
+    [design]       objective, [[design.constraints]], [design.variables.NAME], n_starts, method, routh_hurwitz; or
+                   [[design.goals]] over [design.models] and a [design.pareto] front (a robust design)
     [sweep]        NAME = {start, stop, count[, spacing]} over the family's numbers and the vehicle's parameters
     [robustness]   plants, spread, sampling, limit_mm[, parameters = two vehicle parameters to perturb]
     [outputs]      tables, figures
@@ -29,14 +30,22 @@ from railtune.metrics.registry import evaluation_of
 from railtune.models.registry import vehicle_class
 from railtune.params import parameters_of
 from railtune.studies.files.checks import MISSING, Checker
-from railtune.studies.files.common import constraints, outputs, params_section, variables
+from railtune.studies.files.common import (
+    constraints,
+    goals_and_models,
+    outputs,
+    params_section,
+    pareto_spec,
+    variables,
+)
 from railtune.studies.files.implementation import normalise_implementation
 from railtune.studies.files.side_view_comparison import SCHEMES
 
 __all__ = ["TABLES", "FIGURES", "normalise", "MAX_GRID"]
 
-TABLES = ("assessment", "design", "optima", "sweep", "robustness", "comparison", "implementation")
-FIGURES = ("sweep", "robustness", "trade_off")
+TABLES = ("assessment", "design", "optima", "sweep", "robustness", "comparison", "implementation", "goals", "models",
+          "verdicts", "front")
+FIGURES = ("sweep", "robustness", "trade_off", "front")
 MAX_GRID = 100_000
 _SECTIONS = ("study", "vehicle", "track", "controller", "design", "sweep", "robustness", "implementation", "outputs")
 #: the side view's further section (:mod:`railtune.studies.files.side_view_comparison`)
@@ -66,7 +75,11 @@ def normalise(data: Mapping[str, Any], ck: Checker, kind: str) -> dict[str, Any]
                                 what=f"[controller] of family {family}")
     metrics = list(dict.fromkeys([*(k for k in evaluation.metric_keys if k != "stable"),
                                   *(m.key for m in evaluation.metrics)]))
-    design = _design(data, ck, numeric, metrics)
+    base = None
+    if not ck.problems:
+        base = {k: v for k, v in vehicle.items() if v is not None} | {
+            k: (tuple(v) if isinstance(v, list) else v) for k, v in track.items() if v is not None}
+    design = _design(data, ck, numeric, metrics, kind, family, base)
     sweep = _sweep(data, ck, numeric, [p.name for p in veh_params])
     complete = False
     if fam is not None:
@@ -142,12 +155,35 @@ def _try_controller(ck: Checker, family: str, params: Mapping[str, Any]) -> None
         ck.add(f"controller.{key}", params.get(key, exc.value), str(exc.valid))
 
 
-def _design(data: Mapping[str, Any], ck: Checker, numeric: list[str], metrics: list[str]) -> dict | None:
+def _design(data: Mapping[str, Any], ck: Checker, numeric: list[str], metrics: list[str], kind: str,
+            family: str | None, base: dict[str, Any] | None) -> dict | None:
     if "design" not in data:
         return None
     d = ck.table("design", data, "design")
-    ck.keys("design", d, ("objective", "constraints", "variables", "n_starts", "method", "routh_hurwitz"))
-    return {"objective": ck.choice("design.objective", d, "objective", metrics),
+    ck.keys("design", d, ("objective", "constraints", "variables", "n_starts", "method", "routh_hurwitz", "goals",
+                          "models", "pareto"))
+    goals: list = []
+    models: dict = {}
+    if "goals" in d:
+        for key in ("objective", "constraints"):
+            if key in d:
+                ck.add(f"design.{key}", d[key], "no objective or constraints beside [[design.goals]] (soft goals are "
+                       "the objective, hard goals the constraints)")
+        goals, models = goals_and_models(ck, "design", d, kind, family if base is not None else None, base or {})
+    elif "models" in d or "pareto" in d:
+        key = "models" if "models" in d else "pareto"
+        ck.add("design.goals", MISSING, f"[[design.goals]] with [design.{key}] (each goal says how the models "
+               "aggregate; the soft goal is the front's starting objective)")
+    if goals:
+        soft = next((g.get("metric") for g in goals if g.get("kind") == "soft"), metrics[0])
+        return {"objective": soft, "constraints": [], "goals": goals, "models": models,
+                "pareto": pareto_spec(ck, "design.pareto", d, evaluation_of(vehicle_class(kind)).name),
+                "variables": variables(ck, "design.variables", d, numeric),
+                "n_starts": ck.integer("design.n_starts", d, "n_starts", 4, 1, 1000),
+                "method": ck.choice("design.method", d, "method", ("SLSQP", "trust-constr"), "SLSQP"),
+                "routh_hurwitz": False}
+    return {"goals": [], "models": {}, "pareto": None,
+            "objective": ck.choice("design.objective", d, "objective", metrics),
             "constraints": constraints(ck, "design.constraints", d, metrics),
             "variables": variables(ck, "design.variables", d, numeric),
             "n_starts": ck.integer("design.n_starts", d, "n_starts", 4, 1, 1000),

@@ -30,6 +30,7 @@ from railtune.report import FigureBlock, KeyValueBlock, Paragraph, Section, Tabl
 from railtune.robustness.quarter_car import count_within, perturbed_vehicles, plant_monte_carlo
 from railtune.studies.files.common import QUICK_LIMITS, describe, write_frame
 from railtune.studies.files.implementation import implementation_frame, implementation_section
+from railtune.studies.files.robust_run import robust_blocks, solve_robust
 from railtune.studies.files.side_view_comparison import comparison_section, model_checks_section
 
 __all__ = ["run_vertical", "sweep_grid", "evaluate_sweep", "vertical_scenario", "study_setting"]
@@ -205,8 +206,28 @@ def _limit(cfg: dict[str, Any]) -> float | None:
     return (cfg.get("robustness") or {}).get("limit_mm", 60.0)
 
 
+def _robust_section(cfg: dict[str, Any], kind: str, study: Any, tmp: Path, quick: bool,
+                    schemes: dict, base: dict) -> Section:
+    """[[design.goals]] over [design.models] (and a [design.pareto] front): :mod:`railtune.studies.files.robust_run`."""
+    d, out, family = cfg["design"], cfg["outputs"], cfg["controller"]["family"]
+    names = {v["name"] for v in d["variables"]}
+    fixed = {k: v for k, v in _values(cfg["controller"]["params"]).items() if k not in names}
+    point = {k: v for k, v in cfg["vehicle"].items() if v is not None} | _values(
+        {k: v for k, v in cfg["track"].items() if v is not None})
+    problem, result = solve_robust(kind, d, point, fixed, family, study.name, study.seed, quick)
+    if result.best is not None:
+        best = result.params
+        schemes["design"] = (result.controller, best)
+        base.update(best)
+    others = {n: c for n, (c, _) in schemes.items() if c is not None}
+    return Section("Robust design", robust_blocks(problem, result, d, others, tmp, out["tables"], out["figures"],
+                                                 study.seed, quick))
+
+
 def _design_section(cfg: dict[str, Any], kind: str, study: Any, tmp: Path, quick: bool,
                     schemes: dict, base: dict) -> Section:
+    if cfg["design"]["goals"]:
+        return _robust_section(cfg, kind, study, tmp, quick, schemes, base)
     family, tables = cfg["controller"]["family"], cfg["outputs"]["tables"]
     problem, result = _design(cfg, kind, quick, study.seed)
     blocks: list = []

@@ -34,8 +34,8 @@ from railtune.robustness.quarter_car import count_within, monte_carlo_rows, pert
 from railtune.studies.papers.fo_skyhook_2018 import figures as figs
 from railtune.studies.papers.fo_skyhook_2018 import fractional as fo
 from railtune.studies.papers.fo_skyhook_2018 import fractional_figures as fofigs
+from railtune.studies.papers.fo_skyhook_2018 import fronts, grids
 from railtune.studies.papers.fo_skyhook_2018 import grid_figures as gfigs
-from railtune.studies.papers.fo_skyhook_2018 import grids
 from railtune.studies.papers.fo_skyhook_2018.comfort import DESIGNED, comfort_table
 from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
 from railtune.studies.papers.fo_skyhook_2018.data import ROBUSTNESS_PAPER
@@ -358,6 +358,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         ex.map(abs, [0, 0])
         everything = _compute(cfg, quick, ex.map, draw=True, slots=getattr(ex, "workers", None))
         impl = implementation_table(cfg, everything.computed.controllers, map_fn=ex.map)
+        pareto = fronts.fronts_data(quick, cfg.seed, map_fn=ex.map)
     c = everything.computed
     final = Path(out) / NAME
     with atomic_output_dir(final) as tmp:
@@ -369,6 +370,9 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         c.robustness.write_csv(tmp / "tables" / "robustness.csv")
         (tmp / "tables" / "comfort.csv").write_text(c.comfort.to_csv(index=False, float_format="%.10g"))
         (tmp / "tables" / "implementation.csv").write_text(impl.to_csv(index=False, float_format="%.10g"))
+        (tmp / "tables" / "fronts.csv").write_text(fronts.fronts_frame(pareto).to_csv(index=False,
+                                                                                  float_format="%.10g"))
+        fronts_png = fronts.fronts_figure(pareto, fig_dir / "fronts.png")
         written = {}
         for key, names in FIGURE_FILES.items():
             written[key] = [write_bytes_atomic(fig_dir / n, data) for n, data in zip(names, everything.figures[key])]
@@ -432,6 +436,7 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
                           "Fractional designs run as an Oustaloup N=5 approximant on [1e-2, 1e2] rad/s; its own "
                           "error against the exact design is listed. Not part of any scorecard."),
                 TableBlock(impl, "tables/implementation.csv", float_format=".4g")]),
+            fronts.fronts_section(pareto, fronts_png, "fronts.csv"),
             Section("Approximation: exact vs rational approximants", [
                 Paragraph("Every fractional design evaluated exactly and through Oustaloup approximants of orders "
                           "3, 5, 7 (and refined Oustaloup) on the paper's band; error = approximant - exact."),
