@@ -19,7 +19,7 @@ from railtune.spec.robust import model_set
 from railtune.studies.files.checks import MISSING, Checker
 
 __all__ = ["QUICK_LIMITS", "write_frame", "params_section", "constraints", "variables", "outputs", "describe",
-           "goals_and_models", "pareto_spec"]
+           "goals_and_models", "pareto_spec", "robust_design"]
 
 #: Caps applied by ``quick=True`` (tests, smoke runs): starts, robustness plants, points per sweep axis.
 QUICK_LIMITS = {"n_starts": 1, "plants": 9, "sweep_count": 3}
@@ -76,6 +76,25 @@ def constraints(ck: Checker, path: str, table: Mapping[str, Any], metrics: list[
             ck.add(f"{p}.lower", lower, f"a bound <= upper = {upper:g}")
         out.append({"metric": metric, "upper": upper, "lower": lower})
     return out
+
+
+def robust_design(ck: Checker, table: Mapping[str, Any], kind: str, family: str | None,
+                  base: Mapping[str, Any] | None, evaluation: str) -> tuple[list, dict, dict | None]:
+    """(goals, models, pareto) of a ``[design]`` table: ``[[design.goals]]`` replace objective and constraints
+    (both given is a problem), ``[design.models]`` and ``[design.pareto]`` need goals; ``base``: the study's flat
+    values (``None`` when earlier problems leave none to check the models against)."""
+    if "goals" not in table:
+        if "models" in table or "pareto" in table:
+            key = "models" if "models" in table else "pareto"
+            ck.add("design.goals", MISSING, f"[[design.goals]] with [design.{key}] (each goal says how the models "
+                   "aggregate; the soft goal is the front's starting objective)")
+        return [], {}, None
+    for key in ("objective", "constraints"):
+        if key in table:
+            ck.add(f"design.{key}", table[key], "no objective or constraints beside [[design.goals]] (soft goals are "
+                   "the objective, hard goals the constraints)")
+    goals, models = goals_and_models(ck, "design", table, kind, family if base is not None else None, base or {})
+    return goals, models, pareto_spec(ck, "design.pareto", table, evaluation) if goals else None
 
 
 def goals_and_models(ck: Checker, path: str, table: Mapping[str, Any], kind: str, family: str | None,

@@ -33,10 +33,9 @@ from railtune.params import parameters_of
 from railtune.studies.files.checks import MISSING, Checker
 from railtune.studies.files.common import (
     constraints,
-    goals_and_models,
     outputs,
     params_section,
-    pareto_spec,
+    robust_design,
     variables,
 )
 from railtune.studies.files.implementation import normalise_implementation
@@ -161,19 +160,7 @@ def _design(data: Mapping[str, Any], ck: Checker, families: list[str], base: dic
         elif k in fixable:
             fixed[k] = ck.param(f"design.fixed.{k}", fixed_raw, k, fam.param(k))
     metrics = list(DESIGN_METRICS)
-    goals: list = []
-    models: dict = {}
-    if "goals" in d:
-        for key in ("objective", "constraints"):
-            if key in d:
-                ck.add(f"design.{key}", d[key], "no objective or constraints beside [[design.goals]] (soft goals are "
-                       "the objective, hard goals the constraints)")
-        goals, models = goals_and_models(ck, "design", d, "tilt", family if base is not None else None, base or {})
-    elif "models" in d or "pareto" in d:
-        key = "models" if "models" in d else "pareto"
-        ck.add("design.goals", MISSING, f"[[design.goals]] with [design.{key}] (each goal says how the models "
-               "aggregate; the soft goal is the front's starting objective)")
-    pareto = pareto_spec(ck, "design.pareto", d, "tilt") if goals else None
+    goals, models, pareto = robust_design(ck, d, "tilt", family, base, "tilt")
     return {"family": family, "goals": goals, "models": models, "pareto": pareto,
             "objective": None if goals else ck.choice("design.objective", d, "objective", OBJECTIVES),
             "constraints": [] if goals else constraints(ck, "design.constraints", d, metrics),

@@ -32,10 +32,9 @@ from railtune.params import parameters_of
 from railtune.studies.files.checks import MISSING, Checker
 from railtune.studies.files.common import (
     constraints,
-    goals_and_models,
     outputs,
     params_section,
-    pareto_spec,
+    robust_design,
     variables,
 )
 from railtune.studies.files.implementation import normalise_implementation
@@ -162,22 +161,11 @@ def _design(data: Mapping[str, Any], ck: Checker, numeric: list[str], metrics: l
     d = ck.table("design", data, "design")
     ck.keys("design", d, ("objective", "constraints", "variables", "n_starts", "method", "routh_hurwitz", "goals",
                           "models", "pareto"))
-    goals: list = []
-    models: dict = {}
-    if "goals" in d:
-        for key in ("objective", "constraints"):
-            if key in d:
-                ck.add(f"design.{key}", d[key], "no objective or constraints beside [[design.goals]] (soft goals are "
-                       "the objective, hard goals the constraints)")
-        goals, models = goals_and_models(ck, "design", d, kind, family if base is not None else None, base or {})
-    elif "models" in d or "pareto" in d:
-        key = "models" if "models" in d else "pareto"
-        ck.add("design.goals", MISSING, f"[[design.goals]] with [design.{key}] (each goal says how the models "
-               "aggregate; the soft goal is the front's starting objective)")
+    goals, models, pareto = robust_design(ck, d, kind, family, base, evaluation_of(vehicle_class(kind)).name)
     if goals:
         soft = next((g.get("metric") for g in goals if g.get("kind") == "soft"), metrics[0])
         return {"objective": soft, "constraints": [], "goals": goals, "models": models,
-                "pareto": pareto_spec(ck, "design.pareto", d, evaluation_of(vehicle_class(kind)).name),
+                "pareto": pareto,
                 "variables": variables(ck, "design.variables", d, numeric),
                 "n_starts": ck.integer("design.n_starts", d, "n_starts", 4, 1, 1000),
                 "method": ck.choice("design.method", d, "method", ("SLSQP", "trust-constr"), "SLSQP"),
