@@ -17,7 +17,8 @@ KEYS = ["gain_margin_db", "phase_margin_deg", "bandwidth_rad_s", "sensitivity_pe
         "peak_lateral_accel_pct_g", "rms_lateral_deviation_pct_g", "peak_roll_rate_rad_s", "rms_roll_deviation_rad_s",
         "peak_jerk_pct_g_s", "pct_standing", "pct_seated", "ride_quality_pct_g", "ride_quality_degradation_pct",
         "itae", "iae", "stable"]         # itae, iae: added by issue 12 (ITAE/IAE are metrics like the others)
-EXTRA_KEYS = ["n_mv"]                   # added by issue 14 (EN 12299 N_MV), after the contract's keys
+# added by issue 14 (EN 12299 N_MV) and issue 15 (the goal library's loop metrics), after the contract's keys
+EXTRA_KEYS = ["n_mv", "disk_margin_alpha", "complementary_sensitivity_peak", "control_sensitivity_peak"]
 CF8 = PID.from_transfer_function(*TABLE4_CONTROLLERS["CF8"])
 
 
@@ -115,7 +116,8 @@ def test_readable_table(capsys):
     code, out, _ = run(capsys, "--controller", "table4", "--set", "row=CF7")
     assert code == 0
     lines = out.strip().splitlines()
-    assert [ln.split()[0] for ln in lines] == KEYS + EXTRA_KEYS and lines[-2].split()[1] == "true"
+    assert [ln.split()[0] for ln in lines] == KEYS + EXTRA_KEYS
+    assert next(ln for ln in lines if ln.split()[0] == "stable").split()[1] == "true"
 
 
 @pytest.mark.parametrize(

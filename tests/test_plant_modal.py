@@ -4,6 +4,7 @@ the loop-metrics memo that models sharing a loop plant use (issue 15: a 15-model
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -48,3 +49,32 @@ def test_memoised_loop_metrics_equal_fresh_ones() -> None:
     assert len(LOOP_MEMO.items) == 1 and a == b
     LOOP_MEMO.items.clear()
     assert fast.evaluate(pid, ("margins", "ms")) == b
+
+
+def test_tilt_disk_margin_and_closed_loop_peaks_against_python_control() -> None:
+    """The goal library's loop metrics (issue 15) for CF7 on the design plant eq. (6): the balanced disk margin
+    against ``control.disk_margins`` and ‖T‖∞, ‖K S‖∞ against a 200 000-point grid of python-control's responses."""
+    import control
+
+    from railtune.controllers.registry import make_controller
+    from railtune.metrics.tilt_evaluator import evaluator
+    from railtune.models import tilt_design_plant
+
+    cf7 = make_controller("table4", {"row": "CF7"})
+    ours = evaluator().evaluate(cf7, ("disk", "ts", "ks"))
+    G = tilt_design_plant().to_control()
+    K = control.tf(*cf7.transfer_function())
+    w = np.logspace(-3, 5, 200_000)
+    alpha = control.disk_margins(G * K, w)[0]
+    assert ours["disk_margin_alpha"] == pytest.approx(alpha, rel=1e-6)
+    T = control.frequency_response(control.feedback(G * K, 1), w).magnitude.ravel()
+    KS = control.frequency_response(control.feedback(K, G), w).magnitude.ravel()
+    assert ours["complementary_sensitivity_peak"] == pytest.approx(T.max(), rel=1e-6)
+    # K S tends to K(j∞) = kp (1 + td N) as G rolls off: the supremum is that limit, above every grid point
+    k_inf = abs(float(control.ss(K).D[0, 0]))
+    assert KS.max() <= k_inf * (1 + 1e-9)
+    assert ours["control_sensitivity_peak"] == pytest.approx(max(KS.max(), k_inf), rel=1e-6)
+    # and they are what assess reports (the goal values of a robust design)
+    d = evaluator().assess(cf7).as_dict()
+    assert d["disk_margin_alpha"] == ours["disk_margin_alpha"] and d["control_sensitivity_peak"] == ours[
+        "control_sensitivity_peak"]

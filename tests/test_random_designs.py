@@ -156,9 +156,11 @@ def test_tilt_pid_random_points():
     for _ in range(60):
         kp, ti, td = rng.uniform(1e-3, 1.0), rng.uniform(1e-3, 5.0), rng.uniform(1e-3, 2.0)
         m = assess_tilt(PID(kp, ti, td)).as_dict()
-        assert list(m) == [*TILT_METRIC_KEYS, "n_mv"]
+        assert list(m) == [*TILT_METRIC_KEYS, "n_mv", "disk_margin_alpha", "complementary_sensitivity_peak",
+                           "control_sensitivity_peak"]
         if m["stable"]:
-            for k in TILT_METRIC_KEYS[:-1]:
+            for k in (*TILT_METRIC_KEYS[:-1], "disk_margin_alpha", "complementary_sensitivity_peak",
+                      "control_sensitivity_peak"):
                 # margins may legitimately be None (no crossover: inf), every other metric is a number
                 if m[k] is None:
                     assert k in ("gain_margin_db", "phase_margin_deg"), (k, kp, ti, td)

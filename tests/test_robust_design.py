@@ -36,7 +36,8 @@ def _assessed(kind: str, family: str, values: dict) -> dict:
 # ---------------------------------------------------------------------------------------------- goals
 def test_goal_library_lists_assessed_and_derived_metrics() -> None:
     tilt = goal_metrics("tilt")
-    assert {"pct_standing", "gain_margin", "gain_margin_db", "robust_stability_peak", "n_mv"} <= set(tilt)
+    assert {"pct_standing", "gain_margin", "gain_margin_db", "robust_stability_peak", "n_mv", "disk_margin_alpha",
+            "complementary_sensitivity_peak", "control_sensitivity_peak"} <= set(tilt)
     assert tilt["gain_margin"].better == "higher" and tilt["pct_standing"].unit == "%"
     assert {"ride_quality_pct_g", "max_deflection_mm", "sensitivity_peak"} <= set(goal_metrics("vertical"))
     assert "disk_margin_alpha" in goal_metrics("side-view") and "gain_margin" in goal_metrics("side-view")
@@ -286,7 +287,7 @@ def test_pareto_front_is_reproducible_feasible_and_non_dominated() -> None:
     assert np.all(np.diff(rq) > 0) and np.all(np.diff(d) < 0)                       # a trade-off: sorted both ways
     assert np.all(rq <= 5.0 + 1e-6) and np.all(d <= 100.0 + 1e-6)                   # the hard goals hold
     for _, p in a.points.dropna(subset=["epsilon:worst:max_deflection_mm"]).iterrows():
-        if p["feasible"]:
+        if p["solve_feasible"]:
             assert p["worst:max_deflection_mm"] <= p["epsilon:worst:max_deflection_mm"] * (1 + 1e-6)
 
 
@@ -309,3 +310,32 @@ def test_robust_front_study_file_quick(tmp_path) -> None:
     assert front["knee"].sum() == 1 and (front["feasible"] & ~front["dominated"]).sum() >= 3
     models = pd.read_csv(next(f for f in files if f.name == "models.csv"))
     assert len(models) == 9 and models["met"].all()
+
+
+def test_side_view_goals_include_the_multiloop_disk_margin_and_equal_assess() -> None:
+    goals = [{"metric": "ride_quality_pct_g", "kind": "soft"}, {"metric": "disk_margin_multiloop_alpha", "lower": 0.3},
+             {"metric": "gain_margin", "lower": 1.5}]
+    pb = robust_problem("side-view", "self-zero-skyhook", [{"name": "c_t", "low": 1e4, "high": 3e5}], goals,
+                        {"factors": {"m_c": [0.9, 1.1]}}, fixed={"w_fc": 1.5})
+    per_model, _ = pb.goal_table([60e3])
+    for row in per_model.itertuples(index=False):
+        ref = _assessed("side-view", "self-zero-skyhook", {"c_t": 60e3, "w_fc": 1.5, "m_c": row.m_c})
+        assert row.disk_margin_multiloop_alpha == pytest.approx(ref["disk_margin_multiloop_alpha"], rel=1e-12)
+        assert row.ride_quality_pct_g == pytest.approx(ref["ride_quality_pct_g"], rel=1e-12)
+        assert row.disk_margin_multiloop_alpha <= ref["disk_margin_alpha"] * (1 + 1e-9)
+
+
+def test_three_objective_front_on_a_grid() -> None:
+    pb = robust_problem("quarter-car", "self-zero-skyhook", SKYHOOK, FRONT_GOALS, None)
+    fr = pareto_front(pb, [{"metric": "ride_quality_pct_g"}, {"metric": "max_deflection_mm"},
+                           {"metric": "min_damping_pct"}], n_points=3, seed=0, quick=True)
+    eps = fr.points.dropna(subset=["epsilon:worst:max_deflection_mm"])
+    assert len(fr.objectives) == 3 and fr.objectives[2].better == "higher"
+    assert len(eps) >= 1 and eps["epsilon:worst:min_damping_pct"].notna().all()
+    for _, p in eps[eps["solve_feasible"]].iterrows():    # every ε-bound held, damping's as a lower bound
+        assert p["worst:max_deflection_mm"] <= p["epsilon:worst:max_deflection_mm"] * (1 + 1e-6)
+        assert p["worst:min_damping_pct"] >= p["epsilon:worst:min_damping_pct"] * (1 - 1e-6)
+    f = fr.front
+    assert fr.points["knee"].sum() <= 1 and len(f) >= 3
+    values = np.column_stack([f["worst:ride_quality_pct_g"], f["worst:max_deflection_mm"], -f["worst:min_damping_pct"]])
+    assert non_dominated(values).all()

@@ -83,7 +83,9 @@ def test_uniform_modal_response_equals_foh():
 
 def test_contract_keys_and_loop_metrics(metrics):
     m = metrics["CF6"]
-    assert tuple(m.as_dict()) == (*TILT_METRIC_KEYS, "n_mv") and m.stable      # n_mv: issue 14, after the contract
+    # n_mv: issue 14, the loop goals: issue 15, after the contract
+    assert tuple(m.as_dict()) == (*TILT_METRIC_KEYS, "n_mv", "disk_margin_alpha", "complementary_sensitivity_peak",
+                                  "control_sensitivity_peak") and m.stable
     lm = tilt_loop_metrics(PIDS["CF6"])
     for k in ("gain_margin_db", "phase_margin_deg", "bandwidth_rad_s", "sensitivity_peak", "robust_stability_peak"):
         assert m.as_dict()[k] == pytest.approx(lm[k], rel=1e-6)

@@ -10,16 +10,17 @@ result is a pure function of the problem and the seed (byte-identical CSV, local
 
 Why ε-constraint and not an evolutionary library — measured (``benchmarks/bench_pareto.py``, 2026-12-24) on
 issue 15's skyhook front (self-zero skyhook c_t, ω_fc, ζ; ride quality against max deflection, ride quality
-≤ 5 %g, nominal quarter car): this sweep with 9 points took 2 119 evaluations (10.5 s) for a hypervolume of 954.7;
+≤ 5 %g, nominal quarter car): this sweep with 9 points took 1 027 evaluations (5.2 s) for a hypervolume of 954.7;
 pymoo 0.6.2's NSGA-II (population 40) reached 981.5 (103 %, 40 points) with 520 evaluations — more front per
 evaluation — but its designs are not optimal: at equal deflection their ride quality is worse than the local
 optimum by 2.1 % (median) and 12 % (worst of six) after 520 evaluations, 0.4 % / 8.7 % after 1 000 and
 0.9 % / 2.3 % after 3 000. A design taken from the front to the train should be the best one at its
 deflection and meet the hard goals to the solver's tolerance, which every ε-point here does (a KKT point of its
-problem); the sweep with 17 points (4 479 evaluations) gives 979.4. So railtune keeps its own sweep and does
+problem); the sweep with 17 points (1 888 evaluations, 10.5 s) gives 979.4. So railtune keeps its own sweep and does
 not add pymoo's eleven packages; :func:`non_dominated` and :func:`knee_index` are a few lines of NumPy.
 
-Every local optimum is kept: :class:`ParetoFront.points` marks ``dominated`` (by another feasible point) and
+Every local optimum is kept: :class:`ParetoFront.points` marks ``feasible`` (the problem's hard goals met),
+``solve_feasible`` (its ε-problem's bounds met too), ``dominated`` (by another feasible point) and
 ``knee`` — in the objectives normalised to [0, 1] over the non-dominated points, the point farthest below
 the line joining the two extremes (two objectives) or nearest the utopia point (three).
 """
@@ -171,6 +172,7 @@ def pareto_front(problem: RobustProblem, objectives: Sequence[Goal | Mapping[str
             for g, v in zip(goals, values or [math.nan] * len(goals)):
                 row[g.key] = v
             row["feasible"] = bool(values is not None and _meets(problem, o.x))
+            row["solve_feasible"] = bool(o.feasible)      # its own ε-problem's bounds met too
             rows.append(row)
     points = pd.DataFrame(rows)
     f = np.column_stack([[_minimised(g, v) for v in points[g.key]] for g in goals])
@@ -195,8 +197,9 @@ def _bisected(problem: RobustProblem, goals: Sequence[Goal], anchors: Sequence[R
     """Two objectives: the widest gap of the front so far (in objectives normalised by the anchors) is bisected,
     two gaps per round, until ``n_points`` points: across a gap steeper in f₂ f₁ is minimised with f₂ ≤ its
     midpoint, across a flatter one f₂ with f₁ ≤ its midpoint — so the points spread along the front, not along
-    one axis. Each ε-solve starts from the midpoint of the gap's ends in the unit box and from the end that
-    meets the bound. Two gaps per round whatever the executor: the same front locally and on Dask."""
+    one axis. Each ε-solve starts from the midpoint of the gap's ends in the unit box, and again from the end
+    that meets the bound when that ends infeasible. Two gaps per round whatever the executor: the same front
+    locally and on Dask."""
     lo = np.array([anchor_f[0][0], anchor_f[1][1]])
     span = np.maximum(np.array([anchor_f[1][0], anchor_f[0][1]]) - lo, 1e-300)
     tr = problem.transform()
@@ -218,10 +221,19 @@ def _bisected(problem: RobustProblem, goals: Sequence[Goal], anchors: Sequence[R
             mid = tr.x(0.5 * (tr.z(p[1]) + tr.z(q[1])))
             d = np.abs(q[0] - p[0]) / span
             if d[1] >= d[0]:
-                jobs.append((0, {1: _native(goals[1], 0.5 * (p[0][1] + q[0][1]))}, np.array([mid, q[1]])))
+                jobs.append((0, {1: _native(goals[1], 0.5 * (p[0][1] + q[0][1]))}, np.array([mid])))
             else:
-                jobs.append((1, {0: _native(goals[0], 0.5 * (p[0][0] + q[0][0]))}, np.array([mid, p[1]])))
-        for job, res in zip(jobs, (map_fn or map)(solver, jobs)):
+                jobs.append((1, {0: _native(goals[0], 0.5 * (p[0][0] + q[0][0]))}, np.array([mid])))
+        results = list((map_fn or map)(solver, jobs))
+        # a solve from the midpoint that ends outside its bound is repeated from the gap's end that meets it
+        again = [i for i, r in enumerate(results) if r.best is None]
+        if again:
+            retry = [(jobs[i][0], jobs[i][1], np.array([(q if jobs[i][0] == 0 else p)[1]]))
+                     for i in again for p, q in [(front[gaps[i][1]], front[gaps[i][1] + 1])]]
+            for i, r in zip(again, (map_fn or map)(solver, retry)):
+                out.append(("epsilon", results[i], jobs[i][1]))
+                results[i] = r
+        for job, res in zip(jobs, results):
             out.append(("epsilon", res, job[1]))
             if res.best is not None:
                 f = _objective_values(problem, res.best.x, goals)

@@ -202,8 +202,11 @@ class RobustProblem:
             if not bool(res["stable"][i]):
                 out.append(None)
                 continue
-            out.append({k: float(v[i]) for k, v in res.items() if k != "stable" and not k.startswith("_")
-                        and np.ndim(v) == 1 and np.isfinite(v[i])})
+            row = {k: float(v[i]) for k, v in res.items() if k != "stable" and not k.startswith("_")
+                   and np.ndim(v) == 1 and np.isfinite(v[i])}
+            if not keys <= set(row):       # a metric the batch leaves out (the side view's margins): one by one
+                return None
+            out.append(row)
         return out
 
     def controller_metrics(self, ctrl: Any, keys: frozenset[str] | None = None,

@@ -4,7 +4,8 @@
 on a frequency grid: the gain and phase margins (:func:`railtune.lti.margins.loop_margins`; the grid is
 extended downwards while a low-gain integrating loop still crosses 0 dB below it), the bandwidth ω_B
 (|S| first reaches 1/√2), ‖S‖∞ and, given a weight W, ‖W T‖∞ (the robust-stability peak of a
-multiplicative uncertainty bound), and the closed-loop stability from the poles of T = KG/(1 + KG).
+multiplicative uncertainty bound), ‖T‖∞, ‖K S‖∞, the balanced disk margin α = 1/‖S − 1/2‖∞ (Seiler, Packard &
+Gahinet 2020), and the closed-loop stability from the poles of T = KG/(1 + KG).
 Every vehicle's loop metrics come from here (tilt-pid-2017 Table 6 is the tilt vehicle's use).
 
 The responses are evaluated directly from the plant's zeros/poles (or state space, or FRF) and the
@@ -24,7 +25,7 @@ import numpy as np
 
 from railtune.errors import ParameterError
 from railtune.lti.margins import bandwidth_from_sensitivity, loop_margins
-from railtune.lti.peaks import grid_peak, sensitivity_peak_of
+from railtune.lti.peaks import LIMIT_DECADES, grid_peak, response_peak, sensitivity_peak_of
 from railtune.lti.plant import SisoPlant
 from railtune.lti.statespace import StateSpace
 from railtune.lti.zpk import SortedZpk
@@ -121,7 +122,7 @@ def closed_loop_T(K: StateSpace, G: StateSpace) -> tuple[np.ndarray, np.ndarray,
 
 
 #: The parts :func:`loop_metrics` can compute.
-LOOP_PARTS = ("margins", "ms", "rs", "bw", "stability")
+LOOP_PARTS = ("margins", "ms", "rs", "bw", "stability", "disk", "ts", "ks")
 
 
 def loop_metrics(K: StateSpace, G: SisoPlant, w: np.ndarray, weight: SortedZpk | None = None,
@@ -174,7 +175,30 @@ def loop_metrics(K: StateSpace, G: SisoPlant, w: np.ndarray, weight: SortedZpk |
         out["bandwidth_rad_s"] = bandwidth_from_sensitivity(Lp, w)
     if want & {"rs", "stability"}:
         out.update(_robust_part(K, G, w, weight, Lp, "rs" in want))
+    if "disk" in want:             # balanced disk margin (skew 0): alpha = 1/||S - 1/2||inf (Seiler et al. 2020)
+        peak = sensitivity_peak_of(Lp, w, shift=-0.5)[0]
+        out["disk_margin_alpha"] = 1.0 / peak if peak > 0 else float("inf")
+    if "ts" in want:
+        out["complementary_sensitivity_peak"] = _closed_loop_peak(lambda x: (lambda v: v / (1.0 + v))(Lp(x)), w)
+    if "ks" in want:
+        def KS(x: np.ndarray) -> np.ndarray:
+            x = np.asarray(x, float)
+            k = np.array([Kr.point(v) for v in x.tolist()]) if k_resp is None and x.size <= 4 else kr(x)
+            return k / (1.0 + Lp(x))
+
+        out["control_sensitivity_peak"] = _closed_loop_peak(KS, w)
     return out
+
+
+def _closed_loop_peak(F: Callable[[np.ndarray], np.ndarray], w: np.ndarray) -> float:
+    """sup over ω ≥ 0 of |F(jω)| for a closed-loop response F (T, K S): the grid refined by
+    :func:`railtune.lti.peaks.response_peak`, F at ``LIMIT_DECADES`` beyond the grid's ends standing in for
+    ω → 0 and ω → ∞ (as :func:`~railtune.lti.peaks.sensitivity_peak_of` does for S)."""
+    w = np.asarray(w, float)
+    w = w[w > 0]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        ends = F(np.array([w[0] * 10.0 ** -LIMIT_DECADES, w[-1] * 10.0 ** LIMIT_DECADES]))
+    return response_peak(F, w, limits=(complex(ends[0]), complex(ends[1])))[0]
 
 
 def _robust_part(K: StateSpace, G: SisoPlant, w: np.ndarray, weight: SortedZpk | None,

@@ -31,9 +31,10 @@ import numpy as np
 
 from railtune._scipy_lazy import brentq
 from railtune.errors import ParameterError
-from railtune.lti.peaks import LIMIT_DECADES, sensitivity_peak_of
+from railtune.lti.peaks import LIMIT_DECADES, grid_peak, sensitivity_peak_of
 
-__all__ = ["Margins", "DiskMargins", "loop_margins", "disk_margins", "bandwidth_from_sensitivity",
+__all__ = ["Margins", "DiskMargins", "loop_margins", "disk_margins", "multiloop_disk_margin", "two_block_mu",
+           "bandwidth_from_sensitivity",
            "sensitivity_peak", "all_crossovers"]
 
 Response = Callable[[np.ndarray], np.ndarray]
@@ -263,3 +264,32 @@ def sensitivity_peak(L: Response, w: np.ndarray) -> tuple[float, float]:
     """(‖S‖∞, frequency [rad/s]) with S = 1/(1+L): :func:`railtune.lti.peaks.sensitivity_peak_of` on the grid
     ``w`` (ω > 0), the limits ω → 0 and ω → ∞ included (frequency 0 or inf when a limit is the peak)."""
     return sensitivity_peak_of(L, _grid(w))
+
+
+def two_block_mu(M: np.ndarray) -> np.ndarray:
+    """μ of 2 × 2 matrices M (…, 2, 2) for two independent complex scalar perturbations: inf over positive diagonal
+    D of σ̄(D M D⁻¹), exact for two blocks (Doyle 1982). det(D M D⁻¹) = det M, so σ̄² = (F + √(F² − 4|det M|²))/2
+    is smallest where F = ‖D M D⁻¹‖_F² is: F* = |m₁₁|² + |m₂₂|² + 2|m₁₂ m₂₁| (d² = |m₂₁|/|m₁₂|) — in closed form."""
+    M = np.asarray(M, complex)
+    F = np.abs(M[..., 0, 0]) ** 2 + np.abs(M[..., 1, 1]) ** 2 + 2.0 * np.abs(M[..., 0, 1] * M[..., 1, 0])
+    det = np.abs(M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0])
+    return np.sqrt(0.5 * (F + np.sqrt(np.maximum(F * F - 4.0 * det * det, 0.0))))
+
+
+def multiloop_disk_margin(L: Callable[[np.ndarray], np.ndarray], w: np.ndarray) -> tuple[float, float]:
+    """(α, ω [rad/s]): the balanced multiloop disk margin of a two-loop system, every loop broken at once at its
+    actuator — ``L(ω)`` the (n_ω, 2, 2) loop response there (u = −L v): α = 1/sup_ω μ(S(jω) − I/2), S = (I + L)⁻¹,
+    with independent complex perturbations in the two loops (Seiler, Packard & Gahinet 2020, "An introduction to
+    disk margins", §"Multiple-input, multiple-output systems"; :func:`two_block_mu`). The grid (ω → 0, ∞ included
+    as L ``LIMIT_DECADES`` beyond its ends) is refined around its worst point; α ≤ each loop-at-a-time α."""
+    w = _grid(w)
+    eye = np.eye(2)
+
+    def mu(x: np.ndarray) -> np.ndarray:
+        Lx = np.asarray(L(np.asarray(x, float)), complex)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            return two_block_mu(np.linalg.inv(eye + Lx) - 0.5 * eye)
+
+    ends = mu(np.array([w[0] * 10.0 ** -LIMIT_DECADES, w[-1] * 10.0 ** LIMIT_DECADES]))
+    peak, w_peak = grid_peak(mu(w), w, lambda x: float(mu(np.array([x]))[0]), dc=float(ends[0]), hf=float(ends[1]))
+    return (1.0 / peak if peak > 0 else float("inf")), float(w_peak)

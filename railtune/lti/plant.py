@@ -28,6 +28,7 @@ import numpy as np
 from railtune.errors import ParameterError, ParameterTypeError
 from railtune.lti.minimal import minimal_zpk
 from railtune.lti.statespace import StateSpace
+from railtune.lti.timeresp import modal_form
 from railtune.lti.zpk import SortedZpk
 
 __all__ = ["SisoPlant", "as_siso_plant", "as_statespace", "foreign_kind", "plant_key"]
@@ -107,24 +108,21 @@ class SisoPlant:
         return self._frf_response(w)
 
     def _modal(self) -> tuple[np.ndarray, np.ndarray, float] | bool:
-        """G(s) = Σ rᵢ/(s − λᵢ) + d from the eigen-decomposition of A, used only when it reproduces the
-        LU-solved response (rel. 1e-10 on 80 frequencies across and beyond the poles): a defective or
-        ill-conditioned A keeps the solves. O(n) per frequency instead of an n×n solve (a 13-state tilt channel
-        in a margin search: ~4× faster)."""
+        """G(s) = Σ rᵢ/(s − λᵢ) + d from the package's modal form (:func:`railtune.lti.timeresp.modal_form`: the
+        balanced eigendecomposition, refused when nearly defective or with a pole at the origin), used only when
+        it also reproduces the LU-solved response (rel. 1e-10 on 80 frequencies across and beyond the poles).
+        O(n) per frequency instead of an n×n solve (a 13-state tilt channel in a margin search: ~4× faster)."""
         if self._modal_form is None:
-            A, b, c, d = self._siso
             form: Any = False
-            if A.shape[0]:
-                lam, V = np.linalg.eig(A)
-                if np.linalg.cond(V) < 1e8:
-                    r = (c @ V) * np.linalg.solve(V, b.astype(complex))
-                    mags = np.abs(lam[lam != 0])
-                    lo, hi = (mags.min(), mags.max()) if mags.size else (1.0, 1.0)
-                    wt = np.logspace(np.log10(lo) - 2, np.log10(hi) + 2, 80)
-                    exact = self.ss.freqresp(wt)[:, 0, 0]
-                    approx = (r / (1j * wt[:, None] - lam)).sum(axis=1) + d
-                    if np.all(np.abs(approx - exact) <= 1e-10 * np.maximum(np.abs(exact), 1e-3 * np.abs(exact).max())):
-                        form = (lam, r, d)
+            mf = modal_form(self.ss)
+            if mf is not None:
+                lam, r, d = mf.lam, mf.Ct[0] * mf.Bt[:, 0], float(mf.D[0, 0])
+                mags = np.abs(lam)
+                wt = np.logspace(np.log10(mags.min()) - 2, np.log10(mags.max()) + 2, 80)
+                exact = self.ss.freqresp(wt)[:, 0, 0]
+                approx = (r / (1j * wt[:, None] - lam)).sum(axis=1) + d
+                if np.all(np.abs(approx - exact) <= 1e-10 * np.maximum(np.abs(exact), 1e-3 * np.abs(exact).max())):
+                    form = (lam, r, d)
             object.__setattr__(self, "_modal_form", form)
         return self._modal_form
 

@@ -8,8 +8,8 @@ damping by one batched eigendecomposition, ride quality and actuator force r.m.s
 variance (:func:`railtune.lti.delayed.delayed_variances`), the gradient deflections by the multi-input batched
 peak search (:func:`railtune.lti.batched.peak_abs_output_batch`, each wheelset delayed exactly), ‖S‖∞ of
 each loop broken at its actuator by :func:`railtune.lti.batched.sensitivity_peak_batch` on
-L_i = Q_ii − Q_ij Q_ji/(1 + Q_jj), Q = K(jω) P_yu(jω). Gain, phase and disk margins are single-point metrics
-(NaN here); a weighting or a ride-quality band is evaluated point by point by the caller.
+L_i = Q_ii − Q_ij Q_ji/(1 + Q_jj), Q = K(jω) P_yu(jω). Gain, phase and disk margins (the multiloop one too) are
+single-point metrics (NaN here); a weighting or a ride-quality band is evaluated point by point by the caller.
 """
 
 from __future__ import annotations

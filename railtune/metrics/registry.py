@@ -101,6 +101,8 @@ METRICS: dict[str, tuple[Metric, ...]] = {
         Metric("gain_margin_db", "dB", "smaller gain margin of the two loops", "higher", None),
         Metric("phase_margin_deg", "deg", "smaller phase margin of the two loops", "higher", None),
         Metric("disk_margin_alpha", "-", "smaller disk margin alpha of the two loops", "higher"),
+        Metric("disk_margin_multiloop_alpha", "-", "multiloop disk margin alpha, both loops broken at once (rational "
+               "controllers)", "higher"),
         Metric("actuator_force_rms_front_kn", "kN", "r.m.s. front actuator force"),
         Metric("actuator_force_rms_rear_kn", "kN", "r.m.s. rear actuator force"),
         Metric("ride_quality_abs_error_pct_g", "%g", "quadrature error estimate of ride quality (0: exact form)"),
@@ -127,6 +129,9 @@ METRICS: dict[str, tuple[Metric, ...]] = {
         Metric("itae", "rad s^2", "integral of t |e| over the run, e = -y_ecd (eq. (11))"),
         Metric("iae", "rad s", "integral of |e| over the run (eq. (12))"),
         Metric("n_mv", "-", "EN 12299 N_MV of the passenger lateral acceleration (W_d, χ² P95; the stochastic part)"),
+        Metric("disk_margin_alpha", "-", "balanced disk margin α = 1/‖S − 1/2‖∞ of L = K G", "higher"),
+        Metric("complementary_sensitivity_peak", "-", "‖T‖∞, T = K G/(1 + K G)"),
+        Metric("control_sensitivity_peak", "-", "‖K S‖∞: tilt command δ_ti per unit y_ecd disturbance"),
     ),
 }
 

@@ -31,6 +31,7 @@ from railtune.controllers.registry import family as family_of
 from railtune.errors import ParameterError, check_positive
 from railtune.lti import StateSpace, default_omega, min_damping
 from railtune.lti.delayed import delayed_freqresp, delayed_variances
+from railtune.lti.margins import multiloop_disk_margin
 from railtune.lti.shaping import shape_inputs, shape_system
 from railtune.lti.statespace import connect
 from railtune.lti.timeresp import held_input_response, modal_form, siso_response
@@ -53,7 +54,7 @@ SIDE_VIEW_METRIC_KEYS = ("ride_quality_pct_g", "ride_quality_front_pct_g", "ride
 SIDE_VIEW_EXTRA_KEYS = ("max_deflection_mm", "ride_quality_bending_pct_g", "sensitivity_peak_front",
                         "sensitivity_peak_rear", "gain_margin_db", "phase_margin_deg", "disk_margin_alpha",
                         "actuator_force_rms_front_kn", "actuator_force_rms_rear_kn", "ride_quality_abs_error_pct_g",
-                        "max_deflection_abs_error_mm")
+                        "max_deflection_abs_error_mm", "disk_margin_multiloop_alpha")
 #: EN 12299 comfort of single points (assess, designs); sweeps compute them only when asked (``only``).
 SIDE_VIEW_COMFORT_KEYS = ("n_mv", "n_mv_front", "n_mv_rear")
 _RQ_OUTPUTS = {"ride_quality_pct_g": "accel_centre", "ride_quality_front_pct_g": "accel_front",
@@ -176,9 +177,13 @@ class SideViewEvaluator:
 
 
     def loop_metrics(self, controller: Any, w: np.ndarray) -> dict[str, float]:
-        """‖S‖∞ and margins of each loop broken at its actuator (the other closed); worst of the two."""
-        return loop_set_metrics({side: siso_response(self.vehicle.loop_at_a_time(controller, side))
-                                 for side in ("front", "rear")}, w)
+        """‖S‖∞ and margins of each loop broken at its actuator (the other closed), worst of the two; and the
+        multiloop disk margin, both loops broken at once (:func:`railtune.lti.margins.multiloop_disk_margin`)."""
+        out = loop_set_metrics({side: siso_response(self.vehicle.loop_at_a_time(controller, side))
+                                for side in ("front", "rear")}, w)
+        L = self.vehicle.loop_at_actuators(controller)
+        out["disk_margin_multiloop_alpha"] = multiloop_disk_margin(lambda x: L.freqresp(x), w)[0]
+        return out
 
     # ------------------------------------------------------------------ one point
     def assess(self, controller: Any, only: frozenset[str] | None = None) -> SideViewMetrics:
@@ -219,7 +224,7 @@ class SideViewEvaluator:
                 values["actuator_force_rms_front_kn"], values["actuator_force_rms_rear_kn"] = map(float, rms)
                 values["actuator_force_rms_kn"] = float(np.max(rms))
             loop_keys = {"sensitivity_peak", "sensitivity_peak_front", "sensitivity_peak_rear", "gain_margin_db",
-                         "phase_margin_deg", "disk_margin_alpha"}
+                         "phase_margin_deg", "disk_margin_alpha", "disk_margin_multiloop_alpha"}
             if want & loop_keys:
                 values.update(self.loop_metrics(controller, default_omega(loop.poles())))
         if comfort:

@@ -361,6 +361,19 @@ class SideView(Vehicle):
         return connect([self.state_space(), *blocks, V], inputs=["_v_in"], outputs=[ports[actuator]],
                        connections=conn)
 
+    def loop_at_actuators(self, controller: Any) -> StateSpace:
+        """The 2 × 2 loop L broken at both actuators at once (front, rear): from forces injected at the actuators to
+        minus the controller's commands (L = K G, u = −L v; the sign of :meth:`loop_at_a_time`), the loop of the
+        multiloop disk margin."""
+        blocks, feeds, ports = self._controller_blocks(controller, sign=1.0)
+        conn: dict[str, Any] = dict(feeds)
+        gains = []
+        for side in ("front", "rear"):
+            conn[f"f_a_{side}"] = f"_v_{side}"
+            gains.append(StateSpace.gain(1.0, inputs=(f"_v_in_{side}",), outputs=(f"_v_{side}",)))
+        return connect([self.state_space(), *blocks, *gains], inputs=["_v_in_front", "_v_in_rear"],
+                       outputs=[ports["f_a_front"], ports["f_a_rear"]], connections=conn)
+
     def _controller_blocks(self, controller: Any, sign: float
                            ) -> tuple[list[StateSpace], dict[str, str], dict[str, str]]:
         """``sign``·K as connectable blocks: (blocks, {block input: measurement}, {actuator: block output}).

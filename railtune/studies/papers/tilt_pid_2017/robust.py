@@ -46,7 +46,7 @@ def robust_data(quick: bool, seed: int, map_fn: Callable | None = None) -> dict[
             p = pid.params
             fo_pb = robust_problem("tilt", "fopid", FOPID_BOX, GOALS, MODELS, fixed={"N": 1000.0},
                                    x0=(p["kp"], p["ti"], p["td"], 1.0, 1.0), name="robust FO-PID")
-            fo = fo_pb.solve(n_starts=2, seed=seed, map_fn=map_fn, spread=0.3)
+            fo = fo_pb.solve(n_starts=2, seed=seed, map_fn=map_fn, spread=0.3, tol=1e-6, maxiter=40)
             out["fopid"] = fo
             if fo.best is not None:
                 controllers["robust FO-PID"] = fo.controller
