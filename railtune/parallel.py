@@ -8,18 +8,26 @@
 ``map`` returns results in the order of ``items`` whatever the engine, so results are identical locally
 and on a cluster (every task is a pure function of its item; seeds travel inside the items). The address
 can also come from the environment variable ``RAILTUNE_DASK``.
+
+A study run (``railtune run --workers N | --dask ADDR``) makes its executor the *run's* executor for its
+duration (:func:`using`); the multi-starts, robust designs, Pareto fronts and Monte Carlo sets inside it send
+their independent solves through :func:`run_map` (``None`` outside such a run: in-process), so the study-file
+runners need no executor argument of their own (a plugin's runner gets it the same way).
 """
 
 from __future__ import annotations
 
 import os
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
+from contextvars import ContextVar
 
 from railtune.errors import ParameterError, check_int
 
-__all__ = ["Executor", "SerialExecutor", "LocalExecutor", "DaskExecutor", "get_executor", "DASK_ENV"]
+__all__ = ["Executor", "SerialExecutor", "LocalExecutor", "DaskExecutor", "get_executor", "DASK_ENV", "using",
+           "run_map", "engine"]
 
 DASK_ENV = "RAILTUNE_DASK"
 #: seconds to wait for a Dask scheduler before the run is refused with a clear error
@@ -105,8 +113,46 @@ class DaskExecutor(Executor):
 
 
 def get_executor(dask: str | None = None, workers: int | None = None) -> Executor:
-    """A Dask executor when ``dask`` (or ``$RAILTUNE_DASK``) names a scheduler, else local processes."""
+    """A Dask executor when ``dask`` (or ``$RAILTUNE_DASK``) names a scheduler, else local processes; with
+    neither argument inside :func:`engine`, the engine's settings."""
+    if dask is None and workers is None:
+        dask, workers = _ENGINE.get()
     address = dask or os.environ.get(DASK_ENV) or None
     if address:
         return DaskExecutor(address)
     return LocalExecutor(workers)
+
+
+_RUN_EXECUTOR: ContextVar[Executor | None] = ContextVar("railtune_run_executor", default=None)
+_ENGINE: ContextVar[tuple[str | None, int | None]] = ContextVar("railtune_engine", default=(None, None))
+
+
+@contextmanager
+def engine(dask: str | None = None, workers: int | None = None) -> Iterator[Executor]:
+    """A run's engine: :func:`get_executor` (``dask``, ``workers``) made the run's executor (:func:`run_map`) and
+    the settings of every ``get_executor()`` inside the block (a paper study's own executor), released at its
+    end. An unreachable scheduler is refused here, before any work."""
+    ex = get_executor(dask, workers)
+    settings = _ENGINE.set((dask, workers))
+    try:
+        with ex, using(ex):
+            yield ex
+    finally:
+        _ENGINE.reset(settings)
+
+
+@contextmanager
+def using(executor: Executor | None) -> Iterator[Executor | None]:
+    """Make ``executor`` the run's executor (:func:`run_map`) inside the ``with`` block (``None``: in-process)."""
+    token = _RUN_EXECUTOR.set(executor)
+    try:
+        yield executor
+    finally:
+        _RUN_EXECUTOR.reset(token)
+
+
+def run_map() -> Callable | None:
+    """The ``map`` of the run's executor (:func:`using`), ``None`` outside a run with one (callers then map
+    in-process)."""
+    ex = _RUN_EXECUTOR.get()
+    return None if ex is None else ex.map

@@ -275,7 +275,7 @@ API_CASES: list[tuple[str, Callable[[], Any], type, str, str, str]] = [
     ("constraint-without-bound", lambda: Constraint("x"), PE, "constraint[x]", "None", "an upper and/or lower bound"),
     ("variable-inverted-bounds", lambda: Variable("w", 1.0, 0.5), PE, "w.bounds", "(1.0, 0.5)", "low < high"),
     ("problem-unknown-metric", lambda: QuarterCarProblem("skyhook", (Variable("c_t", 1e4, 1e5),), objective="comfort"),
-     PE, "metric", "'comfort'", "one of max_deflection_mm"),
+     PE, "metric", "'comfort'", "one of complementary_sensitivity_peak"),
     # ---- reports
     ("tolerance-not-a-number", lambda: printed_tolerance("abc"), PE, "printed", "'abc'", "a decimal number"),
     ("manifest-negative-seed", lambda: build_manifest("x", {}, -1), PE, "seed", "-1", "an integer >= 0"),

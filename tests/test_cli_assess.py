@@ -12,7 +12,8 @@ from railtune.cli.main import main
 
 KEYS = ["ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak", "stable"]
 #: added by issue 14 after the first wave's keys (the order of those is kept)
-EXTRA_KEYS = ["n_mv"]
+EXTRA_KEYS = ["n_mv", "gain_margin_db", "phase_margin_deg", "disk_margin_alpha", "complementary_sensitivity_peak",
+              "control_sensitivity_peak"]
 
 
 def run(capsys, *args):

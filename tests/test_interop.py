@@ -87,7 +87,8 @@ def test_results_frame_from_multistart_sweep_and_metrics():
     assert sweep.loc[1, "w_fc"] == 1.5 and sweep.loc[1, "c_t"] == 60e3
     m = assess_quarter_car(QuarterCar(), SelfZeroSkyhook(c_t=80e3, w_fc=1.5))
     one = results_frame(m)
-    assert isinstance(one, pd.DataFrame) and one.shape == (1, 6)          # the five first-wave keys and n_mv
-    assert results_frame([m, m]).shape == (2, 6)
+    # the five first-wave keys, n_mv and the loop's five goal metrics (issue 15)
+    assert isinstance(one, pd.DataFrame) and one.shape == (1, 11)
+    assert results_frame([m, m]).shape == (2, 11)
     with pytest.raises(ParameterTypeError):
         results_frame(3.0)

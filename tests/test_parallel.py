@@ -58,3 +58,41 @@ def test_environment_variable_selects_dask(cluster, monkeypatch):
     with get_executor() as ex:
         assert isinstance(ex, DaskExecutor)
         assert ex.map(_square, [1, 2, 3]) == [1, 4, 9]
+
+
+def test_run_map_is_the_engine_map_inside_a_run_only():
+    from railtune.parallel import engine, run_map
+
+    assert run_map() is None
+    with engine(workers=2) as ex:
+        assert isinstance(ex, LocalExecutor) and run_map() == ex.map
+        with get_executor() as inner:                 # a paper study's own executor takes the engine's settings
+            assert isinstance(inner, LocalExecutor) and inner.workers == 2
+    assert run_map() is None
+
+
+def test_robust_study_on_workers_and_on_dask_equals_in_process(cluster, tmp_path):
+    """``railtune run --workers 2`` and ``--dask ADDR`` (issue 15: robust designs and fronts on the executor):
+    the multi-start, the ε-solves of the front and the verdicts give byte-identical tables."""
+    from railtune.cli.main import main
+    from railtune.studies.files import load_study, run_study
+
+    study = load_study("examples/studies/skyhook-robust-front.toml")
+    run_study(study, tmp_path / "serial", quick=True)
+    assert main(["run", "examples/studies/skyhook-robust-front.toml", "--quick", "--workers", "2",
+                 "--out", str(tmp_path / "local")]) == 0
+    run_study(study, tmp_path / "dask", quick=True, dask=cluster.scheduler_address)
+    tables = sorted((tmp_path / "serial" / study.name / "tables").glob("*.csv"))
+    assert {t.name for t in tables} >= {"front.csv", "goals.csv", "models.csv", "verdicts.csv", "design.csv"}
+    for engine_name in ("local", "dask"):
+        for t in tables:
+            assert (tmp_path / engine_name / study.name / "tables" / t.name).read_bytes() == t.read_bytes(), t.name
+
+
+def test_run_refuses_a_bad_engine_before_any_work(tmp_path, capsys):
+    from railtune.cli.main import main
+
+    assert main(["run", "examples/studies/skyhook-robust-front.toml", "--dask", "not-an-address",
+                 "--out", str(tmp_path)]) == 2
+    assert "dask='not-an-address'" in capsys.readouterr().err and not any(tmp_path.iterdir())
+    assert main(["run", "examples/studies/skyhook-robust-front.toml", "--workers", "0", "--out", str(tmp_path)]) == 2

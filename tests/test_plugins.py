@@ -57,6 +57,7 @@ def test_assess_on_the_plugin_vehicle_matches_the_python_api(site, tmp_path):
 
     from railtune.controllers.registry import make_controller
     from railtune.metrics.quarter_car_evaluator import VerticalEvaluator
+    from railtune.metrics.quarter_car_metrics import METRIC_KEYS, VERTICAL_EXTRA_KEYS
     from railtune.metrics.scenario import VerticalScenario
 
     proc = _railtune(site, "assess", "body-bogie", "--controller", "self-zero-skyhook", "--set", "c_t=150e3",
@@ -65,8 +66,8 @@ def test_assess_on_the_plugin_vehicle_matches_the_python_api(site, tmp_path):
     got = json.loads(proc.stdout)
     ev = VerticalEvaluator.from_scenario(BodyBogie(m_b=35e3), VerticalScenario(speed=60.0))
     ctrl = make_controller("self-zero-skyhook", {"c_t": 150e3, "w_fc": 1.2})
-    want = ev.assess(ctrl).as_dict()
-    want["n_mv"] = ev.assess(ctrl, only=frozenset({"n_mv"})).n_mv     # EN 12299: computed when asked
+    # EN 12299 and the loop's margins and peaks: computed when asked (assess asks for every declared metric)
+    want = ev.assess(ctrl, only=frozenset((*METRIC_KEYS, *VERTICAL_EXTRA_KEYS))).as_dict()
     for key, value in want.items():
         assert got[key] == pytest.approx(value, rel=1e-12), key
 

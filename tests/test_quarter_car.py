@@ -14,6 +14,7 @@ import pytest
 
 from railtune.controllers import PureSkyhook, SelfZeroSkyhook, routh_hurwitz_wfc_max
 from railtune.metrics import assess_quarter_car
+from railtune.metrics.quarter_car_metrics import VERTICAL_EXTRA_KEYS
 from railtune.models import QuarterCar
 from railtune.track import GradientProfile, VerticalIrregularity
 
@@ -96,7 +97,8 @@ def test_unstable_self_zero_above_routh_hurwitz_bound():
     above = assess_quarter_car(car, SelfZeroSkyhook(190e3, 1.01 * wmax, 0.707))
     assert below.stable and not above.stable
     assert above.as_dict() == {"ride_quality_pct_g": None, "max_deflection_mm": None, "min_damping_pct": None,
-                               "sensitivity_peak": None, "stable": False, "n_mv": None}
+                               "sensitivity_peak": None, "stable": False, "n_mv": None,
+                               **dict.fromkeys(VERTICAL_EXTRA_KEYS)}
 
 
 def test_pure_skyhook_steady_deflection_and_damping_closed_form():

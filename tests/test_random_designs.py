@@ -22,6 +22,7 @@ from railtune.controllers import PID, routh_hurwitz_wfc_max
 from railtune.controllers.registry import make_controller
 from railtune.metrics import METRIC_KEYS, TILT_METRIC_KEYS, assess_quarter_car, assess_tilt
 from railtune.metrics.batch_quarter_car import assess_quarter_car_batch, batch_to_records
+from railtune.metrics.quarter_car_metrics import VERTICAL_EXTRA_KEYS
 from railtune.models import QUARTER_CAR_DEFAULTS, QuarterCar
 
 CT_BAR = 190e3                      # the paper's gain scale c̄_t [N s/m]
@@ -124,7 +125,8 @@ def _fractional_points(family: str, mode: str, n: int, seed: int):
 
 
 def _check_quarter_car(m: dict, deflection_may_be_unbounded: bool = False) -> None:
-    assert list(m) == [*METRIC_KEYS, "n_mv"]          # n_mv (issue 14): computed when asked, else None
+    # n_mv (issue 14) and the loop keys (issue 15): computed when asked, else None
+    assert list(m) == [*METRIC_KEYS, *VERTICAL_EXTRA_KEYS]
     if m["stable"]:
         for k in METRICS:
             if k == "max_deflection_mm" and m[k] is None and deflection_may_be_unbounded:

@@ -41,7 +41,10 @@ def test_goal_library_lists_assessed_and_derived_metrics() -> None:
     assert tilt["gain_margin"].better == "higher" and tilt["pct_standing"].unit == "%"
     assert {"ride_quality_pct_g", "max_deflection_mm", "sensitivity_peak"} <= set(goal_metrics("vertical"))
     assert "disk_margin_alpha" in goal_metrics("side-view") and "gain_margin" in goal_metrics("side-view")
-    assert "gain_margin" not in goal_metrics("vertical")           # no gain margin in dB to derive it from
+    # every vertical vehicle's loop broken at its actuator (issue 15: the goal library on every vehicle)
+    assert {"gain_margin", "phase_margin_deg", "disk_margin_alpha", "complementary_sensitivity_peak",
+            "control_sensitivity_peak"} <= set(goal_metrics("vertical"))
+    assert {"complementary_sensitivity_peak", "control_sensitivity_peak"} <= set(goal_metrics("side-view"))
 
 
 @pytest.mark.parametrize(("goal", "path", "words"), [

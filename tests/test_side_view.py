@@ -372,7 +372,8 @@ def test_batched_points_equal_single_points(family, cols, fixed):
         for k, v in single.items():
             if k == "stable" or v is None:
                 continue
-            if k in ("gain_margin_db", "phase_margin_deg", "disk_margin_alpha", "disk_margin_multiloop_alpha"):
+            if k in ("gain_margin_db", "phase_margin_deg", "disk_margin_alpha", "disk_margin_multiloop_alpha",
+                     "complementary_sensitivity_peak", "control_sensitivity_peak"):
                 assert np.isnan(res[k][i])
                 continue
             assert res[k][i] == pytest.approx(v, rel=1e-9, abs=1e-12), k

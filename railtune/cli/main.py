@@ -83,10 +83,17 @@ def _build_parser() -> _Parser:
     r.add_argument("--out", default="results", help="output folder (default: results)")
     r.add_argument("--seed", type=int, default=None, help="seed of the multi-start optimisations")
     r.add_argument("--quick", action="store_true", help="small grids and few starts (tests)")
+    r.add_argument("--dask", default=None, metavar="tcp://HOST:PORT",
+                   help="Dask scheduler (default: $RAILTUNE_DASK, else local cores)")
+    r.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
     rs = sub.add_parser("run", help="run a study file (TOML): own vehicle, controllers, design, sweep, robustness")
     rs.add_argument("study_file", metavar="STUDY.toml", help="the study file (docs/study-files.md)")
     rs.add_argument("--out", default="results", help="output folder; writes OUT/<study name>/ (default: results)")
     rs.add_argument("--quick", action="store_true", help="small settings: 1 start, 9 plants, 3 points per sweep axis")
+    rs.add_argument("--dask", default=None, metavar="tcp://HOST:PORT",
+                    help="Dask scheduler for the study's solves (default: $RAILTUNE_DASK, else local cores)")
+    rs.add_argument("--workers", type=int, default=None,
+                    help="local worker processes for the study's solves (default: all cores)")
     c = sub.add_parser("compare-scorecards", help="list the scorecard cells that differ between two results folders "
                        "(exit 1 when any differ)")
     c.add_argument("old", help="results folder (or folder of scorecard CSVs) to compare against")
@@ -143,7 +150,9 @@ def _compare(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     from railtune.studies.files import run_study_file
 
-    for path in run_study_file(args.study_file, args.out, quick=args.quick):
+    # the local cores unless told otherwise ($RAILTUNE_DASK or --dask: a cluster)
+    workers = args.workers if args.workers is not None or args.dask else os.cpu_count() or 1
+    for path in run_study_file(args.study_file, args.out, quick=args.quick, dask=args.dask, workers=workers):
         print(f"wrote {path}")
     return 0
 
@@ -202,9 +211,12 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    from railtune.parallel import engine
     from railtune.studies.registry import reproduce
 
-    for path in reproduce(args.study, args.out, seed=args.seed, quick=args.quick):
+    with engine(args.dask, args.workers):
+        paths = reproduce(args.study, args.out, seed=args.seed, quick=args.quick)
+    for path in paths:
         print(f"wrote {path}")
     return 0
 

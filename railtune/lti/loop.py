@@ -17,6 +17,7 @@ scalar searches of the peaks and the bandwidth.
 from __future__ import annotations
 
 import collections
+import math
 import threading
 from collections.abc import Callable
 from typing import Any
@@ -24,14 +25,14 @@ from typing import Any
 import numpy as np
 
 from railtune.errors import ParameterError
-from railtune.lti.margins import bandwidth_from_sensitivity, loop_margins
+from railtune.lti.margins import bandwidth_from_sensitivity, disk_margins, loop_margins
 from railtune.lti.peaks import LIMIT_DECADES, grid_peak, response_peak, sensitivity_peak_of
 from railtune.lti.plant import SisoPlant
 from railtune.lti.statespace import StateSpace
 from railtune.lti.zpk import SortedZpk
 
 __all__ = ["LoopMemo", "LOOP_MEMO", "ControllerResponse", "loop_metrics", "extend_below_gain_crossover",
-           "closed_loop_T"]
+           "closed_loop_T", "closed_loop_peak", "response_loop_metrics", "RESPONSE_LOOP_KEYS"]
 
 
 class ControllerResponse:
@@ -179,26 +180,82 @@ def loop_metrics(K: StateSpace, G: SisoPlant, w: np.ndarray, weight: SortedZpk |
         peak = sensitivity_peak_of(Lp, w, shift=-0.5)[0]
         out["disk_margin_alpha"] = 1.0 / peak if peak > 0 else float("inf")
     if "ts" in want:
-        out["complementary_sensitivity_peak"] = _closed_loop_peak(lambda x: (lambda v: v / (1.0 + v))(Lp(x)), w)
+        out["complementary_sensitivity_peak"] = closed_loop_peak(lambda x: (lambda v: v / (1.0 + v))(Lp(x)), w)
     if "ks" in want:
         def KS(x: np.ndarray) -> np.ndarray:
             x = np.asarray(x, float)
             k = np.array([Kr.point(v) for v in x.tolist()]) if k_resp is None and x.size <= 4 else kr(x)
             return k / (1.0 + Lp(x))
 
-        out["control_sensitivity_peak"] = _closed_loop_peak(KS, w)
+        out["control_sensitivity_peak"] = closed_loop_peak(KS, w)
     return out
 
 
-def _closed_loop_peak(F: Callable[[np.ndarray], np.ndarray], w: np.ndarray) -> float:
+def closed_loop_peak(F: Callable[[np.ndarray], np.ndarray], w: np.ndarray) -> float:
     """sup over ω ≥ 0 of |F(jω)| for a closed-loop response F (T, K S): the grid refined by
     :func:`railtune.lti.peaks.response_peak`, F at ``LIMIT_DECADES`` beyond the grid's ends standing in for
-    ω → 0 and ω → ∞ (as :func:`~railtune.lti.peaks.sensitivity_peak_of` does for S)."""
+    ω → 0 and ω → ∞ (as :func:`~railtune.lti.peaks.sensitivity_peak_of` does for S). A limit that is the
+    supremum and still rises by more than 1 % from half as many decades out is unbounded (``inf``): an exact
+    fractional integrator of order above the plant's zeros makes ‖K S‖∞ infinite at ω → 0, where a rational F
+    has long settled. (Half the decades: a plant evaluated numerically reaches its round-off floor further
+    out.)"""
     w = np.asarray(w, float)
     w = w[w > 0]
+    half = 0.5 * LIMIT_DECADES
+    far = np.array([w[0] * 10.0 ** -LIMIT_DECADES, w[-1] * 10.0 ** LIMIT_DECADES,
+                    w[0] * 10.0 ** -half, w[-1] * 10.0 ** half])
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        ends = F(np.array([w[0] * 10.0 ** -LIMIT_DECADES, w[-1] * 10.0 ** LIMIT_DECADES]))
-    return response_peak(F, w, limits=(complex(ends[0]), complex(ends[1])))[0]
+        ends = F(far)
+        mags = np.abs(ends)
+    peak = response_peak(F, w, limits=(complex(ends[0]), complex(ends[1])))[0]
+    # rising at a limit that is the supremum (round-off of a vanishing limit, 1e-17 against 1e-16, is not)
+    if np.any((mags[:2] > 1.01 * mags[2:]) & (mags[:2] >= peak)):
+        return float("inf")
+    return peak
+
+
+#: The keys of :func:`response_loop_metrics`.
+RESPONSE_LOOP_KEYS = ("gain_margin_db", "phase_margin_deg", "disk_margin_alpha", "complementary_sensitivity_peak",
+                      "control_sensitivity_peak")
+
+
+def response_loop_metrics(L: Callable[[np.ndarray], np.ndarray], w: np.ndarray,
+                          K: Callable[[np.ndarray], np.ndarray] | None = None,
+                          S: Callable[[np.ndarray], np.ndarray] | None = None,
+                          want: frozenset[str] | set[str] | None = None) -> dict[str, float]:
+    """The goal-library loop metrics of a SISO loop known by its responses (exact fractional controllers
+    included), on the grid ``w`` [rad/s]: ``L(ω)`` = K G (negative feedback), ``K(ω)`` the controller (for
+    ‖K S‖∞), ``S(ω)`` = 1/(1 + L) when the caller has a better-conditioned form (a plant pole on the axis: the
+    quarter car's G = s²/(m s² + k_s)); ``want`` a subset of :data:`RESPONSE_LOOP_KEYS` (default all).
+
+    * ``gain_margin_db`` — 20 log10 of :func:`~railtune.lti.margins.loop_margins`' GM (−inf when it is 0);
+    * ``phase_margin_deg`` — |PM|: the smallest phase change, lag or lead, that reaches −1 (a skyhook loop
+      crosses 0 dB with phase lead, where 180° + ∠L wraps to a negative number for a stable loop);
+    * ``disk_margin_alpha`` — the balanced disk margin α = 1/‖S − 1/2‖∞;
+    * ``complementary_sensitivity_peak`` — ‖T‖∞, T = L/(1 + L) (1 − S from ``S``);
+    * ``control_sensitivity_peak`` — ‖K S‖∞: the controller's output per unit noise on its measurement.
+
+    Every supremum includes ω → 0 and ω → ∞ (the response ``LIMIT_DECADES`` beyond the grid).
+    """
+    want = frozenset(RESPONSE_LOOP_KEYS) if want is None else frozenset(want)
+    w = np.asarray(w, float)
+    out: dict[str, float] = {}
+    if want & {"gain_margin_db", "phase_margin_deg"}:
+        m = loop_margins(L, w)
+        gm = m.gain_margin
+        out["gain_margin_db"] = 20.0 * math.log10(gm) if gm > 0 else -math.inf
+        out["phase_margin_deg"] = abs(m.phase_margin_deg)
+    if "disk_margin_alpha" in want:
+        out["disk_margin_alpha"] = disk_margins(L, w).alpha
+    if S is None:
+        def S(x: np.ndarray) -> np.ndarray:
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                return 1.0 / (1.0 + L(x))
+    if "complementary_sensitivity_peak" in want:
+        out["complementary_sensitivity_peak"] = closed_loop_peak(lambda x: 1.0 - S(x), w)
+    if "control_sensitivity_peak" in want and K is not None:
+        out["control_sensitivity_peak"] = closed_loop_peak(lambda x: K(x) * S(x), w)
+    return out
 
 
 def _robust_part(K: StateSpace, G: SisoPlant, w: np.ndarray, weight: SortedZpk | None,

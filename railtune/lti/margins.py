@@ -117,8 +117,11 @@ def _crossovers(L: Response, w: np.ndarray) -> tuple[list[float], list[float], l
     Lw = L(w)
 
     def im_rel(x: float) -> float:
-        v = L(np.array([x]))[0]
-        return float(v.imag / max(abs(v), 1e-300))
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            v = complex(L(np.array([x]))[0])
+        # at a pole on the axis (the search for a sign change of Im L through it can land on it): a root the
+        # finiteness check below discards, never a NaN that stops the search
+        return float(v.imag / max(abs(v), 1e-300)) if np.isfinite(v) else 0.0
 
     def log_mag(x: float) -> float:
         return float(np.log(abs(L(np.array([x]))[0])))

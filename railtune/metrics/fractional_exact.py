@@ -38,7 +38,7 @@ from railtune.errors import ParameterError
 from railtune.lti import peak_abs_output
 from railtune.lti.peaks import response_peak
 from railtune.lti.quadrature import gauss_legendre_log
-from railtune.metrics.quarter_car_metrics import UNSTABLE, QuarterCarMetrics
+from railtune.metrics.quarter_car_metrics import UNSTABLE, QuarterCarMetrics, vertical_loop_metrics
 from railtune.models import QuarterCar
 from railtune.track import GradientProfile, VerticalIrregularity
 
@@ -255,12 +255,13 @@ def assess_exact(vehicle: QuarterCar, controller, gradient: GradientProfile, irr
             cands = approx_poles[np.abs(approx_poles.imag) > 1e-3 * np.abs(approx_poles)]
             poles = exact_poles(vehicle, controller, cands)
             zeta = 100.0 * float(np.min(-poles.real / np.abs(poles))) if poles.size else None
+    w = np.logspace(-4, 4, 4001)
     if "sensitivity_peak" in want:
-        w = np.logspace(-4, 4, 4001)
         ms = response_peak(vehicle.sensitivity(controller), w, limits=(1.0, 1.0))[0]
+    loop_keys = vertical_loop_metrics(vehicle, controller, w, want)
     nan = float("nan")
     diag = ExactDiagnostics(z, nan if rq_err is None else rq_err, nan if defl_err is None else defl_err, tuple(poles))
-    return QuarterCarMetrics(rq, defl, zeta, ms, True, lobes, nmv), diag
+    return QuarterCarMetrics(rq, defl, zeta, ms, True, lobes, nmv, **loop_keys), diag
 
 
 def exact_time_history(vehicle: QuarterCar, controller, gradient: GradientProfile, t: np.ndarray,

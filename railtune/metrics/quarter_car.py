@@ -16,6 +16,7 @@ from railtune.comfort.en12299 import WINDOW_S, chi2_rms_percentile, n_mv
 from railtune.comfort.weighting import weighting_filter
 from railtune.errors import ParameterError
 from railtune.lti import StateSpace, default_omega, min_damping, peak_abs_output, series
+from railtune.lti.loop import RESPONSE_LOOP_KEYS
 from railtune.lti.norms import window_mean_square_moments
 from railtune.lti.peaks import response_peak, sensitivity_peak_of
 from railtune.lti.shaping import shape_inputs
@@ -26,6 +27,7 @@ from railtune.metrics.quarter_car_metrics import (
     UNSTABLE,
     QuarterCarMetrics,
     closed_loop_is_stable,
+    vertical_loop_metrics,
 )
 from railtune.models import QuarterCar
 from railtune.models.base import Vehicle, controller_response
@@ -76,16 +78,19 @@ def assess_quarter_car(vehicle: Vehicle, controller, gradient: GradientProfile |
         lobes = tuple(v * 1e3 for v in peak.lobes)
     if "min_damping_pct" in want:
         zeta = 100.0 * min_damping(loop.poles())
-    if "sensitivity_peak" in want and controller is not None and controller != "passive":
+    active = controller is not None and controller != "passive"
+    loop_keys: dict[str, float] = {}
+    if active and ("sensitivity_peak" in want or want & set(RESPONSE_LOOP_KEYS)):
         w = default_omega(loop.poles())
-        if isinstance(vehicle, QuarterCar):
+        if "sensitivity_peak" in want and isinstance(vehicle, QuarterCar):
             # |S| → 1 as ω → 0 and ω → ∞ (the loop K G rolls off at both ends for every skyhook family)
             ms = response_peak(vehicle.sensitivity(controller), w, limits=(1.0, 1.0))[0]
-        else:
+        elif "sensitivity_peak" in want:
             ms = _sensitivity_peak(vehicle, controller, w)
+        loop_keys = vertical_loop_metrics(vehicle, controller, w, want)
     if "n_mv" in want:
         nmv = vertical_n_mv(loop, irregularity)
-    return QuarterCarMetrics(rq, defl, zeta, ms, True, lobes, nmv)
+    return QuarterCarMetrics(rq, defl, zeta, ms, True, lobes, nmv, **loop_keys)
 
 
 def vertical_n_mv(loop: StateSpace, irregularity: VerticalIrregularity, wb: str = "en12299_wb") -> float:

@@ -35,7 +35,7 @@ from railtune.metrics.batch_fractional_exact import FAMILIES as EXACT_FAMILIES
 from railtune.metrics.batch_fractional_exact import assess_fractional_exact_batch
 from railtune.metrics.batch_quarter_car import assess_quarter_car_batch, batch_family
 from railtune.metrics.quarter_car import assess_quarter_car
-from railtune.metrics.quarter_car_metrics import LOBES, METRIC_KEYS, closed_loop_is_stable
+from railtune.metrics.quarter_car_metrics import LOBES, METRIC_KEYS, VERTICAL_EXTRA_KEYS, closed_loop_is_stable
 from railtune.metrics.scenario import VerticalScenario
 from railtune.models.base import Vehicle
 from railtune.models.quarter_car import QUARTER_CAR_DEFAULTS, QuarterCar
@@ -86,7 +86,9 @@ class VerticalEvaluator:
         m = self.assess(controller, only)
         if not m.stable:
             return None
-        out: dict[str, Any] = {k: float(v) for k, v in m.as_dict().items() if k != "stable" and v is not None}
+        # the metrics themselves, not as_dict's JSON view: an infinite gain margin stays inf (a goal meets it)
+        out: dict[str, Any] = {k: float(getattr(m, k)) for k in (*METRIC_KEYS, *VERTICAL_EXTRA_KEYS)
+                               if k != "stable" and getattr(m, k) is not None}
         if m.deflection_lobes_mm is not None:
             out[LOBES] = m.deflection_lobes_mm
         return out

@@ -11,21 +11,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from railtune.lti import StateSpace
+from railtune.lti.loop import RESPONSE_LOOP_KEYS, response_loop_metrics
+from railtune.models.base import controller_response
 
 __all__ = ["QuarterCarMetrics", "METRIC_KEYS", "VERTICAL_EXTRA_KEYS", "LOBES", "UNSTABLE", "STABILITY_MARGIN_RAD_S",
-           "closed_loop_is_stable"]
+           "closed_loop_is_stable", "vertical_loop_metrics"]
 
 #: Internal metric name: the lobes of |deflection| within 1 % of its peak, for smooth peak constraints.
 LOBES = "deflection_lobes_mm"
 
 #: Public JSON keys of ``railtune assess quarter-car --json`` (a contract).
 METRIC_KEYS = ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak", "stable")
-#: Further keys of ``assess --json`` (single design points; not computed by the batched sweep kernels).
-VERTICAL_EXTRA_KEYS = ("n_mv",)
+#: Further keys of ``assess --json`` (single design points; not computed by the batched sweep kernels): EN 12299
+#: N_MV and the loop's margins and closed-loop peaks (:func:`railtune.lti.loop.response_loop_metrics`).
+VERTICAL_EXTRA_KEYS = ("n_mv", *RESPONSE_LOOP_KEYS)
 
 
 @dataclass(frozen=True)
@@ -41,6 +45,13 @@ class QuarterCarMetrics:
     deflection_lobes_mm: tuple[float, ...] | None = None
     #: EN 12299 mean comfort N_MV of the body vertical acceleration (W_b; Gaussian χ² rule, docs/conventions.md)
     n_mv: float | None = None
+    #: the loop L = K G broken at the actuator (single points, when asked): gain margin [dB], |phase margin|
+    #: [deg], balanced disk margin α, ‖T‖∞ and ‖K S‖∞ [kN per unit of the measured signal]
+    gain_margin_db: float | None = None
+    phase_margin_deg: float | None = None
+    disk_margin_alpha: float | None = None
+    complementary_sensitivity_peak: float | None = None
+    control_sensitivity_peak: float | None = None
 
     def as_dict(self) -> dict[str, float | bool | None]:
         out: dict[str, float | bool | None] = {}
@@ -67,3 +78,31 @@ def closed_loop_is_stable(loop: StateSpace) -> bool:
     """
     lam = loop.poles()
     return bool(lam.size == 0 or np.all(lam.real < -STABILITY_MARGIN_RAD_S))
+
+
+def vertical_loop_metrics(vehicle: Any, controller: Any, w: np.ndarray, want: frozenset[str]) -> dict[str, float]:
+    """The loop keys of :data:`VERTICAL_EXTRA_KEYS` in ``want`` for a vertical vehicle's loop broken at its
+    actuator, L = K G (G: actuator → measured signal; K the controller's own K(jω), exact for a fractional
+    family): :func:`railtune.lti.loop.response_loop_metrics` on the grid ``w`` [rad/s]. The quarter car gives
+    S over its plant's denominator (its G = s²/(m s² + k_s) has poles on the axis). ‖K S‖∞ in kN per unit of
+    the measured signal (kN s/m for a velocity, kN s²/m for an acceleration)."""
+    want = frozenset(want) & frozenset(RESPONSE_LOOP_KEYS)
+    if not want:
+        return {}
+    if callable(getattr(vehicle, "sensitivity", None)) and callable(getattr(vehicle, "loop_transfer", None)):
+        Lq, S = vehicle.loop_transfer(controller), vehicle.sensitivity(controller)
+        K = vehicle.controller_response(controller)
+
+        def L(x: np.ndarray) -> np.ndarray:
+            with np.errstate(divide="ignore", invalid="ignore"):     # G's poles on the axis: L = ∞ there
+                return Lq(x)
+    else:
+        G = vehicle.loop_plant(vehicle.measured_signal(controller))
+        K = controller_response(controller, vehicle.legacy_sign_convention)
+
+        def L(x: np.ndarray) -> np.ndarray:
+            return K(x) * G.response(x)
+
+        S = None
+    out = response_loop_metrics(L, w, lambda x: K(x) / 1e3, S, want)
+    return {k: float(v) for k, v in out.items()}

@@ -84,6 +84,14 @@ METRICS: dict[str, tuple[Metric, ...]] = {
         Metric("sensitivity_peak", "-", "‖S‖∞ of the loop S = 1/(1 + K G)"),
         Metric("n_mv", "-", "EN 12299 mean comfort N_MV of the body vertical acceleration (W_b, Gaussian χ² P95; "
                "single points and designs, not sweeps)"),
+        Metric("gain_margin_db", "dB", "gain margin of L = K G broken at the actuator (single points, designs)",
+               "higher", None),
+        Metric("phase_margin_deg", "deg", "|phase margin| of L = K G: the smallest lag or lead to instability",
+               "higher"),
+        Metric("disk_margin_alpha", "-", "balanced disk margin α = 1/‖S − 1/2‖∞ of L = K G", "higher"),
+        Metric("complementary_sensitivity_peak", "-", "‖T‖∞, T = K G/(1 + K G)"),
+        Metric("control_sensitivity_peak", "kN/unit", "‖K S‖∞: actuator force per unit noise on the measured signal "
+               "[kN s/m for a velocity, kN s²/m for an acceleration]"),
     ),
     "side-view": (
         Metric("ride_quality_pct_g", "%g", "r.m.s. floor acceleration at the body centre (delays exact)"),
@@ -103,6 +111,9 @@ METRICS: dict[str, tuple[Metric, ...]] = {
         Metric("disk_margin_alpha", "-", "smaller disk margin alpha of the two loops", "higher"),
         Metric("disk_margin_multiloop_alpha", "-", "multiloop disk margin alpha, both loops broken at once (rational "
                "controllers)", "higher"),
+        Metric("complementary_sensitivity_peak", "-", "larger ‖T‖∞ of the two loops, each broken at its actuator"),
+        Metric("control_sensitivity_peak", "kN/unit", "‖K S‖∞ = sup σ̄ from noise on the measurements to the actuator "
+               "forces, both loops closed [kN per unit measured signal]"),
         Metric("actuator_force_rms_front_kn", "kN", "r.m.s. front actuator force"),
         Metric("actuator_force_rms_rear_kn", "kN", "r.m.s. rear actuator force"),
         Metric("ride_quality_abs_error_pct_g", "%g", "quadrature error estimate of ride quality (0: exact form)"),

@@ -9,8 +9,10 @@ metrics of ``railtune assess side-view``, with the wheelset delays exact everywh
 * the bending mode's part of the centre acceleration, φ(0) q̈, as its own r.m.s. and PSD (:meth:`psd`);
 * max secondary deflection [mm] at each bogie on the gradient entry: each wheelset's PWL velocity delayed
   exactly (still PWL), exact response (:func:`railtune.lti.peak_abs_output`);
-* min closed-loop damping [%]; ‖S‖∞ and the gain / phase / disk margins loop at a time (each actuator's loop
-  broken with the other closed; the worst of the two reported); actuator force r.m.s. [kN] per bogie.
+* min closed-loop damping [%]; ‖S‖∞, ‖T‖∞ and the gain / phase / disk margins loop at a time (each actuator's
+  loop broken with the other closed; the worst of the two reported), the multiloop disk margin (both broken at
+  once) and ‖K S‖∞ = sup σ̄ of the closed loop from noise on the measurements to the actuator commands [kN per
+  unit measured signal]; actuator force r.m.s. [kN] per bogie.
 
 Unstable loops are ``stable: false`` with every metric null.
 """
@@ -32,6 +34,7 @@ from railtune.errors import ParameterError, check_positive
 from railtune.lti import StateSpace, default_omega, min_damping
 from railtune.lti.delayed import delayed_freqresp, delayed_variances
 from railtune.lti.margins import multiloop_disk_margin
+from railtune.lti.norms import hinf_peak
 from railtune.lti.shaping import shape_inputs, shape_system
 from railtune.lti.statespace import connect
 from railtune.lti.timeresp import held_input_response, modal_form, siso_response
@@ -54,7 +57,8 @@ SIDE_VIEW_METRIC_KEYS = ("ride_quality_pct_g", "ride_quality_front_pct_g", "ride
 SIDE_VIEW_EXTRA_KEYS = ("max_deflection_mm", "ride_quality_bending_pct_g", "sensitivity_peak_front",
                         "sensitivity_peak_rear", "gain_margin_db", "phase_margin_deg", "disk_margin_alpha",
                         "actuator_force_rms_front_kn", "actuator_force_rms_rear_kn", "ride_quality_abs_error_pct_g",
-                        "max_deflection_abs_error_mm", "disk_margin_multiloop_alpha")
+                        "max_deflection_abs_error_mm", "disk_margin_multiloop_alpha", "complementary_sensitivity_peak",
+                        "control_sensitivity_peak")
 #: EN 12299 comfort of single points (assess, designs); sweeps compute them only when asked (``only``).
 SIDE_VIEW_COMFORT_KEYS = ("n_mv", "n_mv_front", "n_mv_rear")
 _RQ_OUTPUTS = {"ride_quality_pct_g": "accel_centre", "ride_quality_front_pct_g": "accel_front",
@@ -183,6 +187,7 @@ class SideViewEvaluator:
                                 for side in ("front", "rear")}, w)
         L = self.vehicle.loop_at_actuators(controller)
         out["disk_margin_multiloop_alpha"] = multiloop_disk_margin(lambda x: L.freqresp(x), w)[0]
+        out["control_sensitivity_peak"] = hinf_peak(self.vehicle.noise_to_commands(controller))[0] / 1e3
         return out
 
     # ------------------------------------------------------------------ one point
@@ -224,7 +229,8 @@ class SideViewEvaluator:
                 values["actuator_force_rms_front_kn"], values["actuator_force_rms_rear_kn"] = map(float, rms)
                 values["actuator_force_rms_kn"] = float(np.max(rms))
             loop_keys = {"sensitivity_peak", "sensitivity_peak_front", "sensitivity_peak_rear", "gain_margin_db",
-                         "phase_margin_deg", "disk_margin_alpha", "disk_margin_multiloop_alpha"}
+                         "phase_margin_deg", "disk_margin_alpha", "disk_margin_multiloop_alpha",
+                         "complementary_sensitivity_peak", "control_sensitivity_peak"}
             if want & loop_keys:
                 values.update(self.loop_metrics(controller, default_omega(loop.poles())))
         if comfort:

@@ -33,7 +33,8 @@ from railtune.comfort.ride_quality import to_pct_g
 from railtune.comfort.weighting import weighting_filter
 from railtune.errors import ParameterError
 from railtune.lti.delayed import delayed_freqresp
-from railtune.lti.margins import disk_margins, loop_margins
+from railtune.lti.loop import closed_loop_peak, response_loop_metrics
+from railtune.lti.margins import multiloop_disk_margin
 from railtune.lti.peaks import sensitivity_peak_of
 from railtune.lti.quadrature import gauss_legendre_panels
 from railtune.metrics.batch_side_view import loop_deflections_mm
@@ -78,19 +79,25 @@ def band_variances(edges: np.ndarray, response: Any, delays: np.ndarray, psd_lev
 
 
 def loop_set_metrics(loops: dict[str, Any], w: np.ndarray) -> dict[str, float]:
-    """‖S‖∞ per loop (``{side: L(ω)}``), the larger as ``sensitivity_peak``, and the smaller gain margin [dB],
-    phase margin [deg] and disk margin α of the loops."""
+    """‖S‖∞ per loop (``{side: L(ω)}``), the larger as ``sensitivity_peak``, the smaller gain margin [dB],
+    |phase margin| [deg] and disk margin α of the loops, and the larger ‖T‖∞
+    (:func:`railtune.lti.loop.response_loop_metrics`, loop at a time)."""
     out: dict[str, float] = {}
-    gms, pms, alphas = [], [], []
+    keys = ("gain_margin_db", "phase_margin_deg", "disk_margin_alpha", "complementary_sensitivity_peak")
+    each = []
     for side, L in loops.items():
         out[f"sensitivity_peak_{side}"] = sensitivity_peak_of(L, w)[0]
-        m = loop_margins(L, w)
-        gms.append(20 * math.log10(m.gain_margin) if m.gain_margin > 0 else -math.inf)
-        pms.append(abs(m.phase_margin_deg))
-        alphas.append(disk_margins(L, w).alpha)
+        each.append(response_loop_metrics(L, w, want=frozenset(keys)))
     out["sensitivity_peak"] = max(out[f"sensitivity_peak_{side}"] for side in loops)
-    out["gain_margin_db"], out["phase_margin_deg"], out["disk_margin_alpha"] = min(gms), min(pms), min(alphas)
+    for k in keys[:3]:
+        out[k] = min(m[k] for m in each)
+    out["complementary_sensitivity_peak"] = max(m["complementary_sensitivity_peak"] for m in each)
     return out
+
+
+def sigma_max(M: np.ndarray) -> np.ndarray:
+    """Largest singular value of each matrix of the stack ``M`` (…, p, m)."""
+    return np.linalg.svd(M, compute_uv=False)[..., 0]
 
 
 class ExactSideView:
@@ -225,9 +232,26 @@ class ExactSideView:
         err = float(np.max(np.abs(vals[-1] - vals[-2])))
         return {"front": float(vals[-1][0]), "rear": float(vals[-1][1])}, err, loop
 
+    def _loop_at_actuators(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(L = K P_yu, K) at ω = ``x``: the 2 × 2 loop broken at both actuators (u = −L v) and K(jω)."""
+        _, u_idx, y_idx, _ = self._idx
+        s = 1j * np.asarray(x, float)
+        k = self._K(s)
+        return k[:, None, None] * self._plant(s)[:, y_idx][:, :, u_idx], k
+
     def loop_metrics(self) -> dict[str, float]:
+        """Loop at a time (:func:`loop_set_metrics`), the multiloop disk margin and ‖K S‖∞ = sup σ̄(K (I + L)⁻¹)
+        [kN per unit measured signal] of the exact loop."""
         w = np.logspace(-4, 4, 4001)
-        return loop_set_metrics(dict(zip(("front", "rear"), self.loops(w))), w)
+        out = loop_set_metrics(dict(zip(("front", "rear"), self.loops(w))), w)
+        out["disk_margin_multiloop_alpha"] = multiloop_disk_margin(lambda x: self._loop_at_actuators(x)[0], w)[0]
+
+        def ks(x: np.ndarray) -> np.ndarray:
+            L, k = self._loop_at_actuators(x)
+            return sigma_max(k[:, None, None] * np.linalg.inv(np.eye(2)[None] + L)) / 1e3
+
+        out["control_sensitivity_peak"] = closed_loop_peak(ks, w)
+        return out
 
     def assess(self, want: set[str]) -> dict[str, float] | None:
         """The metrics ``want`` (side-view keys), or ``None`` when the exact loop is unstable."""

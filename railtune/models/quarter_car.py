@@ -121,7 +121,7 @@ class QuarterCar(Vehicle):
         """
         return super().close(controller, outputs)
 
-    def _controller_response(self, controller):
+    def controller_response(self, controller):
         """ω ↦ K(jω): the controller's own ``freqresp`` (exact for fractional families; any shape of ω), else
         that of its realisation (:func:`railtune.models.base.controller_response`)."""
         fr = getattr(controller, "freqresp", None)
@@ -136,7 +136,7 @@ class QuarterCar(Vehicle):
         sensitivity to plant variations is S = 1/(1 + L) (Table 2/3 ‖S‖∞ column).
         """
         sig = self.measured_signal(controller)
-        K = self._controller_response(controller)
+        K = self.controller_response(controller)
         m, k = self.m, self.k_s
 
         def L(w: np.ndarray) -> np.ndarray:
@@ -153,7 +153,7 @@ class QuarterCar(Vehicle):
         on the imaginary axis (S → 0 there).
         """
         sig = self.measured_signal(controller)
-        K = self._controller_response(controller)
+        K = self.controller_response(controller)
         m, k = self.m, self.k_s
 
         def S(w: np.ndarray) -> np.ndarray:

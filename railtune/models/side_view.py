@@ -374,6 +374,15 @@ class SideView(Vehicle):
         return connect([self.state_space(), *blocks, *gains], inputs=["_v_in_front", "_v_in_rear"],
                        outputs=[ports["f_a_front"], ports["f_a_rear"]], connections=conn)
 
+    def noise_to_commands(self, controller: Any) -> StateSpace:
+        """The closed loop from noise added to each measurement the controller reads to its commands (the actuator
+        forces up to sign): the K S of ‖K S‖∞, every loop closed."""
+        blocks, feeds, ports = self._controller_blocks(controller, sign=1.0)
+        conn: dict[str, Any] = dict(feeds)
+        conn.update({a: [(-1.0, port)] for a, port in ports.items()})
+        return connect([self.state_space(), *blocks], inputs=list(feeds), outputs=list(ports.values()),
+                       connections=conn)
+
     def _controller_blocks(self, controller: Any, sign: float
                            ) -> tuple[list[StateSpace], dict[str, str], dict[str, str]]:
         """``sign``·K as connectable blocks: (blocks, {block input: measurement}, {actuator: block output}).

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from railtune.errors import ParameterError, ParameterTypeError
+from railtune.parallel import engine
 from railtune.report import (
     CodeBlock,
     KeyValueBlock,
@@ -130,14 +131,21 @@ def normalise(data: dict[str, Any], ck: Checker) -> dict[str, Any]:
     return {"study": study, **study_kind_for(kind).normalise(data, ck, kind)}
 
 
-def run_study(study: Study, out: str | os.PathLike[str], quick: bool = False) -> list[Path]:
+def run_study(study: Study, out: str | os.PathLike[str], quick: bool = False, dask: str | None = None,
+              workers: int | None = None) -> list[Path]:
     """Run ``study`` into ``out/<study.name>/`` atomically; returns the written files, sorted.
 
     ``quick`` caps the work for smoke tests (:data:`QUICK_LIMITS`); for ``kind = "paper"`` it is the
-    reproduction's own ``quick`` (also set by ``quick = true`` in the file).
+    reproduction's own ``quick`` (also set by ``quick = true`` in the file). ``dask`` (a scheduler address) or
+    ``workers`` (local processes) run the study's independent solves — multi-start designs, robust designs,
+    Pareto fronts, Monte Carlo sets — on that engine (:func:`railtune.parallel.engine`); with neither, in this
+    process. The results are the same on every engine.
     """
     if not isinstance(study, Study):
         raise ParameterTypeError("study", study, "a Study (from load_study or parse_study)")
+    if dask is not None or workers is not None:
+        with engine(dask, workers):
+            return run_study(study, out, quick)
     final = Path(os.fspath(out)) / study.name
     if study.kind == "paper":
         return _run_paper(study, final, quick)
@@ -187,6 +195,6 @@ def _run_paper(study: Study, final: Path, quick: bool) -> list[Path]:
 
 
 def run_study_file(path: str | os.PathLike[str], out: str | os.PathLike[str] = "results",
-                   quick: bool = False) -> list[Path]:
+                   quick: bool = False, dask: str | None = None, workers: int | None = None) -> list[Path]:
     """Load, validate and run the study file at ``path`` into ``out/<name>/`` (``railtune run``)."""
-    return run_study(load_study(path), out, quick=quick)
+    return run_study(load_study(path), out, quick=quick, dask=dask, workers=workers)

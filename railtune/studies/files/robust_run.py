@@ -20,6 +20,7 @@ import pandas as pd
 from railtune.design.pareto import ParetoFront, pareto_front
 from railtune.design.robust import RobustProblem, RobustResult
 from railtune.interop import results_frame
+from railtune.parallel import run_map
 from railtune.report import FigureBlock, KeyValueBlock, Paragraph, TableBlock, new_figure, save_figure, style
 from railtune.spec.robust import robust_problem
 from railtune.studies.files.common import QUICK_LIMITS, write_frame
@@ -33,7 +34,7 @@ def solve_robust(kind: str, d: Mapping[str, Any], base: Mapping[str, Any], fixed
     problem = robust_problem(kind, family, d["variables"], d["goals"], d["models"], base, fixed,
                              d.get("log_scale", True), name=name)
     n = min(d["n_starts"], QUICK_LIMITS["n_starts"]) if quick else d["n_starts"]
-    return problem, problem.solve(n_starts=n, seed=seed, method=d["method"], quick=quick)
+    return problem, problem.solve(n_starts=n, seed=seed, method=d["method"], quick=quick, map_fn=run_map())
 
 
 def front_figure(front: ParetoFront, path: Path) -> Path:
@@ -99,7 +100,7 @@ def robust_blocks(problem: RobustProblem, result: RobustResult, d: Mapping[str, 
     elif d.get("pareto"):
         pa = d["pareto"]
         front = pareto_front(problem, pa["objectives"], n_points=min(pa["points"], 5) if quick else pa["points"],
-                             seed=seed, quick=quick)
+                             seed=seed, quick=quick, map_fn=run_map())
         if "front" in tables:
             write_frame(front.points, tmp / "tables" / "front.csv")
         knee = front.knee

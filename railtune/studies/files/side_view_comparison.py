@@ -31,6 +31,7 @@ from railtune.design.multistart import Constraint
 from railtune.design.quarter_car import QuarterCarProblem, Variable
 from railtune.models import QuarterCar
 from railtune.models.side_view import SideView
+from railtune.parallel import run_map
 from railtune.report import FigureBlock, Paragraph, Section, TableBlock, new_figure, save_figure, style
 from railtune.studies.files.common import QUICK_LIMITS, describe, write_frame
 from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
@@ -100,7 +101,7 @@ def comparison_section(cfg: dict[str, Any], vehicle: Any, scenario: Any, evaluat
     for name, (qp, sp) in problems.items():
         row: dict[str, Any] = {"scheme": name, "family": qp.family}
         for label, prob, passive in (("quarter car", qp, qc_passive), ("side view", sp, sv_passive)):
-            res = prob.solve(n_starts=n, seed=study.seed)
+            res = prob.solve(n_starts=n, seed=study.seed, map_fn=run_map())
             if res.best is None:
                 row[f"{label}: parameters"] = "no feasible optimum"
                 continue

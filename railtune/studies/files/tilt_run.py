@@ -25,6 +25,7 @@ from railtune.metrics.tilt import TILT_METRIC_KEYS, assess_tilt
 from railtune.metrics.tilt_evaluator import evaluator
 from railtune.metrics.tilt_precedence import with_fixed_kappa
 from railtune.models.tilt import TiltEndView
+from railtune.parallel import run_map
 from railtune.report import FigureBlock, KeyValueBlock, Paragraph, Section, TableBlock, new_figure, save_figure, style
 from railtune.robustness.tilt import perturbed_vehicle
 from railtune.studies.files.common import QUICK_LIMITS, describe, write_frame
@@ -103,7 +104,7 @@ def _design(cfg: dict[str, Any], name: str, seed: int, quick: bool):
         fixed=d["fixed"], vehicle=vehicle, curve=curve, irregularity=irr, weighting=cfg["assessment"]["weighting"],
         log_scale=d["log_scale"], dt=cfg["assessment"]["dt"], name=name)
     n = min(d["n_starts"], QUICK_LIMITS["n_starts"]) if quick else d["n_starts"]
-    return problem, problem.solve(n_starts=n, seed=seed, method=d["method"], quick=quick)
+    return problem, problem.solve(n_starts=n, seed=seed, method=d["method"], quick=quick, map_fn=run_map())
 
 
 def _bar_figure(frame: pd.DataFrame, path: Path) -> Path:

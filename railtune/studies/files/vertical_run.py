@@ -26,6 +26,7 @@ from railtune.metrics.quarter_car_metrics import METRIC_KEYS
 from railtune.metrics.registry import evaluation_of
 from railtune.models.base import Vehicle
 from railtune.models.registry import vehicle_class
+from railtune.parallel import run_map
 from railtune.report import FigureBlock, KeyValueBlock, Paragraph, Section, TableBlock, new_figure, save_figure, style
 from railtune.robustness.quarter_car import count_within, perturbed_vehicles, plant_monte_carlo
 from railtune.studies.files.common import QUICK_LIMITS, describe, write_frame
@@ -108,7 +109,7 @@ def _design(cfg: dict[str, Any], kind: str, quick: bool, seed: int) -> tuple[Qua
         vehicle=vehicle, gradient=scenario.gradient_profile(), irregularity=scenario.irregularity(),
         band_hz=None if other else ev.band_hz, routh_hurwitz=d["routh_hurwitz"], scenario=scenario if other else None)
     n = min(d["n_starts"], QUICK_LIMITS["n_starts"]) if quick else d["n_starts"]
-    return problem, problem.solve(n_starts=n, seed=seed, method=d["method"])
+    return problem, problem.solve(n_starts=n, seed=seed, method=d["method"], map_fn=run_map())
 
 
 def sweep_grid(variables: list[dict[str, Any]], quick: bool = False) -> dict[str, np.ndarray]:
@@ -288,9 +289,9 @@ def _robustness_section(cfg: dict[str, Any], kind: str, study: Any, tmp: Path, q
     vehicles = perturbed_vehicles(vehicle, names, n, r["spread"], study.seed, r["sampling"])
     ctrls = {k: c for k, (c, _) in schemes.items() if k != "passive"}
     if _other(kind):
-        frame = plant_monte_carlo(ctrls, vehicles, columns=names, scenario=scenario)
+        frame = plant_monte_carlo(ctrls, vehicles, columns=names, scenario=scenario, map_fn=run_map())
     else:
-        frame = plant_monte_carlo(ctrls, vehicles, ev.gradient, ev.irregularity, columns=names)
+        frame = plant_monte_carlo(ctrls, vehicles, ev.gradient, ev.irregularity, columns=names, map_fn=run_map())
     within = count_within(frame, r["limit_mm"])
     summary = pd.DataFrame([{"scheme": s, "plants": int((frame["scheme"] == s).sum()),
                              "stable": int(frame.loc[frame["scheme"] == s, "stable"].astype(bool).sum()),
