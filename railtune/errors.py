@@ -17,6 +17,11 @@ __all__ = [
     "ParameterError",
     "ParameterTypeError",
     "ToolchainError",
+    "OutputError",
+    "EngineError",
+    "RailtuneWarning",
+    "PointFailedWarning",
+    "describe_failure",
     "check_real",
     "check_positive",
     "check_nonnegative",
@@ -56,6 +61,37 @@ class ParameterTypeError(RailtuneError, TypeError):
 class ToolchainError(RailtuneError):
     """An outside build tool (the C compiler, CMake) is missing or failed; the message says which and ends with
     the tool's last output lines."""
+
+
+class OutputError(RailtuneError, OSError):
+    """Results could not be written (disk full, quota, read-only or unwritable folder): the message names the
+    folder and the system's reason; an earlier result in that folder is intact (:mod:`railtune.report.output`).
+    An ``OSError`` too, so callers that caught the system's error still catch it."""
+
+    def __init__(self, path: str, reason: str, file: str = "") -> None:
+        self.path, self.reason, self.file = path, reason, file
+        where = f" ({file})" if file else ""
+        super().__init__(f"could not write {path}: {reason}{where}; earlier results there are intact")
+
+
+class EngineError(RailtuneError):
+    """The engine a run was given failed under it (a Dask scheduler lost mid-run): the message names the engine
+    and what happened; nothing of the run was written, earlier results are intact."""
+
+
+class RailtuneWarning(UserWarning):
+    """A warning of the package's own; ``railtune`` prints it as one line, ``railtune: warning: …``."""
+
+
+class PointFailedWarning(RailtuneWarning):
+    """One point of a sweep, a Monte Carlo set or one start of a multi-start raised an unexpected error: it is
+    reported with its parameters and left empty (infeasible), every other point is kept."""
+
+
+def describe_failure(exc: BaseException) -> str:
+    """``Type: message`` of an unexpected error, on one line (for :class:`PointFailedWarning`)."""
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def _show(value: Any) -> str:

@@ -17,6 +17,7 @@ runners need no executor argument of their own (a plugin's runner gets it the sa
 
 from __future__ import annotations
 
+import contextlib
 import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
@@ -24,7 +25,7 @@ from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from contextvars import ContextVar
 
-from railtune.errors import ParameterError, check_int
+from railtune.errors import EngineError, ParameterError, check_int
 
 __all__ = ["Executor", "SerialExecutor", "LocalExecutor", "DaskExecutor", "get_executor", "DASK_ENV", "using",
            "run_map", "engine"]
@@ -104,12 +105,37 @@ class DaskExecutor(Executor):
         self.address = address
 
     def map(self, fn: Callable, items: Iterable) -> list:
+        from distributed.client import FutureCancelledError
+        from distributed.comm import CommClosedError
+
         items = list(items)
-        futures = self.client.map(fn, items, pure=False)
-        return self.client.gather(futures)
+        try:
+            futures = self.client.map(fn, items, pure=False)
+            return self.client.gather(futures)
+        except (FutureCancelledError, CommClosedError, OSError) as exc:
+            # the scheduler died or the connection to it broke: the run stops here with one line
+            self.lost = True
+            reason = getattr(exc, "reason", None) or " ".join(str(exc).split()) or type(exc).__name__
+            raise EngineError(f"dask={self.address}: the Dask scheduler was lost mid-run ({reason}); nothing of "
+                              "this run was written, earlier results are intact — re-run when it is back") from None
 
     def close(self) -> None:
-        self.client.close()
+        if not getattr(self, "lost", False):
+            self.client.close()
+            return
+        # a lost scheduler: close without the client's reconnection attempts and their log lines
+        import logging
+
+        quiet = [logging.getLogger(n) for n in ("distributed", "distributed.client", "distributed.core")]
+        levels = [q.level for q in quiet]
+        for q in quiet:
+            q.setLevel(logging.CRITICAL + 1)
+        try:
+            with contextlib.suppress(Exception):
+                self.client.close(timeout=1)
+        finally:
+            for q, level in zip(quiet, levels):
+                q.setLevel(level)
 
 
 def get_executor(dask: str | None = None, workers: int | None = None) -> Executor:

@@ -37,6 +37,7 @@ from railtune.controllers import (
 from railtune.controllers.precedence import PrecedenceTilt
 from railtune.controllers.registry import make_controller
 from railtune.design import Constraint, multistart_minimize
+from railtune.design.goals import Goal
 from railtune.design.quarter_car import QuarterCarProblem, Variable
 from railtune.design.sweep import check_grid_memory, parse_grid
 from railtune.errors import ParameterError, ParameterTypeError
@@ -67,8 +68,9 @@ from railtune.metrics.batch_quarter_car import assess_quarter_car_batch
 from railtune.metrics.side_view import SideViewEvaluator
 from railtune.models import QuarterCar, TiltEndView
 from railtune.models.side_view import SideView
-from railtune.parallel import get_executor
+from railtune.parallel import engine, get_executor
 from railtune.report import atomic_output_dir, build_manifest, printed_tolerance, write_text_atomic
+from railtune.studies.files import parse_study, run_study
 from railtune.track import CurveProfile, GradientProfile, LateralIrregularity, TrackSpectrum, VerticalIrregularity
 
 NAN, INF = float("nan"), float("inf")
@@ -382,6 +384,8 @@ def _check_message(exc: BaseException, cls: type, name: str, value: str, valid: 
 
 
 # ---- issue 14: track catalogue, EN 12299 weightings and indices
+_MINIMAL_STUDY = '[study]\nname = "minimal"\nkind = "quarter-car"\n\n[controller]\nfamily = "skyhook"\nc_t = 1e5\n'
+
 API_CASES += [
     ("track-unknown", lambda: VerticalIrregularity(track="ore-b176-medium"), PE, "track", "'ore-b176-medium'",
      "one of ar-n2, ore-b176-low"),
@@ -416,6 +420,20 @@ API_CASES += [
     ("precedence-speed-zero", lambda: PrecedenceTilt().timing(0.0, 0.05), PE, "speed", "0.0", "> 0 m/s"),
     ("precedence-has-no-feedback-k", lambda: TiltEndView().close(PrecedenceTilt()), PE, "controller",
      "'PrecedenceTilt'", "a feedback controller K(s)"),
+    # ---- goals on every vehicle's loop and the run's engine (issue 15, issue 19)
+    ("goal-metric-not-a-name", lambda: Goal(["ride_quality_pct_g"], "soft").check("vertical"), PE, "goal.metric",
+     "['ride_quality_pct_g']", "a metric of the vertical evaluation"),
+    ("goal-ks-bound-negative", lambda: Goal("control_sensitivity_peak", upper=-1.0).check("vertical"), PE,
+     "goal.upper", "-1.0", "a bound >= 0 kN/unit"),
+    ("goal-pm-bound-negative", lambda: Goal("phase_margin_deg", lower=-5.0).check("vertical"), PE, "goal.lower",
+     "-5.0", "a bound >= 0 deg"),
+    ("goal-t-unknown-on-tilt-typo", lambda: Goal("complementary_sensitivity", upper=1.2).check("tilt"), PE,
+     "goal.metric", "'complementary_sensitivity'", "a metric of the tilt evaluation"),
+    ("engine-workers-zero", lambda: engine(workers=0).__enter__(), PE, "workers", "0", "an integer >= 1"),
+    ("engine-dask-not-an-address", lambda: engine("scheduler").__enter__(), PE, "dask", "'scheduler'",
+     "a scheduler address such as tcp://HOST:PORT"),
+    ("run-study-workers-negative", lambda: run_study(parse_study(_MINIMAL_STUDY), "never-written", workers=-2), PE,
+     "workers", "-2", "an integer >= 1"),
 ]
 
 
@@ -429,6 +447,7 @@ def test_api_bad_input(case):
 
 # ---------------------------------------------------------------------------------------------------- CLI
 QC = ["assess", "quarter-car", "--controller"]
+FRONT_STUDY = str(Path(__file__).parents[1] / "examples" / "studies" / "skyhook-robust-front.toml")
 TILT = ["assess", "tilt", "--controller", "pid", "--set", "kp=0.2", "ti=0.2"]
 
 # (id, argv, fragment that must appear in the one stderr line: NAME=VALUE ... expected RANGE)
@@ -539,6 +558,15 @@ CLI_CASES: list[tuple[str, list[str], str]] = [
     ("comfort-no-axis", ["comfort", "no-such-file.csv", "--time", "t"], "channels='none' is invalid"),
     ("comfort-wb-variant", ["comfort", "x.csv", "--time", "t", "--z", "az", "--wb", "bs6841"],
      "--wb='bs6841' is invalid: expected en or iso"),
+    ("run-workers-zero", ["run", FRONT_STUDY, "--workers", "0", "--out", "never-written"],
+     "workers=0 is invalid: expected an integer >= 1"),
+    ("run-dask-not-an-address", ["run", FRONT_STUDY, "--dask", "localhost", "--out", "never-written"],
+     "dask='localhost' is invalid: expected a scheduler address such as tcp://HOST:PORT"),
+    ("reproduce-workers-zero", ["reproduce", "tilt-pid-2017", "--workers", "0", "--out", "never-written"],
+     "workers=0 is invalid: expected an integer >= 1"),
+    ("reproduce-dask-not-an-address", ["reproduce", "tilt-pid-2017", "--dask", "8786", "--out", "never-written"],
+     "dask='8786' is invalid: expected a scheduler address"),
+    ("run-missing-study-file", ["run", "no-such-study.toml", "--out", "never-written"], "no-such-study.toml"),
 ]
 KNOWN_BUG_CLI_CASES = [
     pytest.param(("seed-negative", ["reproduce", "fo-skyhook-2018", "--seed", "-1", "--quick", "--out",

@@ -98,3 +98,64 @@ def test_unreachable_scheduler_is_a_clear_error_within_10_s():
     assert time.monotonic() - start < 10.0
     msg = str(err.value)
     assert msg.startswith("dask=") and "reachable Dask scheduler" in msg and "\n" not in msg
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _kill_at(item: tuple[int, int]) -> int:
+    """A task that, at its item ``k == 3``, SIGKILLs the scheduler process ``pid`` (a crashed head node)."""
+    k, pid = item
+    if k == 3:
+        os.kill(pid, signal.SIGKILL)
+    time.sleep(0.2)
+    return k
+
+
+def test_scheduler_dying_mid_run_is_a_clear_error_within_10_s():
+    """A scheduler in its own process (``dask scheduler``, one ``dask worker``), SIGKILLed while a map runs: the map
+    ends with one line naming the scheduler within 10 s — no hang, no traceback."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from railtune.errors import EngineError
+
+    dask_cli = str(Path(sys.executable).with_name("dask"))
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    here = str(Path(__file__).parent)      # scheduler and worker unpickle this module's task function
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (here, os.environ.get("PYTHONPATH")) if p)}
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env}
+    scheduler = subprocess.Popen([dask_cli, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                                  "--no-dashboard"], **quiet)
+    worker = None
+    try:
+        deadline = time.monotonic() + 60
+        while True:                                     # the scheduler is up when a client connects
+            try:
+                ex = DaskExecutor(address)
+                break
+            except ParameterError:
+                assert time.monotonic() < deadline, "the scheduler did not start"
+        worker = subprocess.Popen([dask_cli, "worker", address, "--nworkers", "1", "--nthreads", "1",
+                                   "--no-dashboard"], **quiet)
+        ex.client.wait_for_workers(1, timeout=60)
+        start = time.monotonic()
+        with pytest.raises(EngineError) as err:
+            ex.map(_kill_at, [(k, scheduler.pid) for k in range(40)])
+        assert time.monotonic() - start < 10.0
+        msg = str(err.value)
+        assert msg.startswith(f"dask={address}: the Dask scheduler was lost mid-run") and "\n" not in msg
+        assert "earlier results are intact" in msg
+        ex.close()
+    finally:
+        for p in (worker, scheduler):
+            if p is not None:
+                p.kill()
+                p.wait(timeout=30)

@@ -1,8 +1,10 @@
 """"Unstable is an answer": random design points of every controller family, inside the declared bounds.
 
 * 10⁵ points through the batched kernel (passive, skyhook, self-zero skyhook), vehicle parameters ±20 %;
+* 10⁵ points through the batched Oustaloup approximants of the three fractional families (issue 19);
 * a few hundred seeded points through ``assess_quarter_car`` for the fractional families (exact and
-  approximant modes) and through ``assess_tilt`` for the PID.
+  approximant modes) and through ``assess_tilt`` for the PID, FO-PID and tilt with precedence;
+* 5 600 side-view points: every family (batched where the kernel takes it).
 
 No evaluation may raise; every metric of a stable point is finite; an unstable point has ``stable`` False
 and every metric missing (NaN in the batch arrays, ``None`` in the dicts).
@@ -178,3 +180,132 @@ def test_exact_deflection_unbounded_for_fractional_integrator_order_above_one():
     m = assess_quarter_car(QuarterCar(), make_controller("fo-skyhook", {"k_t": 5e4, "n": 0.9})).as_dict()
     assert m["stable"] is True
     assert m["max_deflection_mm"] is None
+
+
+# ------------------------------------------------------------- fractional families, batched approximants (issue 19)
+#: 10⁵ points in all through the vectorised Oustaloup approximants (the paper's N = 3 on 0.01–100 rad/s), with
+#: the vehicle's m and k_s within ±20 %
+N_APPROX = {"fo-skyhook": 34_000, "fo-integrator-skyhook": 33_000, "fo-self-zero-skyhook": 33_000}
+
+
+@pytest.mark.parametrize("family", list(N_APPROX))
+def test_fractional_approximant_batched_random_points(family):
+    from railtune.metrics.quarter_car_evaluator import VerticalEvaluator
+
+    rng = np.random.default_rng([SEED, 7, list(N_APPROX).index(family)])
+    n = N_APPROX[family]
+    fixed, box = FRACTIONAL_BOXES[family]
+    cols = {k: QUARTER_CAR_DEFAULTS[k] * rng.uniform(0.8, 1.2, n) for k in ("m", "k_s")}
+    cols.update({name: rng.uniform(lo, hi, n) for name, (lo, hi) in box.items()})
+    if "w_tig" in cols:
+        cols["k_t"] = CT_BAR * cols.pop("w_tig") ** (1.0 / cols["n"])
+    settings = {"approx": "oustaloup", "approx_order": 3, "band": "0.01:100"}
+    res = VerticalEvaluator().assess_points(family, cols, {**fixed, **settings})
+    stable = res["stable"]
+    assert stable.shape == (n,) and 0 < stable.sum()
+    for key in METRICS:
+        assert np.all(np.isfinite(res[key][stable])), (key, np.count_nonzero(~np.isfinite(res[key][stable])))
+        assert np.all(np.isnan(res[key][~stable])), key
+    assert np.all(res["sensitivity_peak"][stable] >= 1.0 - 1e-9)
+    assert np.all((res["min_damping_pct"][stable] > 0) & (res["min_damping_pct"][stable] <= 100.0 + 1e-9))
+    # the batch is the single-point path: 12 points re-assessed one by one
+    for i in rng.choice(n, 12, replace=False):
+        p = {**fixed, **settings, **{k: float(v[i]) for k, v in cols.items() if k not in ("m", "k_s")}}
+        m = assess_quarter_car(QuarterCar(m=float(cols["m"][i]), k_s=float(cols["k_s"][i])),
+                               make_controller(family, p)).as_dict()
+        assert m["stable"] == bool(stable[i])
+        for key in METRICS if m["stable"] else ():
+            assert res[key][i] == pytest.approx(m[key], rel=1e-7), (key, i)
+
+
+# ------------------------------------------------------------------------- the side view (issue 13, issue 19)
+SIDE_VIEW_BOXES = {
+    "skyhook": {"c_t": (1e4, 4e5)},
+    "self-zero-skyhook": {"c_t": (1e4, 4e5), "w_fc": (0.2, 6.0), "zeta": (0.4, 1.0)},
+    "modal-skyhook": {"c_z": (0.0, 8e5), "c_theta": (0.0, 7e7)},
+}
+
+
+@pytest.mark.parametrize("family", list(SIDE_VIEW_BOXES))
+def test_side_view_random_points(family):
+    """1 500 points per rational family through the side view's batched kernel, body mass and secondary stiffness
+    within ±20 %: no evaluation raises, stable points have finite metrics, unstable ones none."""
+    from railtune.metrics.side_view import SIDE_VIEW_METRIC_KEYS, SideViewEvaluator
+
+    rng = np.random.default_rng([SEED, 13, list(SIDE_VIEW_BOXES).index(family)])
+    n = 1500
+    ev = SideViewEvaluator()
+    base = ev.vehicle.values()
+    cols = {k: base[k] * rng.uniform(0.8, 1.2, n) for k in ("m_c", "k_s")}
+    cols.update({name: rng.uniform(lo, hi, n) for name, (lo, hi) in SIDE_VIEW_BOXES[family].items()})
+    res = ev.assess_points(family, cols, {})
+    stable = res["stable"]
+    assert stable.shape == (n,) and stable.any()
+    for key in (k for k in SIDE_VIEW_METRIC_KEYS if k != "stable"):
+        assert np.all(np.isfinite(res[key][stable])), (key, np.count_nonzero(~np.isfinite(res[key][stable])))
+        assert np.all(np.isnan(res[key][~stable])), key
+    if family == "self-zero-skyhook":
+        assert 0.05 < stable.mean() < 0.99                        # both answers occur in the box
+    else:
+        assert stable.all()                                        # skyhook dampers on a passive structure
+
+
+SIDE_VIEW_MORE = {  # family: (fixed, {variable: (low, high)}, points) — vehicle passive parameters ×/÷ 2 for passive
+    "passive": ({}, {}, 200),
+    "fo-skyhook": ({"approx": "oustaloup"}, {"k_t": (1e4, 2e5), "n": (0.8, 1.6)}, 300),
+    "fo-integrator-skyhook": ({"approx": "oustaloup"}, {"k_t": (1e4, 3e5), "n": (0.55, 1.2), "w_fc": (0.5, 5.0)}, 300),
+    "fo-self-zero-skyhook": ({"approx": "oustaloup"}, {"k_t": (1e4, 3e5), "n": (0.55, 1.2), "w_fc": (1.0, 3.5)}, 300),
+}
+
+
+@pytest.mark.parametrize("family", list(SIDE_VIEW_MORE))
+def test_side_view_passive_and_fractional_random_points(family):
+    """The side view's other families: passive (damper and end stiffness ×/÷ 2) and the fractional ones through
+    their Oustaloup approximants, body mass within ±20 %."""
+    from railtune.metrics.side_view import SIDE_VIEW_METRIC_KEYS, SideViewEvaluator
+
+    fixed, box, n = SIDE_VIEW_MORE[family]
+    rng = np.random.default_rng([SEED, 19, list(SIDE_VIEW_MORE).index(family)])
+    ev = SideViewEvaluator()
+    base = ev.vehicle.values()
+    cols = {"m_c": base["m_c"] * rng.uniform(0.8, 1.2, n)}
+    if family == "passive":
+        cols.update({k: base[k] * np.exp(rng.uniform(np.log(0.5), np.log(2.0), n)) for k in ("c_s", "k_d")})
+    cols.update({name: rng.uniform(lo, hi, n) for name, (lo, hi) in box.items()})
+    res = ev.assess_points(family, cols, fixed)
+    stable = res["stable"]
+    assert stable.any()
+    for key in (k for k in SIDE_VIEW_METRIC_KEYS if k != "stable"):
+        if family == "passive" and key in ("sensitivity_peak", "actuator_force_rms_kn"):
+            assert np.all(np.isnan(res[key]))                      # no loop, no actuator
+            continue
+        assert np.all(np.isfinite(res[key][stable])), (key, np.count_nonzero(~np.isfinite(res[key][stable])))
+        assert np.all(np.isnan(res[key][~stable])), key
+    if family == "passive":
+        assert stable.all()
+
+
+def test_tilt_fopid_and_precedence_random_points():
+    """FO-PID (Oustaloup, the paper's band) and tilt with precedence at seeded points of their boxes."""
+    rng = np.random.default_rng([SEED, 17])
+    seen = set()
+    for _ in range(150):
+        p = {"kp": rng.uniform(1e-3, 1.0), "ti": rng.uniform(1e-2, 5.0), "td": rng.uniform(0.0, 2.0),
+             "lam": rng.uniform(0.5, 1.5), "mu": rng.uniform(0.0, 1.5)}
+        m = assess_tilt(make_controller("fopid", p)).as_dict()
+        _check_tilt(m)
+        seen.add(m["stable"])
+    assert seen == {True, False}
+    for _ in range(40):
+        p = {"cutoff_hz": rng.uniform(0.05, 2.0), "filter_order": int(rng.integers(1, 5)),
+             "preview_m": rng.uniform(0.0, 50.0), "tilt_ratio": rng.uniform(0.3, 1.0)}
+        _check_tilt(assess_tilt(make_controller("precedence", p)).as_dict())
+
+
+def _check_tilt(m: dict) -> None:
+    if m["stable"]:
+        for k, v in m.items():
+            assert v is None or isinstance(v, bool) or math.isfinite(float(v)), (k, v)
+        assert m["pct_standing"] is not None and m["peak_lateral_accel_pct_g"] is not None
+    else:
+        assert all(m[k] is None for k in TILT_METRIC_KEYS[:-1])

@@ -58,3 +58,26 @@ def test_style_is_scoped() -> None:
         assert matplotlib.rcParams["lines.linewidth"] == 3.0
         assert matplotlib.rcParams["axes.spines.top"] is False
     assert matplotlib.rcParams["axes.spines.top"] == before
+
+
+def test_unstable_and_infeasible_regions_are_hatched_and_labelled():
+    """Issue 20: a contour map marks its unstable and infeasible regions explicitly (hatched, outlined, named in
+    the legend) instead of leaving them blank; an empty region adds nothing."""
+    import numpy as np
+
+    from railtune.report.figures import REGIONS, mark_regions, new_figure
+
+    x, y = np.linspace(0, 1, 30), np.linspace(0, 2, 20)
+    X, Y = np.meshgrid(x, y)
+    fig, ax = new_figure()
+    ax.contourf(x, y, np.where(X + Y < 1.5, X * Y, np.nan))
+    handles = mark_regions(ax, x, y, {"unstable": X + Y >= 1.5, "infeasible": X > 0.8 * (X + Y < 1.5)},
+                           {"infeasible": "max deflection > 60 mm"})
+    assert [h.get_label() for h in handles] == ["unstable (no metrics)", "max deflection > 60 mm"]
+    assert [h.get_hatch() for h in handles] == [REGIONS["unstable"][0], REGIONS["infeasible"][0]]
+    legend = ax.get_legend()
+    assert legend is not None and [t.get_text() for t in legend.get_texts()] == [h.get_label() for h in handles]
+    hatched = [c for c in ax.collections if any(getattr(c, "hatches", None) or [])]
+    assert len(hatched) == 2
+    fig2, ax2 = new_figure()
+    assert mark_regions(ax2, x, y, {"unstable": np.zeros_like(X, bool)}) == [] and ax2.get_legend() is None

@@ -24,12 +24,13 @@ import json
 import math
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 
 from railtune.cli.args import parse_assignments
 from railtune.cli.comfort import add_comfort_parser
 from railtune.cli.explore import add_explore_parser
-from railtune.errors import RailtuneError
+from railtune.errors import RailtuneError, RailtuneWarning
 
 __all__ = ["main", "parse_assignments"]
 
@@ -221,8 +222,27 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _one_line_warnings(message, category, filename, lineno, file=None, line=None) -> None:
+    """The package's own warnings as ``railtune: warning: …`` (one line, no source line); others as Python
+    shows them."""
+    if issubclass(category, RailtuneWarning):
+        print(f"railtune: warning: {message}", file=sys.stderr)
+    else:
+        _python_showwarning(message, category, filename, lineno, file, line)
+
+
+_python_showwarning = warnings.showwarning
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _one_line_warnings
+        warnings.simplefilter("default", RailtuneWarning)      # printed, whatever filters the caller set
+        return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = _build_parser()
     try:
         args = parser.parse_args(argv)

@@ -75,7 +75,7 @@ def sweep_command(model: str, controller: str, grids: list[str], params: dict, o
 
 
 def _figure(columns: dict[str, np.ndarray], axes, path: Path) -> None:
-    from railtune.report.figures import new_figure, save_figure
+    from railtune.report.figures import mark_regions, new_figure, save_figure
 
     a, b = axes[0], axes[1]
     if len(axes) == 2:
@@ -107,6 +107,8 @@ def _figure(columns: dict[str, np.ndarray], axes, path: Path) -> None:
                     levels = np.linspace(lo, hi, 15)
             cs = ax.contourf(b.values, a.values, Z, levels=levels, cmap="viridis", extend="max")
             fig.colorbar(cs, ax=ax, label=key)
+            unstable = ~np.asarray(df["stable"], bool).reshape(a.count, b.count)
+            mark_regions(ax, b.values, a.values, {"unstable": unstable}, loc="upper right")
             ax.set_xlabel(b.name)
             ax.set_ylabel(a.name)
             ax.set_title(f"{key} {title}".strip(), fontsize=9)

@@ -112,9 +112,9 @@ class Goal:
     def check(self, evaluation: str, path: str = "goal") -> Goal:
         """This goal validated on ``evaluation`` (unit and direction filled); errors name ``path``."""
         library = goal_metrics(evaluation)
-        if self.metric not in library:
+        if not isinstance(self.metric, str) or self.metric not in library:
             raise ParameterError(f"{path}.metric", self.metric, f"a metric of the {evaluation} evaluation: "
-                                 + ", ".join(library), suggest(self.metric, list(library)))
+                                 + ", ".join(library), suggest(str(self.metric), list(library)))
         check_choice(f"{path}.kind", self.kind, GOAL_KINDS)
         check_choice(f"{path}.aggregate", self.aggregate, AGGREGATIONS)
         m = library[self.metric]

@@ -12,13 +12,21 @@ a large penalty objective and violated constraints so the local solver steps bac
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from railtune.errors import ParameterError, check_choice, check_int
+from railtune.errors import (
+    ParameterError,
+    PointFailedWarning,
+    RailtuneError,
+    check_choice,
+    check_int,
+    describe_failure,
+)
 
 __all__ = ["Constraint", "LocalOptimum", "MultiStartResult", "multistart_minimize", "draw_starts", "feasible",
            "Transform", "EvaluationCache", "LocalSolve", "run_starts", "MARGIN_CAP"]
@@ -292,11 +300,41 @@ class LocalSolve:
                             feasible(cons_, v), bool(res.success), str(res.message), nit, cache.count)
 
 
+#: How a start that raised an unexpected error is marked in its :attr:`LocalOptimum.message`.
+FAILED_START = "failed: "
+
+
+@dataclass(frozen=True)
+class GuardedSolve:
+    """A local solve whose unexpected error (not a :class:`~railtune.errors.RailtuneError`) ends that start
+    only: an infeasible :class:`LocalOptimum` at the start, its message ``failed: Type: message`` (picklable,
+    like the solve it wraps)."""
+
+    solve: Callable[[np.ndarray], LocalOptimum]
+
+    def __call__(self, x0: np.ndarray) -> LocalOptimum:
+        try:
+            return self.solve(x0)
+        except RailtuneError:
+            raise
+        except Exception as exc:
+            x0 = np.asarray(x0, float)
+            return LocalOptimum(x0, x0.copy(), float("inf"), None, {}, False, False,
+                                FAILED_START + describe_failure(exc), 0, 0)
+
+
 def run_starts(solve: Callable[[np.ndarray], LocalOptimum], starts: np.ndarray, seed: int, method: str,
                names: Sequence[str] = (), map_fn: Callable | None = None) -> MultiStartResult:
     """The one multi-start driver: ``solve`` from every start (``map_fn``: an executor's map; default serial),
     every local optimum kept, the best feasible one chosen."""
-    optima = tuple((map_fn or map)(solve, list(starts)))
+    optima = tuple((map_fn or map)(GuardedSolve(solve), list(starts)))
+    for o in optima:
+        if o.message.startswith(FAILED_START):
+            where = ", ".join(f"{n}={v:.6g}" for n, v in zip(names, np.asarray(o.start, float))) if names else \
+                str(np.asarray(o.start, float).tolist())
+            warnings.warn(PointFailedWarning(f"the start {where} of the multi-start failed ("
+                                             f"{o.message[len(FAILED_START):]}); the other starts are kept"),
+                          stacklevel=2)
     good = [o for o in optima if o.feasible]
     best = min(good, key=lambda o: o.objective) if good else None
     return MultiStartResult(best, optima, seed, method, tuple(names))

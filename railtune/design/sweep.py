@@ -11,6 +11,7 @@ time is part of its cost), and :func:`columns_to_csv` writes it as ``DataFrame.t
 from __future__ import annotations
 
 import itertools
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -18,7 +19,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from railtune.controllers.registry import FAMILIES, families_for, make_controller
-from railtune.errors import ParameterError, ParameterTypeError, check_int, check_real
+from railtune.errors import (
+    ParameterError,
+    ParameterTypeError,
+    PointFailedWarning,
+    RailtuneError,
+    check_int,
+    check_real,
+    describe_failure,
+)
 from railtune.metrics import METRIC_KEYS
 from railtune.metrics.quarter_car_evaluator import VEHICLE_PARAMETERS, VerticalEvaluator
 from railtune.metrics.registry import evaluation_of, evaluator_for
@@ -70,14 +79,47 @@ def parse_grid(text: str) -> GridAxis:
     return GridAxis(name.strip(), start, stop, count)
 
 
-def _chunk_eval(job: tuple) -> dict[str, np.ndarray]:
-    """Evaluate one chunk of points (picklable, for process pools and Dask): the quarter-car evaluator's
-    batched dispatch (:meth:`railtune.metrics.quarter_car_evaluator.QuarterCarEvaluator.assess_points`)."""
+#: Key of a chunk's result listing its points that raised: (index in the chunk, ``Type: message``).
+FAILED = "_failed"
+
+
+def _assess_chunk(job: tuple) -> dict[str, np.ndarray]:
     family, fixed, cols, vehicle, gradient, irregularity, only, scenario = job
     if scenario is not None:                 # another evaluation (the side view): its own evaluator
         return evaluator_for(vehicle, scenario).assess_points(family, cols, fixed, only=only)
     ev = VerticalEvaluator(vehicle, gradient, irregularity)
     return ev.assess_points(family, cols, fixed, only=only)
+
+
+def _chunk_eval(job: tuple) -> dict[str, np.ndarray]:
+    """Evaluate one chunk of points (picklable, for process pools and Dask): the quarter-car evaluator's
+    batched dispatch (:meth:`railtune.metrics.quarter_car_evaluator.QuarterCarEvaluator.assess_points`). An
+    unexpected error (not a :class:`~railtune.errors.RailtuneError`: bad input stays an error) costs only its
+    own point: the chunk is then evaluated point by point, a point that raises is left empty (NaN, unstable)
+    and listed under :data:`FAILED`."""
+    try:
+        return _assess_chunk(job)
+    except RailtuneError:
+        raise
+    except Exception:
+        pass
+    cols, scenario, vehicle = job[2], job[7], job[3]
+    keys = evaluation_of(vehicle).metric_keys if scenario is not None else METRIC_KEYS
+    n = len(next(iter(cols.values())))
+    out: dict = {k: np.zeros(n, bool) if k == "stable" else np.full(n, np.nan) for k in keys}
+    failed = []
+    for i in range(n):
+        try:
+            one = _assess_chunk((*job[:2], {k: np.asarray(v)[i:i + 1] for k, v in cols.items()}, *job[3:]))
+        except RailtuneError:
+            raise
+        except Exception as exc:
+            failed.append((i, describe_failure(exc)))
+            continue
+        for k in keys:
+            out[k][i] = np.asarray(one[k]).ravel()[0]
+    out[FAILED] = failed
+    return out
 
 
 #: bytes per grid point while a sweep runs: the product's tuple (~56 + 32 per axis), the points array (8 per
@@ -174,6 +216,10 @@ def evaluate_grid_columns(family: str, axes: list[GridAxis], fixed: Mapping[str,
     parts: dict[str, list[np.ndarray]] = {k: [] for k in keys}
     done = 0
     for job, res in zip(jobs, results):
+        for i, reason in res.get(FAILED, ()):
+            where = ", ".join(f"{n}={float(v[i]):.6g}" for n, v in job[2].items())
+            warnings.warn(PointFailedWarning(f"grid point {where} of {family} failed ({reason}); its metrics "
+                                             "are left empty, the other points are kept"), stacklevel=2)
         for k in keys:
             parts[k].append(np.asarray(res[k]).ravel())
         done += len(next(iter(job[2].values())))

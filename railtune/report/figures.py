@@ -28,7 +28,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from railtune.errors import ParameterError, ParameterTypeError, check_positive  # noqa: E402
 from railtune.report.output import write_bytes_atomic  # noqa: E402
 
-__all__ = ["STYLE", "DEFAULT_DPI", "style", "new_figure", "figure_png_bytes", "save_figure"]
+__all__ = ["STYLE", "DEFAULT_DPI", "style", "new_figure", "figure_png_bytes", "save_figure", "mark_regions", "REGIONS"]
 
 DEFAULT_DPI = 150
 
@@ -123,3 +123,47 @@ def save_figure(
     finally:
         if close and isinstance(fig, Figure):
             plt.close(fig)
+
+
+#: How :func:`mark_regions` draws each kind of region: hatch, edge colour, legend label.
+REGIONS: dict[str, tuple[str, str, str]] = {
+    "unstable": ("////", "#555555", "unstable (no metrics)"),
+    "infeasible": ("\\\\\\\\", "#cc4125", "infeasible"),
+}
+
+
+def mark_regions(ax: Any, x: Any, y: Any, masks: Mapping[str, Any], labels: Mapping[str, str] | None = None,
+                 loc: str = "best") -> list[Any]:
+    """Hatch and label the regions of a contour map instead of leaving them blank (issue 20): ``masks`` maps a
+    kind of :data:`REGIONS` (``"unstable"``, ``"infeasible"``) to a boolean grid of the map's shape (rows along
+    ``y``, columns along ``x``) or to ``(field, bound)``: where the field exceeds the bound, bounded by its
+    interpolated isoline (a deflection limit) rather than by grid cells. ``labels`` overrides a kind's legend
+    text (``"max deflection > 60 mm"``). Each non-empty region is hatched, outlined and named in a legend;
+    returns the legend handles."""
+    import numpy as np
+    from matplotlib.patches import Patch
+
+    handles = []
+    for kind, mask in masks.items():
+        hatch, colour, label = REGIONS[kind]
+        if isinstance(mask, tuple):
+            field, bound = np.ma.masked_invalid(np.asarray(mask[0], float)), float(mask[1])
+            if field.count() == 0 or not float(field.max()) > bound:
+                continue
+            levels = [bound, max(float(field.max()), bound) * (1 + 1e-9) + 1e-300]
+            everywhere = float(field.min()) > bound
+        else:
+            m = np.asarray(mask, bool)
+            if not m.any():
+                continue
+            field, levels, bound, everywhere = m.astype(float), [0.5, 1.5], 0.5, bool(m.all())
+        with matplotlib.rc_context({"hatch.color": colour, "hatch.linewidth": 0.6}):
+            ax.contourf(x, y, field, levels=levels, colors="none", hatches=[hatch])
+        if not everywhere:
+            ax.contour(x, y, field, levels=[bound], colors=[colour], linewidths=0.8)
+        handles.append(Patch(facecolor="none", edgecolor=colour, hatch=hatch,
+                             label=(labels or {}).get(kind, label)))
+    if handles:
+        ax.legend(handles=[*ax.get_legend_handles_labels()[0], *handles], loc=loc, fontsize=7,
+                  frameon=True, framealpha=0.85)
+    return handles

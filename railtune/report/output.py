@@ -37,7 +37,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from types import FrameType
 
-from railtune.errors import ParameterError, ParameterTypeError
+from railtune.errors import OutputError, ParameterError, ParameterTypeError
 
 __all__ = ["atomic_output_dir", "write_text_atomic", "write_bytes_atomic", "clean_stale_temporaries"]
 
@@ -236,7 +236,9 @@ def atomic_output_dir(final: str | os.PathLike[str]) -> Iterator[Path]:
 
     When the block raises (any exception, ``KeyboardInterrupt``, or SIGTERM - turned into
     ``SystemExit(143)`` while the block runs, if SIGTERM has its default action), the temporary
-    directory is removed, an existing ``final`` is left untouched, and the exception propagates.
+    directory is removed, an existing ``final`` is left untouched, and the exception propagates — a write that
+    fails for want of storage or permission (disk full, read-only folder: :data:`STORAGE_ERRNOS`) as one
+    :class:`~railtune.errors.OutputError` naming ``final`` and the system's reason.
     Leftovers of earlier runs that were killed outright (SIGKILL) are cleaned up on entry.
 
     Raises :class:`~railtune.errors.ParameterError` if ``final`` exists and is not a directory.
@@ -246,19 +248,51 @@ def atomic_output_dir(final: str | os.PathLike[str]) -> Iterator[Path]:
     clean_stale_temporaries(final)
     if os.path.lexists(final) and not final.is_dir():
         raise ParameterError("final", str(final), "a directory path (it exists and is not a directory)")
-    tmp = _make_temp_dir(final)
+    try:
+        tmp = _make_temp_dir(final)
+    except OSError as error:
+        raise _output_error(final, error) from None
     try:
         with _sigterm_as_exception():
             yield tmp
+    except OutputError as error:           # a file inside: name the folder, and the file relative to it
+        _remove(tmp)
+        inner = Path(error.path)
+        raise OutputError(str(final), error.reason, str(inner.relative_to(tmp) if inner.is_relative_to(tmp)
+                                                        else inner)) from None
+    except OSError as error:
+        _remove(tmp)
+        if error.errno not in STORAGE_ERRNOS:
+            raise
+        raise _output_error(final, error, tmp) from None
     except BaseException:
         _remove(tmp)
         raise
     with _signals_deferred():
         try:
             _swap_into_place(tmp, final)
+        except OSError as error:
+            _remove(tmp)
+            raise _output_error(final, error) from None
         except BaseException:
             _remove(tmp)
             raise
+
+
+#: The errors of a write that failed for want of storage or permission (not a bug, not bad input): a run that
+#: meets one midway ends with :class:`~railtune.errors.OutputError`.
+STORAGE_ERRNOS = frozenset(getattr(errno, n) for n in ("ENOSPC", "EDQUOT", "EROFS", "EACCES", "EPERM", "EFBIG", "EIO")
+                           if hasattr(errno, n))
+
+
+def _output_error(final: Path, error: OSError, tmp: Path | None = None) -> OutputError:
+    """``final`` could not be written because of ``error``; a file of the temporary folder ``tmp`` is named
+    relative to it."""
+    where = ""
+    if error.filename:
+        path = Path(os.fspath(error.filename))
+        where = str(path.relative_to(tmp) if tmp is not None and path.is_relative_to(tmp) else path)
+    return OutputError(str(final), str(error.strerror or error), where)
 
 
 def _make_temp_dir(final: Path) -> Path:
@@ -290,6 +324,8 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes, *, fsync: bool
             fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
         except FileExistsError:  # pragma: no cover - 32 random bits collided
             continue
+        except OSError as error:
+            raise _output_error(target, error) from None
         break
     try:
         with os.fdopen(fd, "wb") as handle:
@@ -298,9 +334,11 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes, *, fsync: bool
             if fsync:
                 os.fsync(handle.fileno())
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as error:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if isinstance(error, OSError) and error.errno in STORAGE_ERRNOS:
+            raise _output_error(target, error) from None
         raise
     if fsync:
         _fsync_dir(target.parent)

@@ -7,14 +7,24 @@ controllers designed on the nominal plant are evaluated on every perturbed plant
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
-from railtune.errors import ParameterError, check_choice, check_in_range, check_int
+from railtune.errors import (
+    ParameterError,
+    PointFailedWarning,
+    RailtuneError,
+    check_choice,
+    check_in_range,
+    check_int,
+    describe_failure,
+)
 from railtune.metrics import assess_quarter_car
-from railtune.metrics.registry import evaluator_for
+from railtune.metrics.quarter_car_metrics import UNSTABLE
+from railtune.metrics.registry import evaluation_of, evaluator_for
 from railtune.models import QuarterCar
 from railtune.models.base import Vehicle
 from railtune.track import GradientProfile, VerticalIrregularity
@@ -57,12 +67,30 @@ def perturbed_quarter_cars(nominal: QuarterCar, n: int = 100, spread: float = 0.
 
 
 def _evaluate(job: tuple) -> dict:
+    """One (scheme, plant) row; a plant whose evaluation raises an unexpected error (not a
+    :class:`~railtune.errors.RailtuneError`) is a row of empty metrics, ``stable`` False, with its ``error``."""
     scheme, index, vehicle, controller, gradient, irregularity, columns, scenario = job
-    if scenario is not None:                 # another evaluation (the side view): its own evaluator
-        m = evaluator_for(vehicle, scenario).assess(controller).as_dict()
-    else:
-        m = assess_quarter_car(vehicle, controller, gradient, irregularity).as_dict()
+    try:
+        if scenario is not None:                 # another evaluation (the side view): its own evaluator
+            m = evaluator_for(vehicle, scenario).assess(controller).as_dict()
+        else:
+            m = assess_quarter_car(vehicle, controller, gradient, irregularity).as_dict()
+    except RailtuneError:
+        raise
+    except Exception as exc:
+        keys = evaluation_of(vehicle).metric_keys if scenario is not None else UNSTABLE.as_dict()
+        m = {**dict.fromkeys(keys), "stable": False, "error": describe_failure(exc)}
     return {"scheme": scheme, "plant": index, **{k: getattr(vehicle, k) for k in columns}, **m}
+
+
+def _reported(rows: list[dict], columns: Sequence[str]) -> list[dict]:
+    """``rows``, each failed one warned about (:class:`~railtune.errors.PointFailedWarning`) with its plant."""
+    for r in rows:
+        if r.get("error"):
+            where = ", ".join(f"{k}={r[k]:.6g}" for k in columns)
+            warnings.warn(PointFailedWarning(f"plant {r['plant']} ({where}) of scheme {r['scheme']} failed "
+                                             f"({r['error']}); left empty, the other plants are kept"), stacklevel=3)
+    return rows
 
 
 def _columns(vehicles: list, columns: Sequence[str] | None) -> tuple[str, ...]:
@@ -84,7 +112,7 @@ def monte_carlo_rows(name: str, controller, vehicles: list[QuarterCar], gradient
     irregularity = irregularity or VerticalIrregularity()
     cols = _columns(vehicles, columns)
     jobs = [(name, i, v, controller, gradient, irregularity, cols, scenario) for i, v in enumerate(vehicles)]
-    return list((map_fn or map)(_evaluate, jobs))
+    return _reported(list((map_fn or map)(_evaluate, jobs)), cols)
 
 
 def plant_monte_carlo(controllers: Mapping[str, object], vehicles: list[QuarterCar],
@@ -99,7 +127,7 @@ def plant_monte_carlo(controllers: Mapping[str, object], vehicles: list[QuarterC
     cols = _columns(vehicles, columns)
     jobs = [(name, i, v, c, gradient, irregularity, cols, scenario) for name, c in controllers.items()
             for i, v in enumerate(vehicles)]
-    rows = list((map_fn or map)(_evaluate, jobs))
+    rows = _reported(list((map_fn or map)(_evaluate, jobs)), cols)
     return pd.DataFrame(rows)
 
 

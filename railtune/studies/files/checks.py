@@ -130,7 +130,7 @@ class Checker:
         if value is MISSING:
             if default is MISSING:
                 self.add(path, MISSING, "a number" + (f" [{unit}]" if unit else ""))
-            return default
+            return None if default is MISSING else default   # required and absent: reported
         expect = _range_text(low, high, low_open, high_open, unit)
         if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(float(value)):
             self.add(path, value, expect)
@@ -150,7 +150,7 @@ class Checker:
         if value is MISSING:
             if default is MISSING:
                 self.add(path, MISSING, expect)
-            return default
+            return None if default is MISSING else default   # required and absent: reported
         if isinstance(value, bool) or not isinstance(value, int) or value < minimum or (
                 maximum is not None and value > maximum):
             self.add(path, value, expect)
@@ -163,7 +163,7 @@ class Checker:
         if value is MISSING:
             if default is MISSING:
                 self.add(path, MISSING, "one of " + ", ".join(choices))
-            return default
+            return None if default is MISSING else default   # required and absent: reported
         if not isinstance(value, str) or value not in choices:
             close = _suggest(str(value), list(choices))
             hint = f" (did you mean {close[0]!r}?)" if close else ""
@@ -188,7 +188,7 @@ class Checker:
         if value is MISSING:
             if default is MISSING:
                 self.add(path, MISSING, expect)
-            return default
+            return None if default is MISSING else default   # required and absent: reported
         if not isinstance(value, str) or (pattern is not None and not re.fullmatch(pattern, value)):
             self.add(path, value, expect)
             return None

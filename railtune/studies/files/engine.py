@@ -126,7 +126,7 @@ def normalise(data: dict[str, Any], ck: Checker) -> dict[str, Any]:
         return {"study": study}
     ck.keys("study", st, ("name", "kind", "seed", "title", "description"))
     study["seed"] = ck.integer("study.seed", st, "seed", default=0)
-    if kind is None:
+    if not isinstance(kind, str):           # missing or not a known kind: reported, nothing more to check
         return {"study": study}
     return {"study": study, **study_kind_for(kind).normalise(data, ck, kind)}
 

@@ -126,8 +126,9 @@ def comparison_section(cfg: dict[str, Any], vehicle: Any, scenario: Any, evaluat
     tables, figures = cfg["outputs"]["tables"], cfg["outputs"]["figures"]
     if "comparison" in tables:
         write_frame(table, tmp / "tables" / "comparison.csv")
-        write_frame(pd.concat([df.assign(vehicle=k[0], scheme=k[1]) for k, df in curves.items()]),
-                    tmp / "tables" / "trade_off.csv")
+        if curves:                          # none when no scheme meets the limit anywhere
+            write_frame(pd.concat([df.assign(vehicle=k[0], scheme=k[1]) for k, df in curves.items()]),
+                        tmp / "tables" / "trade_off.csv")
     blocks: list = [
         Paragraph(f"Each scheme re-optimised ({n} starts, seed {study.seed}) for the best ride quality with max "
                   f"deflection ≤ {c['limit_mm']:g} mm: on the quarter car m = m_c/2 = {vehicle.m_c / 2:g} kg with the "
@@ -137,7 +138,10 @@ def comparison_section(cfg: dict[str, Any], vehicle: Any, scenario: Any, evaluat
                   f"centre / front / rear). Improvement: 1 − scheme/passive at the same point. Fractional schemes "
                   f"the paper evaluates exactly are designed on the side view with approx = {c['approx']}."),
         TableBlock(table, "quarter car vs side view (tables/comparison.csv)", float_format=".4g")]
-    if "trade_off" in figures:
+    if not curves:
+        blocks.append(Paragraph(f"No scheme has a feasible optimum with max deflection ≤ {c['limit_mm']:g} mm on "
+                                "either vehicle: no trade-off curves."))
+    elif "trade_off" in figures:
         blocks.append(FigureBlock(_trade_off_figure(curves, c["limit_mm"], tmp / "figures" / "trade_off.png"),
                                   "ride quality vs max deflection along each optimum's gain (tables/trade_off.csv)"))
     return Section("Quarter car vs side view", blocks)

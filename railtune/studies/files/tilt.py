@@ -94,6 +94,8 @@ def normalise(data: Mapping[str, Any], ck: Checker, kind: str = "tilt") -> dict[
         r = ck.table("robustness", data, "robustness")
         ck.keys("robustness", r, ("plants",))
         rob = {"plants": ck.string_list("robustness.plants", r, "plants", PLANTS, PLANTS)}
+        if rob["plants"] == []:
+            ck.add("robustness.plants", [], "at least one plant case of " + ", ".join(PLANTS))
     return {"vehicle": vehicle, "track": track, "assessment": assessment, "controllers": controllers,
             "design": design, "robustness": rob, "implementation": normalise_implementation(data, ck),
             "outputs": outputs(data, ck, TABLES, FIGURES)}

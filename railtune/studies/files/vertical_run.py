@@ -28,6 +28,7 @@ from railtune.models.base import Vehicle
 from railtune.models.registry import vehicle_class
 from railtune.parallel import run_map
 from railtune.report import FigureBlock, KeyValueBlock, Paragraph, Section, TableBlock, new_figure, save_figure, style
+from railtune.report.figures import mark_regions
 from railtune.robustness.quarter_car import count_within, perturbed_vehicles, plant_monte_carlo
 from railtune.studies.files.common import QUICK_LIMITS, describe, write_frame
 from railtune.studies.files.implementation import implementation_frame, implementation_section
@@ -174,15 +175,18 @@ def _sweep_figure(frame: pd.DataFrame, names: list[str], metric: str, limit: flo
                 return None
             z = frame[metric].to_numpy(float).reshape(x.size, y.size).T
             fig, ax = new_figure()
-            cs = ax.contourf(x, y, np.ma.masked_invalid(z), levels=12)
-            fig.colorbar(cs, ax=ax, label=metric)
+            finite = np.isfinite(z)
+            if finite.sum() >= 2 and np.nanmax(z) > np.nanmin(z):
+                cs = ax.contourf(x, y, np.ma.masked_invalid(z), levels=12)
+                fig.colorbar(cs, ax=ax, label=metric)
+            regions: dict = {"unstable": ~frame["stable"].to_numpy(bool).reshape(x.size, y.size).T}
             if limit is not None:
                 d = frame["max_deflection_mm"].to_numpy(float).reshape(x.size, y.size).T
-                if np.nanmin(d) < limit < np.nanmax(d):
-                    ax.contour(x, y, np.ma.masked_invalid(d), levels=[limit], colors="#cc4125", linewidths=1.2)
+                regions["infeasible"] = (d, limit)           # hatched up to its isoline
+            mark_regions(ax, x, y, regions, {"infeasible": f"max deflection > {limit:g} mm"})
             ax.set_xlabel(names[0])
             ax.set_ylabel(names[1])
-            ax.set_title(f"{metric} (red: max deflection = {limit:g} mm)" if limit is not None else metric)
+            ax.set_title(metric)
         else:
             return None
         return save_figure(fig, path)

@@ -9,7 +9,7 @@ import numpy as np
 from railtune.controllers import PureSkyhook, SelfZeroSkyhook, routh_hurwitz_wfc_max
 from railtune.lti import pwl_response
 from railtune.metrics.batch_quarter_car import assess_quarter_car_batch
-from railtune.report.figures import new_figure, save_figure
+from railtune.report.figures import mark_regions, new_figure, save_figure
 from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
 from railtune.studies.papers.fo_skyhook_2018.data import CT_BAR
 from railtune.studies.papers.fo_skyhook_2018.designs import Designs
@@ -98,6 +98,8 @@ def figure5(cfg: StudyConfig, designs: Designs, path_a: Path, path_b: Path, n: i
         if opt is not None:
             ax.plot(*opt, "k*", ms=11, label=f"optimum ω_fc {opt[0]:.3f} rad/s, c_t {opt[1]:.2f} kN s/m")
             ax.legend(fontsize=8, loc="upper right")
+        mark_regions(ax, w, c / 1e3, {"unstable": np.isnan(RQ), "infeasible": (MD, cfg.deflection_limit_mm)},
+                     {"infeasible": f"max deflection > {cfg.deflection_limit_mm:g} mm"}, loc="upper right")
         ax.set_xlabel("HPF cut-off ω_fc [rad/s]")
         ax.set_ylabel("controller gain c_t [kN s/m]")
         ax.set_title(f"Fig. 5 — iCsky (optim.-A), ζ = 0.707: {label} and 60 mm isoline")

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from railtune.report.figures import new_figure, save_figure
+from railtune.report.figures import mark_regions, new_figure, save_figure
 from railtune.studies.papers.fo_skyhook_2018.grids import SchemeGrid, best_per_deflection
 
 __all__ = ["figure5cd", "figure10", "figure11", "figure13"]
@@ -33,6 +33,8 @@ def figure5cd(grid: SchemeGrid, optimum, path_c: Path, path_d: Path) -> tuple[Pa
             ax.plot(optimum.k_t / 1e3, optimum.n, "k*", ms=11, label=f"optimum n {optimum.n:.3f}, "
                                                                     f"k_t {optimum.k_t / 1e3:.2f}e3")
             ax.legend(fontsize=8)
+        mark_regions(ax, b.values / 1e3, a.values, {"unstable": ~df["stable"].to_numpy(bool).reshape(a.count, b.count),
+                                                    "infeasible": (MD, 60.0)}, {"infeasible": "max deflection > 60 mm"})
         ax.set_xlabel("k_t [1e3]")
         ax.set_ylabel("n (integration order 1/n)")
         ax.set_title(f"tpCsky (Oustaloup N=3): {label}, 60 mm isoline", fontsize=9)
