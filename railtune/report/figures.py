@@ -127,8 +127,8 @@ def save_figure(
 
 #: How :func:`mark_regions` draws each kind of region: hatch, edge colour, legend label.
 REGIONS: dict[str, tuple[str, str, str]] = {
-    "unstable": ("////", "#555555", "unstable (no metrics)"),
-    "infeasible": ("\\\\\\\\", "#cc4125", "infeasible"),
+    "unstable": ("///", "#555555", "unstable (no metrics)"),
+    "infeasible": ("\\\\", "#cc4125", "infeasible"),
 }
 
 

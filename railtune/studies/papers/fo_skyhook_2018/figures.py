@@ -102,6 +102,6 @@ def figure5(cfg: StudyConfig, designs: Designs, path_a: Path, path_b: Path, n: i
                      {"infeasible": f"max deflection > {cfg.deflection_limit_mm:g} mm"}, loc="upper right")
         ax.set_xlabel("HPF cut-off ω_fc [rad/s]")
         ax.set_ylabel("controller gain c_t [kN s/m]")
-        ax.set_title(f"Fig. 5 — iCsky (optim.-A), ζ = 0.707: {label} and 60 mm isoline")
+        ax.set_title(f"Fig. 5 — iCsky (optim.-A), ζ = 0.707: {label} and 60 mm isoline", fontsize=9)
         out.append(save_figure(fig, path))
     return out[0], out[1]
