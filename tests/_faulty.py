@@ -1,7 +1,7 @@
 """Fault injection for the tests of issue 19 (a point raising an unexpected error): a controller family and a
 vehicle that behave as the pure skyhook and the quarter car except at one poisoned value, where they raise
-``RuntimeError``. A module of its own so Dask workers can import it (``Client.upload_file``) and unpickle what
-refers to it; importing it registers the family ``faulty-skyhook``.
+``RuntimeError``. A module of its own so Dask workers can import it and unpickle what refers to it;
+:func:`register` registers the family ``faulty-skyhook`` (the tests call it here and on every worker).
 """
 
 from __future__ import annotations
@@ -35,11 +35,10 @@ class FaultyCar(QuarterCar):
 
 
 def register() -> None:
-    """Register ``faulty-skyhook`` (again: the tests take it out when they end, so other tests' listings of the
-    families, docs/parameters.md among them, never see it)."""
+    """Register ``faulty-skyhook``: only while its tests run (their fixture takes it out again, and importing
+    this module registers nothing), so no other test's listing of the families — the conformance checks of every
+    registered family, docs/parameters.md — ever sees it."""
     if "faulty-skyhook" not in FAMILIES:
         register_family(Family("faulty-skyhook", "pure skyhook that fails at c_t = POISON_C_T (tests)",
                                ("quarter-car",), parameters_of(skyhook.PureSkyhook), _build, measured="zm_dot"))
 
-
-register()

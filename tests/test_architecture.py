@@ -14,7 +14,7 @@ import pytest
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("", "_scipy_lazy"),
     ("errors",),
-    ("params", "parallel"),
+    ("params", "parallel", "progress"),
     ("registry",),
     ("lti",),
     ("fractional",),

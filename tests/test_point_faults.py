@@ -9,7 +9,6 @@ The faults are injected by ``tests/_faulty.py`` (a family and a vehicle that rai
 
 from __future__ import annotations
 
-import importlib
 import math
 import warnings
 
@@ -46,8 +45,8 @@ def cluster():
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=":0") as c:
         with distributed.Client(c.scheduler_address) as client:
-            # the workers import it too (they inherit this sys.path): the family is registered there
-            client.run(importlib.import_module, "_faulty")
+            # the workers import it too (they inherit this sys.path) and register the family there
+            client.run(_faulty.register)
         yield c
 
 

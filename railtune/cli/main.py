@@ -31,6 +31,7 @@ from railtune.cli.args import parse_assignments
 from railtune.cli.comfort import add_comfort_parser
 from railtune.cli.explore import add_explore_parser
 from railtune.errors import RailtuneError, RailtuneWarning
+from railtune.progress import quiet
 
 __all__ = ["main", "parse_assignments"]
 
@@ -59,6 +60,9 @@ def _build_parser() -> _Parser:
     p = _Parser(prog="railtune", description="Design, tune and assess active railway suspension controllers.")
     p.add_argument("--version", action="version", version=f"railtune {_version()}",
                    help="print the installed railtune version and exit")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bars, anywhere on the line (they are drawn only on a terminal anyway; also "
+                        "RAILTUNE_QUIET=1)")
     p.add_argument("--no-plugins", action="store_true",
                    help="do not load plugins from installed packages (entry points railtune.plugins)")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -236,10 +240,13 @@ _python_showwarning = warnings.showwarning
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
-    with warnings.catch_warnings():
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # --quiet anywhere on the line (before or after the subcommand): no progress bars
+    silent = "--quiet" in argv
+    with warnings.catch_warnings(), quiet(silent):
         warnings.showwarning = _one_line_warnings
         warnings.simplefilter("default", RailtuneWarning)      # printed, whatever filters the caller set
-        return _main(argv)
+        return _main([a for a in argv if a != "--quiet"])
 
 
 def _main(argv: Sequence[str] | None) -> int:

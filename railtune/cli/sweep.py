@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,20 +10,10 @@ from railtune.design.sweep import columns_to_csv, evaluate_grid_columns, parse_g
 from railtune.errors import ParameterError
 from railtune.metrics import METRIC_KEYS
 from railtune.models.registry import vehicle_class
+from railtune.progress import bar
 from railtune.spec import assessment, family_for
 
 __all__ = ["sweep_command"]
-
-
-def _progress_bar(done: int, total: int) -> None:
-    if not sys.stderr.isatty():
-        return
-    width = 40
-    filled = int(width * done / total)
-    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} points")
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
 
 
 def sweep_command(model: str, controller: str, grids: list[str], params: dict, out: str,
@@ -57,9 +46,11 @@ def sweep_command(model: str, controller: str, grids: list[str], params: dict, o
     fixed = {k: v for k, v in a.controller_params.items() if k not in swept}
     scenario = a.scenario
     n_points = int(np.prod([ax.count for ax in axes]))
-    with get_executor(dask, workers if workers else (1 if n_points <= 20000 else None)) as ex:
+    with get_executor(dask, workers if workers else (1 if n_points <= 20000 else None)) as ex, \
+            bar(n_points, "sweep", "point") as progress:
         columns = evaluate_grid_columns(controller, axes, fixed, a.vehicle, scenario.gradient_profile(),
-                                        scenario.irregularity(), map_fn=ex.map, progress=_progress_bar,
+                                        scenario.irregularity(), map_fn=ex.map,
+                                        progress=lambda done, total: progress.update(done - progress.n),
                                         scenario=scenario if other else None)
     final = Path(out)
     written = []

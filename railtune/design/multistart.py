@@ -27,6 +27,7 @@ from railtune.errors import (
     check_int,
     describe_failure,
 )
+from railtune.progress import track
 
 __all__ = ["Constraint", "LocalOptimum", "MultiStartResult", "multistart_minimize", "draw_starts", "feasible",
            "Transform", "EvaluationCache", "LocalSolve", "run_starts", "MARGIN_CAP"]
@@ -327,7 +328,8 @@ def run_starts(solve: Callable[[np.ndarray], LocalOptimum], starts: np.ndarray, 
                names: Sequence[str] = (), map_fn: Callable | None = None) -> MultiStartResult:
     """The one multi-start driver: ``solve`` from every start (``map_fn``: an executor's map; default serial),
     every local optimum kept, the best feasible one chosen."""
-    optima = tuple((map_fn or map)(GuardedSolve(solve), list(starts)))
+    starts = list(starts)
+    optima = tuple(track((map_fn or map)(GuardedSolve(solve), starts), len(starts), "multi-start", "start"))
     for o in optima:
         if o.message.startswith(FAILED_START):
             where = ", ".join(f"{n}={v:.6g}" for n, v in zip(names, np.asarray(o.start, float))) if names else \

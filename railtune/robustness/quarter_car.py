@@ -27,6 +27,7 @@ from railtune.metrics.quarter_car_metrics import UNSTABLE
 from railtune.metrics.registry import evaluation_of, evaluator_for
 from railtune.models import QuarterCar
 from railtune.models.base import Vehicle
+from railtune.progress import track
 from railtune.track import GradientProfile, VerticalIrregularity
 
 __all__ = ["perturbed_vehicles", "perturbed_quarter_cars", "plant_monte_carlo", "monte_carlo_rows", "count_within"]
@@ -112,7 +113,7 @@ def monte_carlo_rows(name: str, controller, vehicles: list[QuarterCar], gradient
     irregularity = irregularity or VerticalIrregularity()
     cols = _columns(vehicles, columns)
     jobs = [(name, i, v, controller, gradient, irregularity, cols, scenario) for i, v in enumerate(vehicles)]
-    return _reported(list((map_fn or map)(_evaluate, jobs)), cols)
+    return _reported(list(track((map_fn or map)(_evaluate, jobs), len(jobs), f"Monte Carlo {name}", "plant")), cols)
 
 
 def plant_monte_carlo(controllers: Mapping[str, object], vehicles: list[QuarterCar],
@@ -127,7 +128,7 @@ def plant_monte_carlo(controllers: Mapping[str, object], vehicles: list[QuarterC
     cols = _columns(vehicles, columns)
     jobs = [(name, i, v, c, gradient, irregularity, cols, scenario) for name, c in controllers.items()
             for i, v in enumerate(vehicles)]
-    rows = _reported(list((map_fn or map)(_evaluate, jobs)), cols)
+    rows = _reported(list(track((map_fn or map)(_evaluate, jobs), len(jobs), "Monte Carlo", "plant")), cols)
     return pd.DataFrame(rows)
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from railtune.errors import ParameterError, check_int
+from railtune.progress import bar
 from railtune.studies.papers import Paper, RunFunction, fo_skyhook_2018, tilt_pid_2017
 
 __all__ = ["PAPERS", "STUDIES", "reproduce"]
@@ -25,6 +26,9 @@ def reproduce(study: str, out: str | Path, seed: int | None = None, quick: bool 
         if name not in STUDIES:
             raise ParameterError("study", study, "one of " + ", ".join(["all", *STUDIES]))
     written: list[Path] = []
-    for name in names:
-        written += STUDIES[name](Path(out), seed, quick)
+    with bar(len(names), "reproduce", "study") as progress:
+        for name in names:
+            progress.set_postfix_str(name)
+            written += STUDIES[name](Path(out), seed, quick)
+            progress.update(1)
     return written
