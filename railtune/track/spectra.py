@@ -33,7 +33,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from railtune.errors import ParameterError, check_choice, check_int, check_positive
 from railtune.lti import StateSpace
@@ -238,6 +237,8 @@ class MeasuredTrack:
         if not p.is_file():
             raise ParameterError("track_file", str(p), "an existing CSV file")
         units = check_choice("track_units", units, ("mm", "m"))
+        import pandas as pd  # here, not at the top: pandas costs ~0.11 s of every command's start-up (issue 20)
+
         try:
             df = pd.read_csv(p, usecols=[distance, irregularity])
         except ValueError as exc:
