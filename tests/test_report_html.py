@@ -89,7 +89,10 @@ def test_scorecard_rows_coloured_by_status(tmp_path: Path) -> None:
         assert re.search(rf"tr\.status-{status} td[^{{]*\{{ background: {colour}; \}}", text)
     assert STATUS_COLOURS["match"].startswith("#d") and len(set(STATUS_COLOURS.values())) == 4
     row = re.search(r'<tr class="status-erratum">(.*?)</tr>', text).group(1)
-    assert "typo in paper" in row and ">2.5<" in row and ">-0.5<" in row
+    assert ">2.5<" in row and ">-0.5<" in row and '<span class="badge status-erratum">erratum</span>' in row
+    # the note once, below the table, linked from its row (issue 20: one note per reason)
+    k = re.search(r'<a href="#(s1b2-note-\d)">', row).group(1)
+    assert re.search(rf'<li id="{k}">typo in paper</li>', text) and text.count("typo in paper") == 1
     for header in ("paper", "ours", "deviation", "tolerance", "status", "note"):
         assert f"<th>{header}</th>" in text
 
@@ -160,3 +163,49 @@ def test_full_run_in_atomic_dir(tmp_path: Path) -> None:
     assert set(first) == {"scorecard.csv", "fig.png", "report.html", "report.md"}
     assert b"](<fig.png>)" in first["report.md"]
     assert run() == first
+
+
+def test_report_opens_with_the_verdict_and_reads_well(tmp_path: Path) -> None:
+    """Issue 20, report: the first screen is what was reproduced (each scorecard's rows by status, counts and a
+    bar, linked to its section); a note shared by many rows is printed once; a card of one table has no
+    repeated ``table`` column; a long card is folded with its counts in view; tags balance (a structural check
+    with the standard library's HTML parser) and every figure has alt text."""
+    from html.parser import HTMLParser
+
+    from railtune.report.html import FOLD_ROWS
+
+    rows = [compare("Table 5", f"CF{i}", "P_CT", "%", 50.0 + i, 50.0 + i + (3.0 if i % 3 else 0.0), 0.05,
+                    note="model differs from the paper's (shared reason)" if i % 3 else "") for i in range(40)]
+    png = _figure(tmp_path / "fig.png")
+    sections = [Section("About", [Paragraph("intro")]), Section("Table 5", [ScorecardBlock(Scorecard(rows), "t5")]),
+                Section("Figures", [FigureBlock(png, "a figure")])]
+    text = write_report(tmp_path / "r.html", "t", sections).read_text("utf-8")
+    assert text.index('<section id="summary">') < text.index("<nav>") < text.index('<section id="section-1">')
+    verdict = text[text.index('<section id="summary">'):text.index("</section>")]
+    assert '<a href="#section-2">Table 5</a>' in verdict and '<td class="num">14</td><td class="num">26</td>' in verdict
+    assert 'aria-label="match 14, mismatch 26, erratum 0, unreproducible 0"' in verdict
+    assert text.count("shared reason") == 1 and text.count('href="#s2b1-note-1"') == 26
+    assert "<th>table</th>" not in text.split('<section id="section-2">')[1]
+    assert len(rows) > FOLD_ROWS and "<details><summary>all 40 rows and their notes</summary>" in text
+    assert text.index('<p class="summary">') < text.index("<details>")
+
+    class Balance(HTMLParser):
+        VOID = {"meta", "img", "br", "hr", "link", "input"}
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.stack: list[str] = []
+            self.images: list[dict] = []
+
+        def handle_starttag(self, tag, attrs):
+            if tag == "img":
+                self.images.append(dict(attrs))
+            if tag not in self.VOID:
+                self.stack.append(tag)
+
+        def handle_endtag(self, tag):
+            assert self.stack and self.stack.pop() == tag, (tag, self.stack[-3:])
+
+    parser = Balance()
+    parser.feed(text)
+    assert parser.stack == [] and parser.images and all(i.get("alt") for i in parser.images)

@@ -58,7 +58,17 @@ figure { margin: 1rem 0; }
 figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
 figcaption { font-size: .9rem; color: #444; }
 .summary span { display: inline-block; margin-right: .8rem; padding: .1rem .5rem; border-radius: .3rem; }
+span.badge { display: inline-block; padding: 0 .4rem; border-radius: .3rem; border: 1px solid #999; }
+ol.notes { font-size: .85rem; color: #333; }
+details > summary { cursor: pointer; margin: .3rem 0; color: #0b5394; }
+.bar { display: flex; width: 14rem; height: .9rem; border: 1px solid #999; }
+.bar span { display: block; height: 100%; }
+@media (max-width: 600px) { body { margin: 1rem auto; } .bar { width: 6rem; }
+  table { font-size: .75rem; display: block; max-width: 100%; overflow-x: auto; } }
 """.strip()
+
+#: A scorecard longer than this is folded (``<details>``): its verdict stays in view, its rows one click away.
+FOLD_ROWS = 25
 
 
 def _e(text: object) -> str:
@@ -86,25 +96,59 @@ def _table(headers: Sequence[str], rows: Sequence[Sequence[str]], numeric: Seque
     )
 
 
-def _scorecard(block: ScorecardBlock) -> str:
+def _scorecard(block: ScorecardBlock, anchor: str) -> str:
+    """Counts by status first, then the rows: the ``table`` column only when rows of several tables share the
+    card, the status as a badge, each distinct note once below the table, linked from the rows it explains
+    (``anchor`` makes the links unique in the page); folded when longer than :data:`FOLD_ROWS`."""
     summary = block.scorecard.summary()
+    rows = list(block.scorecard)
     badges = "".join(f'<span class="status-{s}">{_e(s)}: {summary[s]}</span>' for s in STATUSES)
-    headers = ("table", "row", "quantity", "unit", "paper", "ours", "deviation", "tolerance", "status", "note")
+    notes = list(dict.fromkeys(r.note for r in rows if r.note))
+    number = {n: k for k, n in enumerate(notes, 1)}
+    several = len({r.table for r in rows}) > 1
+    headers = (("table",) if several else ()) + ("row", "quantity", "unit", "paper", "ours", "deviation",
+                                                  "tolerance", "status", "note")
     head = "".join(f"<th>{h}</th>" for h in headers)
     body = []
-    for row in block.scorecard:
-        text = [_e(row.table), _e(row.row), _e(row.quantity), _e(row.unit)]
+    for row in rows:
+        text = ([_e(row.table)] if several else []) + [_e(row.row), _e(row.quantity), _e(row.unit)]
         numbers = [format_number(v) for v in (row.paper, row.ours, row.deviation, row.tolerance)]
         cells = "".join(f"<td>{t}</td>" for t in text)
         cells += "".join(f'<td class="num">{_e(n)}</td>' for n in numbers)
-        cells += f'<td class="status">{_e(row.status)}</td><td>{_e(row.note)}</td>'
+        note = (f'<a href="#{anchor}-note-{number[row.note]}">[{number[row.note]}]</a>' if row.note else "")
+        cells += (f'<td class="status"><span class="badge status-{_e(row.status)}">{_e(row.status)}</span></td>'
+                  f"<td>{note}</td>")
         body.append(f'<tr class="status-{_e(row.status)}">{cells}</tr>')
-    return (
-        f'<p class="summary">{badges}</p>\n'
-        f'<table class="scorecard">{_caption(block.caption)}\n<thead><tr>{head}</tr></thead>\n<tbody>\n'
-        + "\n".join(body)
-        + "\n</tbody></table>"
-    )
+    table = (f'<table class="scorecard">{_caption(block.caption)}\n<thead><tr>{head}</tr></thead>\n<tbody>\n'
+             + "\n".join(body) + "\n</tbody></table>")
+    listed = "".join(f'<li id="{anchor}-note-{k}">{_e(n)}</li>' for k, n in enumerate(notes, 1))
+    if notes:
+        table += f'\n<ol class="notes">{listed}</ol>'
+    if len(rows) > FOLD_ROWS:                # rows and notes one click away, the counts in view
+        table = f"<details><summary>all {len(rows)} rows and their notes</summary>\n{table}\n</details>"
+    return f'<p class="summary">{badges}</p>\n{table}'
+
+
+def _verdict(sections: Sequence[Section]) -> str:
+    """The report's first screen when it holds scorecards: per scorecard, its rows by status as counts and as a
+    bar, linked to its section."""
+    cards = [(i, s.title, b.scorecard.summary()) for i, s in enumerate(sections, 1) for b in s.blocks
+             if isinstance(b, ScorecardBlock) and len(b.scorecard)]
+    if not cards:
+        return ""
+    head = "".join(f"<th>{s}</th>" for s in ("scorecard", *STATUSES, "rows", ""))
+    body = []
+    for i, title, counts in cards:
+        total = sum(counts.values())
+        bar = "".join(f'<span class="status-{s}" style="width: {100 * n / total:.1f}%"></span>'
+                      for s, n in counts.items() if n)
+        cells = "".join(f'<td class="num">{counts[s]}</td>' for s in STATUSES)
+        label = _e(", ".join(f"{s} {n}" for s, n in counts.items()))
+        body.append(f'<tr><td><a href="#section-{i}">{_e(title)}</a></td>{cells}<td class="num">{total}</td>'
+                    f'<td><div class="bar" role="img" aria-label="{label}">{bar}</div></td></tr>')
+    return ('<section id="summary">\n<h2>What was reproduced</h2>\n'
+            f'<table class="verdict">\n<thead><tr>{head}</tr></thead>\n<tbody>\n' + "\n".join(body)
+            + "\n</tbody></table>\n</section>")
 
 
 def _figure(block: FigureBlock) -> str:
@@ -114,11 +158,11 @@ def _figure(block: FigureBlock) -> str:
     return f'<figure><img alt="{_e(alt)}" src="data:image/png;base64,{data}">{caption}</figure>'
 
 
-def _block(block: Block) -> str:
+def _block(block: Block, anchor: str = "b") -> str:
     if isinstance(block, Paragraph):
         return f"<p>{_e(block.text)}</p>"
     if isinstance(block, ScorecardBlock):
-        return _scorecard(block)
+        return _scorecard(block, anchor)
     if isinstance(block, FigureBlock):
         return _figure(block)
     if isinstance(block, TableBlock):
@@ -148,13 +192,16 @@ def render_html(title: str, sections: Sequence[Section]) -> str:
         "<body>",
         f"<h1>{_e(title)}</h1>",
     ]
+    verdict = _verdict(sections)
+    if verdict:
+        parts.append(verdict)
     if len(sections) > 1:
         items = "".join(f'<li><a href="#section-{i}">{_e(s.title)}</a></li>' for i, s in enumerate(sections, 1))
         parts.append(f"<nav><ol>{items}</ol></nav>")
     for i, section in enumerate(sections, 1):
         parts.append(f'<section id="section-{i}">')
         parts.append(f"<h2>{_e(section.title)}</h2>")
-        parts.extend(_block(block) for block in section.blocks)
+        parts.extend(_block(block, f"s{i}b{j}") for j, block in enumerate(section.blocks, 1))
         parts.append("</section>")
     parts += ["</body>", "</html>"]
     return "\n".join(parts) + "\n"
