@@ -9,7 +9,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: reproduce test lint bench clean tools
+.PHONY: reproduce test lint bench clean tools report-shots
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -31,6 +31,14 @@ tools:
 test: $(STAMP) tools
 	$(BIN)/ruff check .
 	MPLBACKEND=Agg $(BIN)/python -m pytest
+
+# screenshots of both papers' reports and one user-study report at 1400 and 400 px (issue 20)
+report-shots: $(STAMP) tools
+	test -f results/tilt-pid-2017/report.html -a -f results/fo-skyhook-2018/report.html || \
+		$(BIN)/railtune reproduce all --out results
+	$(BIN)/railtune run examples/studies/skyhook-robust-front.toml --out results/studies
+	$(BIN)/python tools/report_shots.py results/tilt-pid-2017/report.html results/fo-skyhook-2018/report.html \
+		results/studies/skyhook-robust-front/report.html --out results/report-shots
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
