@@ -19,3 +19,14 @@ from hypothesis import settings  # noqa: E402 - after the BLAS settings
 settings.register_profile("ci", derandomize=True, database=None, deadline=None)
 settings.register_profile("explore", derandomize=False, database=None, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+#: Test modules of minutes or tens of seconds (paper reproductions, their byte-identity and kill tests, study
+#: runs, fuzzed runs): collected first, so pytest-xdist starts them first and the two workers do not end with one
+#: of them alone after the thousand short tests are done.
+SLOW_FIRST = ("test_scorecard_snapshot.py", "test_reproducibility.py", "test_study_files.py", "test_tilt_study.py",
+              "test_fuzz_study.py", "test_n_mv_models.py", "test_parallel.py", "test_progress.py")
+
+
+def pytest_collection_modifyitems(config, items):  # noqa: ARG001 - pytest's hook signature
+    rank = {name: i for i, name in enumerate(SLOW_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(SLOW_FIRST)))   # stable: order kept within groups
