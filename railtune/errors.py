@@ -9,8 +9,11 @@ that catch those keep working.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from numbers import Real
-from typing import Any
+from typing import Any, TypeVar
+
+T = TypeVar("T")
 
 __all__ = [
     "RailtuneError",
@@ -22,6 +25,7 @@ __all__ = [
     "RailtuneWarning",
     "PointFailedWarning",
     "describe_failure",
+    "guarded",
     "check_real",
     "check_positive",
     "check_nonnegative",
@@ -92,6 +96,18 @@ def describe_failure(exc: BaseException) -> str:
     """``Type: message`` of an unexpected error, on one line (for :class:`PointFailedWarning`)."""
     text = " ".join(str(exc).split())
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def guarded(fn: Callable[..., T], *args: Any) -> tuple[T | None, str]:
+    """``(fn(*args), "")``, or ``(None, "Type: message")`` when it raises an unexpected error — one point of a
+    sweep, a Monte Carlo set or a multi-start, which then costs only that point. A :class:`RailtuneError` (bad
+    input) is raised as it is: it stays an error of the whole run."""
+    try:
+        return fn(*args), ""
+    except RailtuneError:
+        raise
+    except Exception as exc:
+        return None, describe_failure(exc)
 
 
 def _show(value: Any) -> str:

@@ -17,12 +17,12 @@ runners need no executor argument of their own (a plugin's runner gets it the sa
 
 from __future__ import annotations
 
-import contextlib
+import logging
 import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from contextvars import ContextVar
 
 from railtune.errors import EngineError, ParameterError, check_int
@@ -124,14 +124,12 @@ class DaskExecutor(Executor):
             self.client.close()
             return
         # a lost scheduler: close without the client's reconnection attempts and their log lines
-        import logging
-
         quiet = [logging.getLogger(n) for n in ("distributed", "distributed.client", "distributed.core")]
         levels = [q.level for q in quiet]
         for q in quiet:
             q.setLevel(logging.CRITICAL + 1)
         try:
-            with contextlib.suppress(Exception):
+            with suppress(Exception):
                 self.client.close(timeout=1)
         finally:
             for q, level in zip(quiet, levels):

@@ -52,7 +52,7 @@ def enabled() -> bool:
 def bar(total: int, desc: str, unit: str = "it") -> Any:
     """A tqdm bar on stderr (disabled where :func:`enabled` is false: then every call on it is a no-op); it
     disappears when done (``leave=False``), so the terminal keeps only the command's own output."""
-    from tqdm import tqdm
+    from tqdm import tqdm  # loaded with the first bar: the CLI imports this module at start-up
 
     return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=False, dynamic_ncols=True,
                 disable=not enabled(), mininterval=0.2)

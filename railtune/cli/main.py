@@ -216,6 +216,7 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    # here, as every command's own imports: railtune.parallel alone is ~10 ms of each command's start-up
     from railtune.parallel import engine
     from railtune.studies.registry import reproduce
 

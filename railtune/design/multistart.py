@@ -19,14 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from railtune.errors import (
-    ParameterError,
-    PointFailedWarning,
-    RailtuneError,
-    check_choice,
-    check_int,
-    describe_failure,
-)
+from railtune.errors import ParameterError, PointFailedWarning, check_choice, check_int, guarded
 from railtune.progress import track
 
 __all__ = ["Constraint", "LocalOptimum", "MultiStartResult", "multistart_minimize", "draw_starts", "feasible",
@@ -314,14 +307,11 @@ class GuardedSolve:
     solve: Callable[[np.ndarray], LocalOptimum]
 
     def __call__(self, x0: np.ndarray) -> LocalOptimum:
-        try:
-            return self.solve(x0)
-        except RailtuneError:
-            raise
-        except Exception as exc:
-            x0 = np.asarray(x0, float)
-            return LocalOptimum(x0, x0.copy(), float("inf"), None, {}, False, False,
-                                FAILED_START + describe_failure(exc), 0, 0)
+        optimum, reason = guarded(self.solve, x0)
+        if not reason:
+            return optimum
+        x0 = np.asarray(x0, float)
+        return LocalOptimum(x0, x0.copy(), float("inf"), None, {}, False, False, FAILED_START + reason, 0, 0)
 
 
 def run_starts(solve: Callable[[np.ndarray], LocalOptimum], starts: np.ndarray, seed: int, method: str,

@@ -19,15 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from railtune.controllers.registry import FAMILIES, families_for, make_controller
-from railtune.errors import (
-    ParameterError,
-    ParameterTypeError,
-    PointFailedWarning,
-    RailtuneError,
-    check_int,
-    check_real,
-    describe_failure,
-)
+from railtune.errors import ParameterError, ParameterTypeError, PointFailedWarning, check_int, check_real, guarded
 from railtune.metrics import METRIC_KEYS
 from railtune.metrics.quarter_car_evaluator import VEHICLE_PARAMETERS, VerticalEvaluator
 from railtune.metrics.registry import evaluation_of, evaluator_for
@@ -97,24 +89,19 @@ def _chunk_eval(job: tuple) -> dict[str, np.ndarray]:
     unexpected error (not a :class:`~railtune.errors.RailtuneError`: bad input stays an error) costs only its
     own point: the chunk is then evaluated point by point, a point that raises is left empty (NaN, unstable)
     and listed under :data:`FAILED`."""
-    try:
-        return _assess_chunk(job)
-    except RailtuneError:
-        raise
-    except Exception:
-        pass
+    whole, reason = guarded(_assess_chunk, job)
+    if not reason:
+        return whole
     cols, scenario, vehicle = job[2], job[7], job[3]
     keys = evaluation_of(vehicle).metric_keys if scenario is not None else METRIC_KEYS
     n = len(next(iter(cols.values())))
     out: dict = {k: np.zeros(n, bool) if k == "stable" else np.full(n, np.nan) for k in keys}
     failed = []
     for i in range(n):
-        try:
-            one = _assess_chunk((*job[:2], {k: np.asarray(v)[i:i + 1] for k, v in cols.items()}, *job[3:]))
-        except RailtuneError:
-            raise
-        except Exception as exc:
-            failed.append((i, describe_failure(exc)))
+        one, reason = guarded(_assess_chunk, (*job[:2], {k: np.asarray(v)[i:i + 1] for k, v in cols.items()},
+                                              *job[3:]))
+        if reason:
+            failed.append((i, reason))
             continue
         for k in keys:
             out[k][i] = np.asarray(one[k]).ravel()[0]

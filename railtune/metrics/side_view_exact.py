@@ -95,11 +95,6 @@ def loop_set_metrics(loops: dict[str, Any], w: np.ndarray) -> dict[str, float]:
     return out
 
 
-def sigma_max(M: np.ndarray) -> np.ndarray:
-    """Largest singular value of each matrix of the stack ``M`` (…, p, m)."""
-    return np.linalg.svd(M, compute_uv=False)[..., 0]
-
-
 class ExactSideView:
     """The exact loop of one fractional controller on a side-view vehicle (module docstring)."""
 
@@ -248,7 +243,7 @@ class ExactSideView:
 
         def ks(x: np.ndarray) -> np.ndarray:
             L, k = self._loop_at_actuators(x)
-            return sigma_max(k[:, None, None] * np.linalg.inv(np.eye(2)[None] + L)) / 1e3
+            return np.linalg.svd(k[:, None, None] * np.linalg.inv(np.eye(2)[None] + L), compute_uv=False)[:, 0] / 1e3
 
         out["control_sensitivity_peak"] = closed_loop_peak(ks, w)
         return out

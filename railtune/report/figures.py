@@ -23,7 +23,9 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402  (must follow matplotlib.use)
+import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
 
 from railtune.errors import ParameterError, ParameterTypeError, check_positive  # noqa: E402
 from railtune.report.output import write_bytes_atomic  # noqa: E402
@@ -140,9 +142,6 @@ def mark_regions(ax: Any, x: Any, y: Any, masks: Mapping[str, Any], labels: Mapp
     interpolated isoline (a deflection limit) rather than by grid cells. ``labels`` overrides a kind's legend
     text (``"max deflection > 60 mm"``). Each non-empty region is hatched, outlined and named in a legend;
     returns the legend handles."""
-    import numpy as np
-    from matplotlib.patches import Patch
-
     handles = []
     for kind, mask in masks.items():
         hatch, colour, label = REGIONS[kind]

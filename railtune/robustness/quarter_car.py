@@ -13,15 +13,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from railtune.errors import (
-    ParameterError,
-    PointFailedWarning,
-    RailtuneError,
-    check_choice,
-    check_in_range,
-    check_int,
-    describe_failure,
-)
+from railtune.errors import ParameterError, PointFailedWarning, check_choice, check_in_range, check_int, guarded
 from railtune.metrics import assess_quarter_car
 from railtune.metrics.quarter_car_metrics import UNSTABLE
 from railtune.metrics.registry import evaluation_of, evaluator_for
@@ -71,16 +63,13 @@ def _evaluate(job: tuple) -> dict:
     """One (scheme, plant) row; a plant whose evaluation raises an unexpected error (not a
     :class:`~railtune.errors.RailtuneError`) is a row of empty metrics, ``stable`` False, with its ``error``."""
     scheme, index, vehicle, controller, gradient, irregularity, columns, scenario = job
-    try:
-        if scenario is not None:                 # another evaluation (the side view): its own evaluator
-            m = evaluator_for(vehicle, scenario).assess(controller).as_dict()
-        else:
-            m = assess_quarter_car(vehicle, controller, gradient, irregularity).as_dict()
-    except RailtuneError:
-        raise
-    except Exception as exc:
+    if scenario is not None:                 # another evaluation (the side view): its own evaluator
+        m, reason = guarded(lambda: evaluator_for(vehicle, scenario).assess(controller).as_dict())
+    else:
+        m, reason = guarded(lambda: assess_quarter_car(vehicle, controller, gradient, irregularity).as_dict())
+    if reason:
         keys = evaluation_of(vehicle).metric_keys if scenario is not None else UNSTABLE.as_dict()
-        m = {**dict.fromkeys(keys), "stable": False, "error": describe_failure(exc)}
+        m = {**dict.fromkeys(keys), "stable": False, "error": reason}
     return {"scheme": scheme, "plant": index, **{k: getattr(vehicle, k) for k in columns}, **m}
 
 
