@@ -113,7 +113,24 @@ def guarded(fn: Callable[..., T], *args: Any) -> tuple[T | None, str]:
 def _show(value: Any) -> str:
     if isinstance(value, float):
         return repr(value) if math.isfinite(value) else str(value)
+    shape = getattr(value, "shape", None)
+    if isinstance(shape, tuple) and getattr(value, "size", 0) > 8:
+        return _show_array(value)      # a grid of thousands of values would bury the message
     return repr(value) if isinstance(value, str) else str(value)
+
+
+def _show_array(value: Any) -> str:
+    """A large array as its shape and range (and how many entries are not finite), not its every element."""
+    try:
+        import numpy as np
+
+        a = np.asarray(value, float)
+        finite = np.isfinite(a)
+        span = f", from {a[finite].min():g} to {a[finite].max():g}" if finite.any() else ""
+        bad = f", {int((~finite).sum())} not finite" if not finite.all() else ""
+        return f"<array of shape {a.shape}{span}{bad}>"
+    except (TypeError, ValueError):
+        return f"<array of shape {value.shape}>"
 
 
 def check_real(name: str, value: Any) -> float:

@@ -9,7 +9,12 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
+import shutil
+from pathlib import Path
+
+import pytest
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
@@ -30,3 +35,27 @@ SLOW_FIRST = ("test_scorecard_snapshot.py", "test_reproducibility.py", "test_stu
 def pytest_collection_modifyitems(config, items):  # noqa: ARG001 - pytest's hook signature
     rank = {name: i for i, name in enumerate(SLOW_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(SLOW_FIRST)))   # stable: order kept within groups
+
+
+# ------------------------------------------------------------------------------ one quick tilt run per session
+#: The seed of the quick tilt-pid-2017 reproduction shared by test_tilt_study and test_reproducibility.
+SHARED_TILT_SEED = 11
+
+
+@pytest.fixture(scope="session")
+def shared_quick_tilt(tmp_path_factory, worker_id) -> Path:
+    """``reproduce("tilt-pid-2017", OUT, seed=SHARED_TILT_SEED, quick=True)`` computed once per test session,
+    whichever pytest-xdist worker asks first (the others wait on a file lock, then read it): the quick run costs
+    ~25 s and several modules test its outputs. Returns OUT; the run is in ``OUT / "tilt-pid-2017"``. Read only:
+    a test that writes there copies it first."""
+    root = tmp_path_factory.getbasetemp() if worker_id == "master" else tmp_path_factory.getbasetemp().parent
+    out = root / f"shared-quick-tilt-{SHARED_TILT_SEED}"
+    with open(root / "shared-quick-tilt.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not (root / f"shared-quick-tilt-{SHARED_TILT_SEED}.done").exists():
+            from railtune.studies.registry import reproduce
+
+            shutil.rmtree(out, ignore_errors=True)
+            reproduce("tilt-pid-2017", out, seed=SHARED_TILT_SEED, quick=True)
+            (root / f"shared-quick-tilt-{SHARED_TILT_SEED}.done").touch()
+    return out

@@ -608,3 +608,19 @@ def test_console_no_traceback(argv, fragment):
 
 def test_catalogue_size():
     assert len(API_CASES) + len(CLI_CASES) >= 60
+
+
+def test_a_large_array_is_named_by_shape_and_range_not_dumped():
+    """A bad grid of 10⁴ values: the message names the parameter, the array's shape, range and non-finite count
+    (issue 20's sweep of 10⁴ points printed every element before)."""
+    from railtune.metrics.batch_quarter_car import assess_quarter_car_batch
+
+    grid = np.full((25, 25, 16), 190e3)
+    with pytest.raises(ParameterError) as info:
+        assess_quarter_car_batch(None, "skyhook", {"c_sky": grid})
+    assert str(info.value) == ("c_sky=<array of shape (25, 25, 16), from 190000 to 190000> is invalid: expected a "
+                               "parameter of skyhook (c_t)")
+    grid[0, 0, 0], grid[1, 2, 3] = -1.0, np.nan
+    with pytest.raises(ParameterError, match=r"c_t=<array of shape \(25, 25, 16\), from -1 to 190000, 1 not finite>"):
+        assess_quarter_car_batch(None, "skyhook", {"c_t": grid})
+    assert len(str(info.value)) < 200

@@ -89,7 +89,9 @@ def test_scorecard_rows_coloured_by_status(tmp_path: Path) -> None:
         assert re.search(rf"tr\.status-{status} td[^{{]*\{{ background: {colour}; \}}", text)
     assert STATUS_COLOURS["match"].startswith("#d") and len(set(STATUS_COLOURS.values())) == 4
     row = re.search(r'<tr class="status-erratum">(.*?)</tr>', text).group(1)
-    assert ">2.5<" in row and ">-0.5<" in row and '<span class="badge status-erratum">erratum</span>' in row
+    # paper 2.5 as printed, ours and the deviation to its digits plus one (issue 20)
+    assert ">2.5<" in row and ">2.00<" in row and ">-0.50<" in row
+    assert '<span class="badge status-erratum">erratum</span>' in row
     # the note once, below the table, linked from its row (issue 20: one note per reason)
     k = re.search(r'<a href="#(s1b2-note-\d)">', row).group(1)
     assert re.search(rf'<li id="{k}">typo in paper</li>', text) and text.count("typo in paper") == 1
@@ -209,3 +211,48 @@ def test_report_opens_with_the_verdict_and_reads_well(tmp_path: Path) -> None:
     parser = Balance()
     parser.feed(text)
     assert parser.stack == [] and parser.images and all(i.get("alt") for i in parser.images)
+
+
+def test_reports_are_valid_html5_with_the_headline_figure_first(tmp_path: Path) -> None:
+    """Issue 20: ``write_reports`` draws the headline figure (every compared number as deviation/tolerance, one
+    row per scorecard) into the verdict of both renderings; the HTML parses without a single error in html5lib's
+    strict WHATWG parser, and every image has alt text."""
+    import html5lib
+
+    from railtune.report import write_reports
+    from railtune.report.publish import SUMMARY_FIGURE
+
+    png = _figure(tmp_path / "fig.png")
+    far = [compare("Table 9", f"P{i}", "P_CT", "%", 50.0, 50.0 + 10.0 ** (i - 2), 0.05) for i in range(6)]
+    sections = [*_sections(png), Section("Table 9", [ScorecardBlock(Scorecard(far), "t9")])]
+    folder = tmp_path / "out"
+    folder.mkdir()
+    html_path, md_path = write_reports(folder, "railtune - report", sections)
+    assert (folder / SUMMARY_FIGURE).read_bytes().startswith(b"\x89PNG")
+    text = html_path.read_text("utf-8")
+    parser = html5lib.HTMLParser(strict=True, namespaceHTMLElements=False)
+    tree = parser.parse(text)
+    assert parser.errors == []
+    images = tree.findall(".//img")
+    assert len(images) == 2 and all(img.get("alt") for img in images)
+    summary = text[text.index('<section id="summary">'):text.index("</section>")]
+    assert 'alt="Every compared number (10 rows)' in summary
+    md = md_path.read_text("utf-8")
+    assert md.index("## What was reproduced") < md.index("](<figures/summary.png>)") < md.index("## Scorecard")
+    # the paper's digits plus one in both renderings: 0.337 printed, ours 0.3372 shown as 0.3372
+    assert '<td class="num">0.337</td><td class="num">0.3372</td><td class="num">0.0002</td>' in text
+    assert "| 0.337 | 0.3372 | 0.0002 |" in md
+    # a report without scorecards gets no headline figure
+    plain = tmp_path / "plain"
+    plain.mkdir()
+    write_reports(plain, "t", [Section("About", [Paragraph("x")])])
+    assert not (plain / SUMMARY_FIGURE).exists()
+
+
+def test_html5_strict_parser_catches_broken_markup() -> None:
+    """The validity check above can fail: html5lib's strict mode rejects a stray end tag."""
+    import html5lib
+
+    with pytest.raises(html5lib.html5parser.ParseError):
+        html5lib.HTMLParser(strict=True).parse("<!DOCTYPE html><html><head><title>t</title></head>"
+                                               "<body><p>x</span></p></body></html>")

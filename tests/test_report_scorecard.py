@@ -174,3 +174,46 @@ def test_markdown_table() -> None:
     assert lines[1] == "|---|---|---|---|---:|---:|---:|---:|---|---|"
     assert all(line.count(" | ") == 9 for line in lines[2:])
     assert "\\|" in lines[3]  # the pipe in the note is escaped
+
+
+# ------------------------------------------------------------------ issue 20: the paper's digits plus one
+def test_printed_digits_and_format_to_digits():
+    from railtune.report.scorecard import format_to_digits, printed_digits
+
+    assert printed_digits("3.37") == (-2, 3, False)
+    assert printed_digits("60") == (0, 2, False)
+    assert printed_digits("2.5e-7") == (-8, 2, True)
+    assert printed_digits("0.0040") == (-4, 2, False)
+    assert printed_digits("\u22121.5") == (-1, 2, False)
+    assert format_to_digits(3.37123, "3.37") == "3.371"
+    assert format_to_digits(61.26, "60") == "61.3"
+    assert format_to_digits(2.5312e-7, "2.5e-7") == "2.53e-07"
+    assert format_to_digits(1e-5, "0.00000001") == "1.0e-05"          # > 8 decimals: scientific, 1 digit + 1
+    assert format_to_digits(-0.00001, "3.37") == "0.000"              # no "-0.000"
+    assert format_to_digits(None, "3.37") == "" and format_to_digits(math.inf, "3.37") == "inf"
+    with pytest.raises(ParameterError, match="printed"):
+        printed_digits("3,37")
+
+
+@given(st.floats(-1e6, 1e6, allow_nan=False), st.sampled_from(["3.37", "60", "0.825", "156.0", "12", "0.0040"]))
+def test_format_to_digits_is_the_value_rounded_one_digit_past_the_paper(value, printed):
+    from railtune.report.scorecard import format_to_digits, printed_digits
+
+    text = format_to_digits(value, printed)
+    last = printed_digits(printed)[0] - 1
+    assert abs(float(text) - value) <= 0.5 * 10.0 ** last * (1 + 1e-9) + 1e-9 * abs(value)
+    decimals = len(text.split(".")[1]) if "." in text else 0
+    assert decimals == max(0, -last)
+
+
+def test_row_display_uses_the_printed_text_or_the_shortest_repr():
+    row = compare("T", "r", "q", "-", 0.33, 0.33123, 0.005, printed="0.330")
+    assert row.printed == "0.330"
+    assert row.display() == {"paper": "0.330", "ours": "0.3312", "deviation": "0.0012", "tolerance": "0.005"}
+    inferred = compare("T", "r", "q", "-", 60.0, 61.26, 0.5)
+    assert inferred.display() == {"paper": "60", "ours": "61.3", "deviation": "1.3", "tolerance": "0.5"}
+    missing = compare("T", "r", "q", "-", None, 1.234567, None, status="unreproducible", note="why")
+    assert missing.display() == {"paper": "", "ours": "1.2346", "deviation": "", "tolerance": ""}
+    assert "printed" not in row.as_dict() and "0.330" not in Scorecard([row]).to_csv()   # the CSV is unchanged
+    with pytest.raises(ParameterError, match="printed"):
+        compare("T", "r", "q", "-", 0.33, 0.33, 0.005, printed="about 0.33")

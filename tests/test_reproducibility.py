@@ -20,11 +20,12 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import SHARED_TILT_SEED
 
 from railtune.studies.registry import reproduce
 
 STUDY = "tilt-pid-2017"
-SEED = 11
+SEED = SHARED_TILT_SEED
 
 
 def _digests(root: Path) -> dict[str, str]:
@@ -33,9 +34,10 @@ def _digests(root: Path) -> dict[str, str]:
 
 
 @pytest.fixture(scope="module")
-def first_run(tmp_path_factory) -> tuple[Path, dict[str, str]]:
+def first_run(tmp_path_factory, shared_quick_tilt) -> tuple[Path, dict[str, str]]:
+    """A copy of the session's quick run (conftest), which the tests below write over."""
     out = tmp_path_factory.mktemp("repro")
-    reproduce(STUDY, out, seed=SEED, quick=True)
+    shutil.copytree(shared_quick_tilt / STUDY, out / STUDY)
     return out, _digests(out / STUDY)
 
 

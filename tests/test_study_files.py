@@ -124,6 +124,12 @@ def test_heavy_vehicle_report_complete(heavy_runs):
     for title in ("Vehicle and inputs", "Design", "Assessment", "Sweep", "Robustness", "Study file", "Manifest"):
         assert title in html
     assert html.count("data:image/png;base64,") == 2
+    # issue 20: the design's verdict opens the report: each requirement checked at the design, the objective
+    # against passive, the design against the study's other schemes
+    assert html.index("<h2>Verdict</h2>") < html.index("<h2>About</h2>") < html.index("<h2>Design</h2>")
+    verdict = html[html.index("<h2>Verdict</h2>"):html.index("<h2>About</h2>")]
+    assert "The design meets 1 of 1 requirements" in verdict and "against passive" in verdict
+    assert "max_deflection_mm &lt;= 60" in verdict and "<th>change vs passive [%]</th>" in verdict
     md = (out / "report.md").read_text(encoding="utf-8")
     assert "figures/sweep.png" in md
     manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
@@ -148,6 +154,10 @@ def test_tilt_example_runs(tmp_path):
     assert out / "report.html" in files
     rows = (out / "tables" / "assessment.csv").read_text().splitlines()
     assert [r.split(",")[0] for r in rows[1:]] == ["zn", "cf4", "mine", "design"]
+    md = (out / "report.md").read_text(encoding="utf-8")
+    verdict = md[md.index("## Verdict"):md.index("## About")]
+    # gain_margin (absolute) is not an assessment column: the design's own evaluation of it is used
+    assert "The design meets 2 of 2 requirements" in verdict and "not assessed" not in verdict
     assert len((out / "tables" / "robustness.csv").read_text().splitlines()) == 1 + 5 * 4
 
 

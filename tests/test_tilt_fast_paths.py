@@ -196,6 +196,37 @@ def test_fminbound_is_scipy_bounded_step_for_step():
             assert fminbound(f, a, b, xatol) == (res.x, res.fun)
 
 
+def test_brentq_is_scipy_brentq_bit_for_bit():
+    """The transcription of SciPy's brentq (kept so a one-point command need not import scipy.optimize, 0.2-0.35 s):
+    the same root to the last bit on random bracketed functions and tolerances, the same errors."""
+    from scipy.optimize import brentq as scipy_brentq
+
+    from railtune.lti.scalar_search import RootNotBracketedError, brentq
+
+    rng = np.random.default_rng(11)
+    compared = 0
+    for _ in range(400):
+        c = rng.normal(size=4)
+
+        def f(x, c=c):
+            return float(np.tanh(c[0] * (x - c[1])) + 0.3 * c[2] * np.sin(3 * x) + 0.1 * c[3] * x ** 3)
+
+        a, b = sorted(rng.normal(size=2) * 3)
+        if np.sign(f(a)) == np.sign(f(b)):
+            continue
+        for xtol, rtol in ((2e-12, 8.881784197001252e-16), (1e-14, 1e-14), (1e-6, 1e-10)):
+            assert brentq(f, a, b, xtol=xtol, rtol=rtol, maxiter=200) == scipy_brentq(f, a, b, xtol=xtol, rtol=rtol,
+                                                                                      maxiter=200)
+            compared += 1
+    assert compared > 500
+    with pytest.raises(RootNotBracketedError):
+        brentq(lambda x: x * x + 1.0, -1.0, 1.0)
+    with pytest.raises(RuntimeError, match="converge"):
+        brentq(lambda x: x ** 5 - 0.3, 0.0, 1.0, xtol=1e-300, rtol=1e-15, maxiter=3)
+    assert brentq(lambda x: x ** 5 - 0.3, 0.0, 1.0, xtol=1e-300, rtol=1e-15, maxiter=2, disp=False) == scipy_brentq(
+        lambda x: x ** 5 - 0.3, 0.0, 1.0, xtol=1e-300, rtol=1e-15, maxiter=2, disp=False)
+
+
 def test_grid_peak_finds_the_resonance_peak_in_closed_form():
     # |1/(s² + 2ζω_n s + ω_n²)| peaks at ω_r = ω_n √(1 − 2ζ²) with 1/(2ζ √(1 − ζ²) ω_n²) (ζ < 1/√2)
     for zeta, wn in ((0.02, 3.0), (0.1, 40.0), (0.5, 0.7)):

@@ -8,15 +8,15 @@ import json
 import re
 
 import pytest
+from conftest import SHARED_TILT_SEED
 
 from railtune.models.tilt import tilt_design_plant_zpk
 from railtune.studies.papers.tilt_pid_2017.compute import eq6_zpk_from_printed
 from railtune.studies.papers.tilt_pid_2017.config import NAME
 from railtune.studies.papers.tilt_pid_2017.data import TABLE4_CONTROLLERS
-from railtune.studies.papers.tilt_pid_2017.run import run_study
 
 COLUMNS = "table,row,quantity,unit,paper,ours,deviation,tolerance,status,note"
-SEED = 7
+SEED = SHARED_TILT_SEED
 FIGURES = ("fig4", "fig5ab", "fig5c", "fig6", "fig7ace", "fig7bdf", "fig12", "fig13", "ranking", "fig14", "fig15",
            "precedence")
 TABLES = ("table4", "table5", "table6", "table8", "table9", "cf_designs", "comfort", "precedence", "implementation",
@@ -26,9 +26,10 @@ ERRATA = {("CF1", "gain margin GM"), ("CF2", "gain margin GM"), ("CF2", "phase m
 
 
 @pytest.fixture(scope="module")
-def run_a(tmp_path_factory):
-    out = tmp_path_factory.mktemp("a")
-    return out / NAME, run_study(out, seed=SEED, quick=True)
+def run_a(shared_quick_tilt):
+    """The session's quick run (conftest): its byte-identity on a second run is test_reproducibility's."""
+    root = shared_quick_tilt / NAME
+    return root, sorted(p for p in root.rglob("*") if p.is_file())
 
 
 def rows(path) -> list[dict[str, str]]:
@@ -38,7 +39,7 @@ def rows(path) -> list[dict[str, str]]:
 def test_files_exist(run_a):
     root, files = run_a
     expected = ({root / "tables" / f"{t}.csv" for t in TABLES} | {root / "report.html", root / "report.md",
-                root / "manifest.json"} | {root / "figures" / f"{f}.png" for f in FIGURES})
+                root / "manifest.json"} | {root / "figures" / f"{f}.png" for f in (*FIGURES, "summary")})
     assert set(files) == expected
     assert files == sorted(files)
     assert all(p.stat().st_size > 0 for p in files)
@@ -119,24 +120,23 @@ def test_manifest(run_a):
 def test_report_self_contained(run_a):
     root, _ = run_a
     html = (root / "report.html").read_text(encoding="utf-8")
-    assert html.count("data:image/png;base64,") == len(FIGURES)
+    assert html.count("data:image/png;base64,") == len(FIGURES) + 1           # + the headline figure
+    assert (root / "figures" / "summary.png").read_bytes().startswith(b"\x89PNG")
     srcs = re.findall(r'(?:src|href)="([^"]*)"', html)
     assert all(s.startswith(("data:", "#")) for s in srcs), srcs
-    for title in ("About", "Table 6", "Table 5", "ranking", "Figures", "conventions", "errata"):
+    for title in ("About", "Table 6", "Table 5", "ranking", "conventions", "errata"):
         assert title.lower() in html.lower()
+    # issue 20: the paper's order, each table followed by its figures
+    order = [html.index(t) for t in ("<h2>What was reproduced</h2>", "alt=\"Every compared number", "<h2>About</h2>",
+                                     "<h2>Ziegler-Nichols design", "Fig. 4 -", "<h2>Table 4", "Fig. 6 -", "<h2>Table 5",
+                                     "<h2>Table 6", "Fig. 7(a)", "Fig. 12 -", "<h2>Table 8", "Fig. 14 -",
+                                     "<h2>Table 9", "Fig. 15 -", "<h2>Beyond the paper", "<h2>Manifest")]
+    assert order == sorted(order)
     for phrase in ("single realisation", "unknown weighting", "Spearman", "tilt with precedence", "published trend"):
         assert phrase.lower() in html.lower()
     md = (root / "report.md").read_text(encoding="utf-8")
     links = re.findall(r"!\[[^\]]*\]\(<([^>]+)>\)", md)
-    assert len(links) == len(FIGURES) and all((root / link).is_file() for link in links)
-
-
-def test_same_seed_is_byte_identical(run_a, tmp_path):
-    root_a, _ = run_a
-    run_study(tmp_path, seed=SEED, quick=True)
-    root_b = tmp_path / NAME
-    for rel in ("tables/table5.csv", "tables/table6.csv", "manifest.json"):
-        assert (root_a / rel).read_bytes() == (root_b / rel).read_bytes(), rel
+    assert len(links) == len(FIGURES) + 1 and all((root / link).is_file() for link in links)
 
 
 def test_eq6_printed_numbers_are_the_design_plant():

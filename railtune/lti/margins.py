@@ -29,9 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune._scipy_lazy import brentq
 from railtune.errors import ParameterError
 from railtune.lti.peaks import LIMIT_DECADES, grid_peak, sensitivity_peak_of
+from railtune.lti.scalar_search import brentq
 
 __all__ = ["Margins", "DiskMargins", "loop_margins", "disk_margins", "multiloop_disk_margin", "two_block_mu",
            "bandwidth_from_sensitivity",

@@ -5,6 +5,11 @@ Forsythe–Malcolm–Moler ``fmin``) transcribed to plain Python floats: the sam
 so the same iterates and the same result for the same function values, without NumPy scalar operations or
 the ``OptimizeResult`` machinery (≈ 10× less overhead per iteration). The ‖·‖∞ search built on it is
 :func:`railtune.lti.peaks.grid_peak`.
+
+:func:`brentq` is SciPy's ``optimize.brentq`` (Brent 1973, ``zeroin``; SciPy's C ``brentq.c``) transcribed the
+same way. Both exist for one more reason than overhead: ``import scipy.optimize`` costs 0.2–0.35 s (it loads
+``linprog``, ``scipy.sparse`` and more), which a one-point command (``railtune assess``) would otherwise pay
+for two scalar searches. Tests check both against SciPy's result, bit for bit.
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-__all__ = ["fminbound"]
+__all__ = ["fminbound", "brentq", "RootNotBracketedError"]
 
 _SQRT_EPS = math.sqrt(2.2e-16)
 _GOLDEN = 0.5 * (3.0 - math.sqrt(5.0))
@@ -87,3 +92,63 @@ def fminbound(func: Callable[[float], float], x1: float, x2: float, xatol: float
         if num >= maxiter:
             break
     return xf, fx
+
+
+class RootNotBracketedError(ValueError):
+    """f(a) and f(b) have the same sign (the message SciPy's brentq gives for it)."""
+
+
+def brentq(func: Callable[[float], float], a: float, b: float, xtol: float = 2e-12,
+           rtol: float = 8.881784197001252e-16, maxiter: int = 100, disp: bool = True) -> float:
+    """A root of ``func`` in [a, b] (f(a), f(b) of opposite signs): SciPy's ``optimize.brentq``, step for step.
+
+    The same defaults and convergence test |x − x*| ≤ (xtol + rtol |x|)/2 as SciPy; after ``maxiter`` iterations
+    a ``RuntimeError`` as in SciPy (``disp=False``: the last iterate). ``func`` takes and returns a float; a NaN
+    value raises :class:`ValueError` (SciPy ≥ 1.11 does the same).
+    """
+    xpre, xcur = float(a), float(b)
+    xblk = fblk = spre = scur = 0.0
+    fpre, fcur = _value(func, xpre), _value(func, xcur)
+    if fpre == 0.0:
+        return xpre
+    if fcur == 0.0:
+        return xcur
+    if math.copysign(1.0, fpre) == math.copysign(1.0, fcur):
+        raise RootNotBracketedError("f(a) and f(b) must have different signs")
+    for _ in range(maxiter):
+        if fpre != 0.0 and fcur != 0.0 and math.copysign(1.0, fpre) != math.copysign(1.0, fcur):
+            xblk, fblk = xpre, fpre
+            spre = scur = xcur - xpre
+        if abs(fblk) < abs(fcur):
+            xpre, xcur, xblk = xcur, xblk, xcur
+            fpre, fcur, fblk = fcur, fblk, fcur
+        delta = (xtol + rtol * abs(xcur)) / 2.0
+        sbis = (xblk - xcur) / 2.0
+        if fcur == 0.0 or abs(sbis) < delta:
+            return xcur
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:                                   # interpolate (secant)
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:                                              # extrapolate (inverse quadratic)
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+                spre, scur = scur, stry                        # good short step
+            else:
+                spre = scur = sbis                             # bisect
+        else:
+            spre = scur = sbis                                 # bisect
+        xpre, fpre = xcur, fcur
+        xcur += scur if abs(scur) > delta else (delta if sbis > 0 else -delta)
+        fcur = _value(func, xcur)
+    if disp:
+        raise RuntimeError(f"Failed to converge after {maxiter} iterations, value is {xcur}.")
+    return xcur
+
+
+def _value(func: Callable[[float], float], x: float) -> float:
+    v = float(func(x))
+    if math.isnan(v):
+        raise ValueError(f"The function value at x={x} is NaN; solver cannot continue.")
+    return v

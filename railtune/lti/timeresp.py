@@ -20,8 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune._scipy_lazy import expm, lfilter, matrix_balance, minimize_scalar
+from railtune._scipy_lazy import expm, lfilter, matrix_balance
 from railtune.errors import ParameterError, check_int
+from railtune.lti.scalar_search import fminbound
 from railtune.lti.statespace import StateSpace
 
 __all__ = ["siso_response", "foh_matrices", "pwl_response", "pwl_response_modal", "peak_abs_output", "PeakResult",
@@ -406,12 +407,12 @@ def peak_abs_output(sys: StateSpace, t_knots, u_knots, output: int | str = 0,
         lo, hi = times[max(i - 1, 0)], times[min(i + 1, len(times) - 1)]
         value = float(vals[i])
         if hi > lo and not (i != k and settled(i)):
-            res = minimize_scalar(lambda x: -abs(float(point_response(np.array([x]))[0])), bounds=(lo, hi),
-                                  method="bounded", options={"xatol": 1e-10})
-            if -res.fun > value:
-                value = float(-res.fun)
+            # SciPy's bounded Brent, step for step, without importing scipy.optimize (scalar_search)
+            x_best, f_best = fminbound(lambda x: -abs(float(point_response(np.array([x]))[0])), lo, hi, 1e-10)
+            if -f_best > value:
+                value = float(-f_best)
                 if value > peak:
-                    peak, tpk = value, float(res.x)
+                    peak, tpk = value, float(x_best)
         lobes.append(value)
     if abs(y_ss) > peak:
         peak, tpk = abs(y_ss), float("inf")

@@ -12,7 +12,6 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from railtune.report._text import format_number
 from railtune.report.blocks import (
     Block,
     CodeBlock,
@@ -57,6 +56,7 @@ pre { background: #f6f8fa; border: 1px solid #ddd; padding: .6rem; overflow-x: a
 figure { margin: 1rem 0; }
 figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
 figcaption { font-size: .9rem; color: #444; }
+#summary figure img { max-width: 52rem; }
 .summary span { display: inline-block; margin-right: .8rem; padding: .1rem .5rem; border-radius: .3rem; }
 span.badge { display: inline-block; padding: 0 .4rem; border-radius: .3rem; border: 1px solid #999; }
 ol.notes { font-size: .85rem; color: #333; }
@@ -112,7 +112,8 @@ def _scorecard(block: ScorecardBlock, anchor: str) -> str:
     body = []
     for row in rows:
         text = ([_e(row.table)] if several else []) + [_e(row.row), _e(row.quantity), _e(row.unit)]
-        numbers = [format_number(v) for v in (row.paper, row.ours, row.deviation, row.tolerance)]
+        shown = row.display()            # the paper's digits plus one; the CSV keeps full precision
+        numbers = [shown[k] for k in ("paper", "ours", "deviation", "tolerance")]
         cells = "".join(f"<td>{t}</td>" for t in text)
         cells += "".join(f'<td class="num">{_e(n)}</td>' for n in numbers)
         note = (f'<a href="#{anchor}-note-{number[row.note]}">[{number[row.note]}]</a>' if row.note else "")
@@ -129,9 +130,10 @@ def _scorecard(block: ScorecardBlock, anchor: str) -> str:
     return f'<p class="summary">{badges}</p>\n{table}'
 
 
-def _verdict(sections: Sequence[Section]) -> str:
+def _verdict(sections: Sequence[Section], headline: FigureBlock | None = None) -> str:
     """The report's first screen when it holds scorecards: per scorecard, its rows by status as counts and as a
-    bar, linked to its section."""
+    bar, linked to its section; then the ``headline`` figure (ours against the paper,
+    :mod:`railtune.report.headline`)."""
     cards = [(i, s.title, b.scorecard.summary()) for i, s in enumerate(sections, 1) for b in s.blocks
              if isinstance(b, ScorecardBlock) and len(b.scorecard)]
     if not cards:
@@ -148,7 +150,7 @@ def _verdict(sections: Sequence[Section]) -> str:
                     f'<td><div class="bar" role="img" aria-label="{label}">{bar}</div></td></tr>')
     return ('<section id="summary">\n<h2>What was reproduced</h2>\n'
             f'<table class="verdict">\n<thead><tr>{head}</tr></thead>\n<tbody>\n' + "\n".join(body)
-            + "\n</tbody></table>\n</section>")
+            + "\n</tbody></table>\n" + (_figure(headline) + "\n" if headline is not None else "") + "</section>")
 
 
 def _figure(block: FigureBlock) -> str:
@@ -176,8 +178,8 @@ def _block(block: Block, anchor: str = "b") -> str:
     raise AssertionError(f"unhandled block {type(block).__name__}")  # pragma: no cover - check_sections
 
 
-def render_html(title: str, sections: Sequence[Section]) -> str:
-    """The complete HTML document (a str) for ``title`` and ``sections``."""
+def render_html(title: str, sections: Sequence[Section], headline: FigureBlock | None = None) -> str:
+    """The complete HTML document (a str) for ``title`` and ``sections``; ``headline`` is shown with the verdict."""
     sections = check_sections(title, sections)
     parts = [
         "<!DOCTYPE html>",
@@ -192,7 +194,7 @@ def render_html(title: str, sections: Sequence[Section]) -> str:
         "<body>",
         f"<h1>{_e(title)}</h1>",
     ]
-    verdict = _verdict(sections)
+    verdict = _verdict(sections, headline)
     if verdict:
         parts.append(verdict)
     if len(sections) > 1:
@@ -207,6 +209,7 @@ def render_html(title: str, sections: Sequence[Section]) -> str:
     return "\n".join(parts) + "\n"
 
 
-def write_report(path: str | os.PathLike[str], title: str, sections: Sequence[Section]) -> Path:
+def write_report(path: str | os.PathLike[str], title: str, sections: Sequence[Section],
+                 headline: FigureBlock | None = None) -> Path:
     """Write the self-contained HTML report to ``path`` (UTF-8, atomically); return the path."""
-    return write_text_atomic(path, render_html(title, sections))
+    return write_text_atomic(path, render_html(title, sections, headline))

@@ -58,7 +58,11 @@ def _block(block: Block, base: Path | None) -> str:
     if isinstance(block, ScorecardBlock):
         summary = block.scorecard.summary()
         counts = ", ".join(f"{s}: {summary[s]}" for s in STATUSES)
-        return _caption(block.caption) + f"{counts}\n\n" + block.scorecard.to_markdown().rstrip("\n")
+        headers = ("table", "row", "quantity", "unit", "paper", "ours", "deviation", "tolerance", "status", "note")
+        rows = [[r.table, r.row, r.quantity, r.unit, *(r.display()[k] for k in headers[4:8]), r.status, r.note]
+                for r in block.scorecard]
+        table = md_table(headers, rows, [4 <= k < 8 for k in range(len(headers))])
+        return _caption(block.caption) + f"{counts}\n\n" + table.rstrip("\n")
     if isinstance(block, FigureBlock):
         return _figure_link(block, base)
     if isinstance(block, TableBlock):
@@ -72,18 +76,23 @@ def _block(block: Block, base: Path | None) -> str:
     raise AssertionError(f"unhandled block {type(block).__name__}")  # pragma: no cover - check_sections
 
 
-def render_markdown(title: str, sections: Sequence[Section], base_dir: str | os.PathLike[str] | None = None) -> str:
-    """The Markdown text; figure links are made relative to ``base_dir`` (the Markdown file's folder)."""
+def render_markdown(title: str, sections: Sequence[Section], base_dir: str | os.PathLike[str] | None = None,
+                    headline: FigureBlock | None = None) -> str:
+    """The Markdown text; figure links are made relative to ``base_dir`` (the Markdown file's folder); the
+    ``headline`` figure comes first, under "What was reproduced"."""
     sections = check_sections(title, sections)
     base = Path(os.path.abspath(os.fspath(base_dir))) if base_dir is not None else None
     parts = [f"# {md_escape(title)}"]
+    if headline is not None:
+        parts += ["## What was reproduced", _figure_link(headline, base)]
     for section in sections:
         parts.append(f"## {md_escape(section.title)}")
         parts.extend(_block(block, base) for block in section.blocks)
     return "\n\n".join(parts) + "\n"
 
 
-def write_markdown(path: str | os.PathLike[str], title: str, sections: Sequence[Section]) -> Path:
+def write_markdown(path: str | os.PathLike[str], title: str, sections: Sequence[Section],
+                   headline: FigureBlock | None = None) -> Path:
     """Write the Markdown copy to ``path`` (UTF-8, atomically), figures linked relative to it; return the path."""
     target = Path(os.path.abspath(os.fspath(path)))
-    return write_text_atomic(target, render_markdown(title, sections, base_dir=target.parent))
+    return write_text_atomic(target, render_markdown(title, sections, base_dir=target.parent, headline=headline))

@@ -40,6 +40,8 @@ __all__ = [
     "Scorecard",
     "compare",
     "printed_tolerance",
+    "printed_digits",
+    "format_to_digits",
 ]
 
 #: Every status a row can have, in the order used by :meth:`Scorecard.summary`.
@@ -54,6 +56,15 @@ _NUMERIC = frozenset({"paper", "ours", "deviation", "tolerance"})
 _PRINTED = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 
 
+def _printed_decimal(printed: Any) -> Decimal:
+    if not isinstance(printed, str):
+        raise ParameterTypeError("printed", printed, "the number as printed, a str such as '3.37'")
+    text = printed.strip().replace("\u2212", "-")
+    if not _PRINTED.fullmatch(text):
+        raise ParameterError("printed", printed, "a decimal number as printed, such as '3.37', '60' or '1.2e-3'")
+    return Decimal(text)
+
+
 def printed_tolerance(printed: str) -> float:
     """Half a unit in the last digit of a number as printed: ``"3.37"`` -> 0.005, ``"60"`` -> 0.5.
 
@@ -62,14 +73,43 @@ def printed_tolerance(printed: str) -> float:
     such as ``"60"`` is taken to be exact to the unit. Raises :class:`ParameterError` for anything
     that is not a plain finite decimal number.
     """
-    if not isinstance(printed, str):
-        raise ParameterTypeError("printed", printed, "the number as printed, a str such as '3.37'")
-    text = printed.strip().replace("\u2212", "-")
-    if not _PRINTED.fullmatch(text):
-        raise ParameterError("printed", printed, "a decimal number as printed, such as '3.37', '60' or '1.2e-3'")
-    exponent = Decimal(text).as_tuple().exponent
+    exponent = _printed_decimal(printed).as_tuple().exponent
     assert isinstance(exponent, int)  # finite by the regular expression
     return float(Decimal(5).scaleb(exponent - 1))
+
+
+def printed_digits(printed: str) -> tuple[int, int, bool]:
+    """(power of ten of the last printed digit, significant digits printed, written with an exponent):
+    ``"3.37"`` -> (-2, 3, False), ``"60"`` -> (0, 2, False), ``"2.5e-7"`` -> (-8, 2, True)."""
+    parts = _printed_decimal(printed).as_tuple()
+    assert isinstance(parts.exponent, int)
+    digits = "".join(map(str, parts.digits)).lstrip("0")
+    return parts.exponent, max(len(digits), 1), "e" in printed.lower()
+
+
+def format_to_digits(value: float | None, printed: str, extra: int = 1) -> str:
+    """``value`` to the digits of ``printed`` plus ``extra`` more: ``(3.3712, "3.37")`` -> ``"3.371"``.
+
+    Fixed-point when the paper prints fixed-point (at most 8 decimals), else scientific with the paper's
+    significant digits plus ``extra``; empty for ``None``, ``nan``/``inf`` as such.
+    """
+    if value is None:
+        return ""
+    if not math.isfinite(value):
+        return format_number(value)
+    last, significant, scientific = printed_digits(printed)
+    decimals = max(0, extra - last)
+    if scientific or decimals > 8:
+        return format(float(value), f".{significant + extra - 1}e")
+    text = format(float(value), f".{decimals}f")
+    return "0" + text[2:] if text.startswith("-0") and not text.strip("-0.") else text
+
+
+def _inferred_printed(value: float) -> str:
+    """The paper's number as printed, when only its float is known: the shortest repr, ``60.0`` read as
+    ``"60"`` (an integer-valued float gives no evidence of a printed decimal)."""
+    text = repr(float(value))
+    return text[:-2] if text.endswith(".0") else text
 
 
 def _optional_real(name: str, value: Any) -> float | None:
@@ -103,10 +143,13 @@ class ScoreRow:
     tolerance: float | None
     status: str
     note: str = ""
+    printed: str = ""
 
     def __post_init__(self) -> None:
-        for name in ("table", "row", "quantity", "unit", "status", "note"):
+        for name in ("table", "row", "quantity", "unit", "status", "note", "printed"):
             _text(name, getattr(self, name))
+        if self.printed:
+            _printed_decimal(self.printed)
         object.__setattr__(self, "paper", _optional_real("paper", self.paper))
         object.__setattr__(self, "ours", _optional_real("ours", self.ours))
         tolerance = _optional_real("tolerance", self.tolerance)
@@ -124,6 +167,18 @@ class ScoreRow:
         if self.paper is None or self.ours is None:
             return None
         return self.ours - self.paper
+
+    def display(self) -> dict[str, str]:
+        """``paper``, ``ours``, ``deviation`` and ``tolerance`` as a reader sees them: the paper's value as
+        printed (``printed``, else its shortest repr), ours and the deviation to the paper's digits plus one,
+        the tolerance to two significant digits. Full precision stays in the CSV."""
+        if self.paper is None:
+            ours = format_number(self.ours, ".5g")
+            return {"paper": "", "ours": ours, "deviation": "", "tolerance": format_number(self.tolerance, ".2g")}
+        text = self.printed or _inferred_printed(self.paper)
+        return {"paper": text, "ours": format_to_digits(self.ours, text),
+                "deviation": format_to_digits(self.deviation, text),
+                "tolerance": format_number(self.tolerance, ".2g")}
 
     def as_dict(self) -> dict[str, Any]:
         """The row as a dict with the CSV columns (including ``deviation`` and ``note``) in order."""
@@ -150,13 +205,15 @@ def compare(
     tolerance: float | None,
     note: str = "",
     status: str | None = None,
+    printed: str = "",
 ) -> ScoreRow:
     """Make a :class:`ScoreRow`, setting ``status`` from the comparison.
 
     Without ``status``, ``paper``, ``ours`` and ``tolerance`` must all be given (finite, tolerance
     >= 0) and the status is ``match`` when |ours - paper| <= tolerance, else ``mismatch``.
     With ``status="erratum"`` or ``status="unreproducible"`` that status is kept whatever the numbers
-    (any of which may then be ``None``), and ``note`` must give the reason.
+    (any of which may then be ``None``), and ``note`` must give the reason. ``printed`` is the paper's value
+    as the paper prints it (its digits set how the report shows the row; see :meth:`ScoreRow.display`).
     Raises :class:`ParameterError` otherwise.
     """
     if status is not None:
@@ -166,7 +223,7 @@ def compare(
             )
         if not isinstance(note, str) or not note.strip():
             raise ParameterError("note", note, f"a non-empty reason when status is {status!r}")
-        return ScoreRow(table, row, quantity, unit, paper, ours, tolerance, status, note)
+        return ScoreRow(table, row, quantity, unit, paper, ours, tolerance, status, note, printed)
     values = {
         "paper": _optional_real("paper", paper),
         "ours": _optional_real("ours", ours),
@@ -181,7 +238,7 @@ def compare(
     assert p is not None and o is not None and t is not None
     t = check_nonnegative("tolerance", t)
     decided = "match" if _within(p, o, t) else "mismatch"
-    return ScoreRow(table, row, quantity, unit, p, o, t, decided, note)
+    return ScoreRow(table, row, quantity, unit, p, o, t, decided, note, printed)
 
 
 class Scorecard(Sequence[ScoreRow]):

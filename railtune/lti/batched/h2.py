@@ -6,10 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune.lti.batched.modal import ModalBatch, _as_stack, _take, modal_batch, residues_batch
+from railtune.lti.batched.modal import ModalBatch, _as_stack, _take, balance_batch, modal_batch, residues_batch
 from railtune.lti.norms import h2_squared_lyapunov
 
-__all__ = ["H2Batch", "h2_squared_batch", "H2_REL_TOL"]
+__all__ = ["H2Batch", "h2_squared_batch", "h2_squared_kron_batch", "H2_REL_TOL", "KRON_MAX_STATES"]
 
 #: Target relative accuracy of the modal H2 value; points whose error estimate
 #: ε·min(2κ_F², 50 κ_F ρ) exceeds it use the Lyapunov fallback (ρ: cancellation ratio, see h2_squared_batch).
@@ -20,6 +20,10 @@ __all__ = ["H2Batch", "h2_squared_batch", "H2_REL_TOL"]
 H2_REL_TOL = 1e-9
 
 _EPS = np.finfo(float).eps
+
+#: Largest state dimension whose Lyapunov fallback is solved stacked, through the Kronecker form (n² unknowns,
+#: O(n⁶) per point, 64 unknowns at n = 8); larger systems use SciPy's Bartels–Stewart solver point by point.
+KRON_MAX_STATES = 8
 
 
 @dataclass(frozen=True)
@@ -70,6 +74,30 @@ def h2_squared_batch(A, B, C, modal: ModalBatch | None = None, rel_tol: float = 
         use = use.copy()
         use[idx[~good]] = False
     fb = modal.stable & ~use
-    for i in np.nonzero(fb)[0]:
-        h2sq[i] = max(h2_squared_lyapunov(A[i], B[i], C[i]), 0.0)
+    if np.any(fb) and A.shape[1] <= KRON_MAX_STATES:
+        h2sq[fb] = np.maximum(h2_squared_kron_batch(A[fb], B[fb], C[fb]), 0.0)
+    else:
+        for i in np.nonzero(fb)[0]:
+            h2sq[i] = max(h2_squared_lyapunov(A[i], B[i], C[i]), 0.0)
     return H2Batch(h2sq, fb, canc)
+
+
+def h2_squared_kron_batch(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """trace(C P Cᵀ), A P + P Aᵀ + B Bᵀ = 0, for a stack of stable SISO systems A (N, n, n), B, C (N, n).
+
+    The Lyapunov equation in Kronecker form, (A ⊗ I + I ⊗ A) vec P = −vec(B Bᵀ) (row-major vec), solved by one
+    LU factorisation per point (NumPy's LAPACK ``gesv``, backward stable for the n² system), on the balanced
+    realisation Â = T⁻¹AT, B̂ = T⁻¹B, Ĉ = CT (T diagonal, powers of two: the norm is unchanged exactly). The
+    near-defective points the modal formula leaves are solved this way, stacked, without loading
+    ``scipy.linalg`` (0.1–0.15 s of a command's start-up) for a handful of points.
+    """
+    A = np.asarray(A, float)
+    N, n = A.shape[0], A.shape[1]
+    Ab, t = balance_batch(A)
+    Bb = np.asarray(B, float).reshape(N, n) / t
+    Cb = np.asarray(C, float).reshape(N, n) * t
+    eye = np.eye(n)
+    K = (np.einsum("nij,kl->nikjl", Ab, eye) + np.einsum("ij,nkl->nikjl", eye, Ab)).reshape(N, n * n, n * n)
+    rhs = -(Bb[:, :, None] * Bb[:, None, :]).reshape(N, n * n, 1)
+    P = np.linalg.solve(K, rhs).reshape(N, n, n)
+    return np.einsum("ni,nij,nj->n", Cb, P, Cb)

@@ -48,6 +48,7 @@ from railtune.studies.files.checks import Checker, Problem, StudyFileError, Stud
 from railtune.studies.files.common import QUICK_LIMITS, write_frame
 from railtune.studies.files.kinds import study_kind_for, vehicle_kinds
 from railtune.studies.files.lines import key_lines
+from railtune.studies.files.verdict import VERDICT_TITLE
 
 __all__ = ["Study", "StudyFileError", "StudySyntaxError", "Problem", "load_study", "parse_study", "run_study",
            "run_study_file", "write_frame", "QUICK_LIMITS"]
@@ -163,7 +164,8 @@ def run_study(study: Study, out: str | os.PathLike[str], quick: bool = False, da
         about = (st["description"] + " " if st["description"] else "") + (
             f"A {study.kind} study run from a study file (seed {study.seed}"
             + (", quick settings" if quick else "") + "). Tables are in tables/, figures in figures/.")
-        sections = [Section("About", [Paragraph(about)]), *body,
+        first = [s for s in body if s.title == VERDICT_TITLE]          # a design's verdict opens the report
+        sections = [*first, Section("About", [Paragraph(about)]), *(s for s in body if s.title != VERDICT_TITLE),
                     Section("Study file", [CodeBlock(study.text, "study.toml")]),
                     Section("Manifest", [KeyValueBlock({k: str(v) for k, v in manifest.items()
                                                         if k not in ("config", "extra")}, "manifest.json")])]

@@ -32,6 +32,7 @@ from railtune.studies.files.common import QUICK_LIMITS, describe, write_frame
 from railtune.studies.files.implementation import implementation_frame, implementation_section
 from railtune.studies.files.robust_run import robust_blocks, solve_robust
 from railtune.studies.files.tilt import base_values
+from railtune.studies.files.verdict import design_verdict
 from railtune.track.curve import CurveProfile
 from railtune.track.lateral import LateralIrregularity
 
@@ -130,25 +131,28 @@ def _robustness_figure(frame: pd.DataFrame, path: Path) -> Path:
         return save_figure(fig, path)
 
 
-def _robust_section(cfg: dict[str, Any], study: Any, tmp: Path, quick: bool, ctrls: dict) -> Section:
+def _robust_section(cfg: dict[str, Any], study: Any, tmp: Path, quick: bool, ctrls: dict, found: dict) -> Section:
     """[[design.goals]] over [design.models] (and a [design.pareto] front): :mod:`railtune.studies.files.robust_run`."""
     d, out = cfg["design"], cfg["outputs"]
     problem, result = solve_robust("tilt", d, base_values(cfg), d["fixed"], d["family"], study.name, study.seed, quick)
     if result.best is not None:
         ctrls["design"] = with_fixed_kappa(result.controller, _vehicle(cfg))
+        found.update(goals=result.goal_table()[1], best_objective=result.best.objective)
     others = {n: c for n, c in ctrls.items() if c is not None}
     return Section("Robust design", robust_blocks(problem, result, d, others, tmp, out["tables"], out["figures"],
                                                  study.seed, quick))
 
 
-def _design_section(cfg: dict[str, Any], study: Any, tmp: Path, quick: bool, ctrls: dict) -> Section:
+def _design_section(cfg: dict[str, Any], study: Any, tmp: Path, quick: bool, ctrls: dict, found: dict) -> Section:
+    """The design's section; ``found`` receives what the verdict needs (best objective, a robust design's goals)."""
     if cfg["design"]["goals"]:
-        return _robust_section(cfg, study, tmp, quick, ctrls)
+        return _robust_section(cfg, study, tmp, quick, ctrls, found)
     tables = cfg["outputs"]["tables"]
     problem, result = _design(cfg, study.name, study.seed, quick)
     blocks: list = []
     if result.best is not None:
         ctrls["design"] = with_fixed_kappa(result.controller, _vehicle(cfg))
+        found.update(best_objective=result.best.objective, metrics=result.best.metrics)
         blocks.append(KeyValueBlock({"objective": cfg["design"]["objective"], "best objective": result.best.objective,
                                      **{f"x.{k}": v for k, v in (result.params or {}).items()},
                                      "feasible optima": f"{result.multistart.n_feasible} of "
@@ -175,10 +179,13 @@ def run_tilt(study: Any, tmp: Path, quick: bool) -> list[Section]:
         {**{f"vehicle.{k}": v for k, v in cfg["vehicle"].items()}, **{f"track.{k}": v for k, v in cfg["track"].items()},
          **{f"assessment.{k}": v for k, v in cfg["assessment"].items()}}, "")])]
     ctrls = {name: build_tilt_controller(c["family"], c["params"], vehicle) for name, c in cfg["controllers"].items()}
+    found: dict[str, Any] = {}
     if cfg["design"] is not None:
-        sections.append(_design_section(cfg, study, tmp, quick, ctrls))
+        sections.append(_design_section(cfg, study, tmp, quick, ctrls, found))
     assessment = pd.DataFrame([{"controller": n, "parameters": _describe(c), **_assess(cfg, c)}
                                for n, c in ctrls.items()])
+    if cfg["design"] is not None:
+        sections.insert(0, design_verdict(cfg["design"], assessment, "controller", **found))
     if "assessment" in tables:
         write_frame(assessment, tmp / "tables" / "assessment.csv")
     blocks = [TableBlock(assessment, "tables/assessment.csv", float_format=".5g")]

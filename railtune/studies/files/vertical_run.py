@@ -34,6 +34,7 @@ from railtune.studies.files.common import QUICK_LIMITS, describe, write_frame
 from railtune.studies.files.implementation import implementation_frame, implementation_section
 from railtune.studies.files.robust_run import robust_blocks, solve_robust
 from railtune.studies.files.side_view_comparison import comparison_section, model_checks_section
+from railtune.studies.files.verdict import design_verdict
 
 __all__ = ["run_vertical", "sweep_grid", "evaluate_sweep", "vertical_scenario", "study_setting"]
 
@@ -212,7 +213,7 @@ def _limit(cfg: dict[str, Any]) -> float | None:
 
 
 def _robust_section(cfg: dict[str, Any], kind: str, study: Any, tmp: Path, quick: bool,
-                    schemes: dict, base: dict) -> Section:
+                    schemes: dict, base: dict, found: dict) -> Section:
     """[[design.goals]] over [design.models] (and a [design.pareto] front): :mod:`railtune.studies.files.robust_run`."""
     d, out, family = cfg["design"], cfg["outputs"], cfg["controller"]["family"]
     names = {v["name"] for v in d["variables"]}
@@ -224,15 +225,17 @@ def _robust_section(cfg: dict[str, Any], kind: str, study: Any, tmp: Path, quick
         best = result.params
         schemes["design"] = (result.controller, best)
         base.update(best)
+        found.update(goals=result.goal_table()[1], best_objective=result.best.objective)
     others = {n: c for n, (c, _) in schemes.items() if c is not None}
     return Section("Robust design", robust_blocks(problem, result, d, others, tmp, out["tables"], out["figures"],
                                                  study.seed, quick))
 
 
 def _design_section(cfg: dict[str, Any], kind: str, study: Any, tmp: Path, quick: bool,
-                    schemes: dict, base: dict) -> Section:
+                    schemes: dict, base: dict, found: dict) -> Section:
+    """The design's section; ``found`` receives what the verdict needs (best objective, a robust design's goals)."""
     if cfg["design"]["goals"]:
-        return _robust_section(cfg, kind, study, tmp, quick, schemes, base)
+        return _robust_section(cfg, kind, study, tmp, quick, schemes, base, found)
     family, tables = cfg["controller"]["family"], cfg["outputs"]["tables"]
     problem, result = _design(cfg, kind, quick, study.seed)
     blocks: list = []
@@ -240,6 +243,7 @@ def _design_section(cfg: dict[str, Any], kind: str, study: Any, tmp: Path, quick
         best = problem.params(result.best.x)
         schemes["design"] = (_controller(family, best, problem.vehicle), best)
         base.update(best)
+        found.update(best_objective=result.best.objective, metrics=result.best.metrics)
         blocks.append(KeyValueBlock({"objective": cfg["design"]["objective"], "best objective": result.best.objective,
                                      **{f"x.{n}": float(x) for n, x in zip(problem.names, result.best.x)},
                                      "feasible optima": f"{result.n_feasible} of {len(result.optima)}",
@@ -327,9 +331,12 @@ def run_vertical(study: Any, tmp: Path, quick: bool) -> list[Section]:
     if cfg["controller"]["complete"] and family != "passive":
         schemes["controller"] = (_controller(family, params, study_setting(cfg, kind)[0]), params)
     base = dict(params)
+    found: dict[str, Any] = {}
     if cfg["design"] is not None:
-        sections.append(_design_section(cfg, kind, study, tmp, quick, schemes, base))
+        sections.append(_design_section(cfg, kind, study, tmp, quick, schemes, base, found))
     assessment = _assessment(cfg, kind, schemes)
+    if cfg["design"] is not None:
+        sections.insert(0, design_verdict(cfg["design"], assessment, "scheme", **found))
     if "assessment" in cfg["outputs"]["tables"]:
         write_frame(assessment, tmp / "tables" / "assessment.csv")
     sections.append(Section("Assessment", [TableBlock(assessment, "tables/assessment.csv", float_format=".5g")]))

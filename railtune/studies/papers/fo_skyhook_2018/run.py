@@ -415,14 +415,24 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
             "15b": "Fig. 15(b) — max deflection over the perturbed plants",
             "15c": "Fig. 15(c) — ride quality over the perturbed plants",
         }
+
+        def figs(*keys: str) -> list[FigureBlock]:
+            return [FigureBlock(f[k], captions[k]) for k in keys]
+
+        assert set(captions) == {"3", "4", "5a", "5b", "5c", "5d", "8", "9", "10a", "10b", "11", "13a", "13b", "14a",
+                                 "14b", "15a", "15b", "15c"}, "every figure is placed beside its table"
         sections = [
             Section("About", [Paragraph(
                 "Zolotas & Goodall (2018), fractional-order skyhook damping for railway vehicles: the quarter-car "
                 "study, integer and fractional order. Each cell: paper value, ours, deviation, tolerance, status; "
                 "notes give the reason for every cell that is not a plain match.")]),
-            Section("Table 2 — basic skyhook schemes", [ScorecardBlock(c.table2, "Table 2")]),
-            Section("Table 3 — practical skyhook schemes", [ScorecardBlock(c.table3, "Table 3")]),
-            Section("Section 7 — plant uncertainty", [ScorecardBlock(c.robustness, "plants within 60 mm")]),
+            # the paper's order, each table followed by its figures (those before a table in the paper too)
+            Section("Table 2 — basic skyhook schemes", [ScorecardBlock(c.table2, "Table 2"), *figs("3", "4", "5a",
+                                                                                                  "5b", "5c", "5d")]),
+            Section("Table 3 — practical skyhook schemes", [ScorecardBlock(c.table3, "Table 3"), *figs(
+                "8", "9", "10a", "10b", "11", "13a", "13b", "14a", "14b")]),
+            Section("Section 7 — plant uncertainty", [ScorecardBlock(c.robustness, "plants within 60 mm"),
+                                                      *figs("15a", "15b", "15c")]),
             Section("Beyond the paper — EN 12299 comfort", [
                 Paragraph("EN 12299 mean comfort N_MV of every scheme beside the paper's ride quality: the body "
                           "acceleration weighted by W_b, the 95th percentile of 5-s r.m.s. values from the spectrum "
@@ -441,7 +451,6 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
                 Paragraph("Every fractional design evaluated exactly and through Oustaloup approximants of orders "
                           "3, 5, 7 (and refined Oustaloup) on the paper's band; error = approximant - exact."),
                 TableBlock(c.approximation, "metric errors of the approximants")]),
-            Section("Figures", [FigureBlock(f[k], captions[k]) for k in captions]),
             Section("Designs and every local optimum", [KeyValueBlock(designs_kv, "seed " + str(cfg.seed))]),
             Section("Methods and conventions", [KeyValueBlock(CONVENTIONS, "")]),
             Section("Manifest", [KeyValueBlock({k: str(v) for k, v in manifest.items()}, "manifest.json")]),

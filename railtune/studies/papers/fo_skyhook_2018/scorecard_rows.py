@@ -34,7 +34,8 @@ def _rows(table: str, row: str, printed: tuple[str, ...], ours: dict, extra_tol:
             note = (f"Table 2 prints {text}; §4.1 prints the same value as '{digits}' — tolerance from the "
                     f"text's digits. " + note).strip()
         status = (statuses or {}).get(key)
-        out.append(compare(table, row, qty, unit, float(text), ours.get(key), tol, note=note, status=status))
+        out.append(compare(table, row, qty, unit, float(text), ours.get(key), tol, note=note, status=status,
+                           printed=text))
     return out
 
 

@@ -175,36 +175,40 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
                              else None}}
         manifest = build_manifest(NAME, config, cfg.seed)
         write_manifest(tmp / "manifest.json", manifest)
-        sections = _sections(res, t5, t6, rk, manifest, [
-            FigureBlock(fig4, "Fig. 4 - pole-zero map of eq. (6); the two NMP zeros +6.02 and +29.36 limit the "
-                              "bandwidth"),
-            FigureBlock(fig5ab, "Fig. 5(a)-(b) - |L|, |S|, |T| of the Z-N original and detuned loops"),
-            FigureBlock(fig5c, "Fig. 5(c) - deterministic lateral acceleration, Z-N controllers"),
-            FigureBlock(fig6, "Fig. 6 - Bode plots of the Table 4 controllers"),
-            FigureBlock(fig7ace, "Fig. 7(a)(c)(e) - deterministic lateral acceleration, CF1-CF8"),
-            FigureBlock(fig7bdf, "Fig. 7(b)(d)(f) - Nichols plots of the compensated open loops"),
-            FigureBlock(fig12, "Fig. 12 - sensitivity magnitude of CF4-CF8"),
-            FigureBlock(fig13, "Fig. 13 - complementary sensitivity with the W_delta bound (CF8 is the only "
-                               "controller with ||W_delta T||inf <= 1)"),
-            FigureBlock(figr, "Ride-quality degradation, ours vs Table 5 (ranking comparison)"),
-            FigureBlock(fig14, "Fig. 14 - compensated open loops on the perturbed plants P0-P4"),
-            FigureBlock(fig15, "Fig. 15 - controller fragility CP1-CP4: P_CT and peak acceleration vs degradation"),
-        ])
-        sections[1:1] = [
-            Section("Table 4 - CF1-CF8 re-optimised on our model", [ScorecardBlock(dtables["Table 4"],
-                                                                                   "tables/table4.csv")]),
-            Section("CF designs - constraints checked independently, objective vs the paper's controller",
-                    [ScorecardBlock(dtables["CF designs"], "tables/cf_designs.csv")]),
-            Section("Table 8 - ride-quality degradation under plant perturbation",
-                    [ScorecardBlock(dtables["Table 8"], "tables/table8.csv")]),
-            Section("Table 9 - P_CT (standing) under plant perturbation",
-                    [ScorecardBlock(dtables["Table 9"], "tables/table9.csv")]),
+        figures = {
+            "4": FigureBlock(fig4, "Fig. 4 - pole-zero map of eq. (6); the two NMP zeros +6.02 and +29.36 limit the "
+                                   "bandwidth"),
+            "5ab": FigureBlock(fig5ab, "Fig. 5(a)-(b) - |L|, |S|, |T| of the Z-N original and detuned loops"),
+            "5c": FigureBlock(fig5c, "Fig. 5(c) - deterministic lateral acceleration, Z-N controllers"),
+            "6": FigureBlock(fig6, "Fig. 6 - Bode plots of the Table 4 controllers"),
+            "7ace": FigureBlock(fig7ace, "Fig. 7(a)(c)(e) - deterministic lateral acceleration, CF1-CF8"),
+            "7bdf": FigureBlock(fig7bdf, "Fig. 7(b)(d)(f) - Nichols plots of the compensated open loops"),
+            "12": FigureBlock(fig12, "Fig. 12 - sensitivity magnitude of CF4-CF8"),
+            "13": FigureBlock(fig13, "Fig. 13 - complementary sensitivity with the W_delta bound (CF8 is the only "
+                                     "controller with ||W_delta T||inf <= 1)"),
+            "ranking": FigureBlock(figr, "Ride-quality degradation, ours vs Table 5 (ranking comparison)"),
+            "14": FigureBlock(fig14, "Fig. 14 - compensated open loops on the perturbed plants P0-P4"),
+            "15": FigureBlock(fig15, "Fig. 15 - controller fragility CP1-CP4: P_CT and peak acceleration vs "
+                                     "degradation"),
+        }
+        design_sections = {
+            "Table 4": Section("Table 4 - CF1-CF8 re-optimised on our model", [
+                ScorecardBlock(dtables["Table 4"], "tables/table4.csv"), figures["6"]]),
+            "CF designs": Section("CF designs - constraints checked independently, objective vs the paper's "
+                                  "controller", [ScorecardBlock(dtables["CF designs"], "tables/cf_designs.csv")]),
+            "Table 8": Section("Table 8 - ride-quality degradation under plant perturbation",
+                               [ScorecardBlock(dtables["Table 8"], "tables/table8.csv"), figures["14"]]),
+            "Table 9": Section("Table 9 - P_CT (standing) under plant perturbation",
+                               [ScorecardBlock(dtables["Table 9"], "tables/table9.csv"), figures["15"]]),
+        }
+        beyond = [
             Section("Beyond the paper - fractional-order PID", [KeyValueBlock(
                 {k: str(v) for k, v in _fopid_summary(ddata).items()}, "FO-PID under the CF7/CF8 constraints")]),
             precedence.precedence_section(prec, figp, "precedence.csv"),
             robust.robust_section(rob, "robust.csv"),
             implementation.implementation_section(impl, "implementation.csv"),
         ]
+        sections = _sections(res, t5, t6, rk, manifest, figures, design_sections, beyond)
         title = "railtune - tilt-pid-2017 reproduction"
         write_reports(tmp, title, sections)
     return sorted(p for p in final.rglob("*") if p.is_file())
@@ -253,7 +257,10 @@ def _constraints_text(res: StudyResults) -> str:
             "would differ from Table 4.")
 
 
-def _sections(res: StudyResults, t5, t6, rk: dict, manifest: dict, figure_blocks: list) -> list[Section]:
+def _sections(res: StudyResults, t5, t6, rk: dict, manifest: dict, figures: dict, design: dict,
+              beyond: list[Section]) -> list[Section]:
+    """The report in the paper's order (section 4.1, Tables 4, 5, 6, section 5.2, Tables 8, 9), each table followed
+    by its figures, then what goes beyond the paper, then methods, errata and the manifest."""
     cfg = res.config
     t6_only = t6.__class__([r for r in t6 if r.table == "Table 6"])
     zn = {}
@@ -283,25 +290,32 @@ def _sections(res: StudyResults, t5, t6, rk: dict, manifest: dict, figure_blocks
             "Figs 14-15), adds a fractional-order PID, and draws Figs 4-7, 12 and 13. Each cell: paper value, "
             "ours, deviation, tolerance, status. "
             f"Table 6: {_summary(t6_only)}. Section 4.1: {_summary(t6[len(t6_only):])}. Table 5: {_summary(t5)}.")]),
-        Section("Table 6 - stability margins (and section 4.1 Z-N data)", [ScorecardBlock(t6, "tables/table6.csv")]),
+        Section("Ziegler-Nichols design (section 4.1) and the design plant eq. (6)", [
+            KeyValueBlock(zn, ""), figures["4"], figures["5ab"], figures["5c"]]),
+        design["Table 4"],
+        design["CF designs"],
+        Section("Table 3 constraints at the printed controllers", [
+            Paragraph(_constraints_text(res)),
+            TableBlock(_frame(constraints_table(res)), "", float_format=".4g")]),
         Section("Table 5 - tilt performance on the full model", [ScorecardBlock(t5, "tables/table5.csv")]),
-        Section("Beyond the paper - EN 12299 comfort", [
-            Paragraph("EN 12299 mean comfort N_MV of every controller beside the paper's ride quality: the passenger "
-                      "lateral acceleration on the irregularity weighted by W_d, the 95th percentile of 5-s r.m.s. "
-                      "values from the spectrum (Gaussian, chi-square rule). Not part of any scorecard."),
-            TableBlock(comfort_frame(res), "tables/comfort.csv", float_format=".4g")]),
         Section("Ride-quality degradation: ranking comparison", [
             Paragraph("The stochastic cells cannot be matched digit for digit (see Conventions). What can be compared "
                       "is the order in which the controllers degrade ride quality: Spearman rank correlation of our "
                       "degradations with the paper's."),
             KeyValueBlock(rank_kv, "rank correlations"),
             TableBlock(_frame(rk["rows"]), "per controller (z: paper's value in single-run standard deviations)",
-                       float_format=".4g")]),
-        Section("Table 3 constraints at the printed controllers", [
-            Paragraph(_constraints_text(res)),
-            TableBlock(_frame(constraints_table(res)), "", float_format=".4g")]),
-        Section("Ziegler-Nichols design (section 4.1)", [KeyValueBlock(zn, "")]),
-        Section("Figures", figure_blocks),
+                       float_format=".4g"), figures["ranking"]]),
+        Section("Table 6 - stability margins (and section 4.1 Z-N data)", [
+            ScorecardBlock(t6, "tables/table6.csv"), figures["7ace"], figures["7bdf"]]),
+        Section("Section 5.2 - sensitivity and robust stability of the nominal loops", [figures["12"], figures["13"]]),
+        design["Table 8"],
+        design["Table 9"],
+        Section("Beyond the paper - EN 12299 comfort", [
+            Paragraph("EN 12299 mean comfort N_MV of every controller beside the paper's ride quality: the passenger "
+                      "lateral acceleration on the irregularity weighted by W_d, the 95th percentile of 5-s r.m.s. "
+                      "values from the spectrum (Gaussian, chi-square rule). Not part of any scorecard."),
+            TableBlock(comfort_frame(res), "tables/comfort.csv", float_format=".4g")]),
+        *beyond,
         Section("Methods and conventions", [KeyValueBlock(CONVENTIONS, "")]),
         Section("Paper errata", [KeyValueBlock(ERRATA_TEXT, "")]),
         Section("Manifest", [KeyValueBlock({k: str(v) for k, v in manifest.items()}, "manifest.json")]),

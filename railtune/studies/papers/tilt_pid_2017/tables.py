@@ -104,7 +104,7 @@ def ultimate_rows(res: StudyResults) -> Scorecard:
         text = f"{ZN_ULTIMATE[key]:.3f}"
         half = printed_tolerance(text)
         rows.append(compare("Section 4.1 (Z-N)", "design plant eq. (6)", label, unit, ZN_ULTIMATE[key], ours,
-                            half + spread[key],
+                            half + spread[key], printed=text,
                             note=f"tolerance = half a printed unit {half:g} + first-order worst case {spread[key]:.3g} "
                                  f"over the half-digit rounding of eq. (6)'s printed numbers (the actuator '22' read "
                                  f"as 21.99 +- 0.05); deviation {100 * (ours / ZN_ULTIMATE[key] - 1):+.2f} %"))
