@@ -91,11 +91,16 @@ def main() -> None:
     t_cold = time.perf_counter() - t
     ref = python_control_point(pid)
     t_ours = best_of(lambda: assess_tilt(pid), 10 * args.repeat)
+    # a design visits distinct points: a fresh controller each call (a repeated one reuses its memoised loop
+    # metrics, as the optimiser's objective and constraint calls at one point do)
+    fresh = iter(PID(pid.kp * (1.0 + 1e-7 * i), pid.ti, pid.td, pid.N) for i in range(1, 10 ** 6))
+    t_fresh = best_of(lambda: assess_tilt(next(fresh)), 10 * args.repeat)
     t_ref = best_of(lambda: python_control_point(pid), max(1, args.repeat // 2))
-    print(f"railtune assess_tilt (margins, curve metrics, P_CT, RQ degradation): {t_ours * 1e3:8.1f} ms"
+    print(f"railtune assess_tilt (margins, curve metrics, P_CT, RQ degradation): {t_fresh * 1e3:8.1f} ms per distinct "
+          f"point, {t_ours * 1e3:.1f} ms repeated (loop metrics memoised)"
           f"   (first call, preparing the vehicle/track data: {t_cold * 1e3:.0f} ms)")
     print(f"python-control (margins, forced_response, frequency_response):     {t_ref * 1e3:8.1f} ms")
-    print(f"ratio: {t_ref / t_ours:.1f}x")
+    print(f"ratio: {t_ref / t_fresh:.1f}x (distinct points)")
     print(f"check  GM {20 * np.log10(ref['gm']):.3f} dB vs {ours['gain_margin_db']:.3f} dB, "
           f"PM {ref['pm']:.2f} vs {ours['phase_margin_deg']:.2f} deg, "
           f"peak accel {ref['peak']:.3f} vs {ours['peak_lateral_accel_pct_g']:.3f} %g, "

@@ -41,6 +41,13 @@ __all__ = ["exact_response_batch", "assess_fractional_exact_batch"]
 FAMILIES = ("fo-skyhook", "fo-integrator-skyhook", "fo-self-zero-skyhook")
 ALL_METRICS = frozenset({"ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak"})
 GRAVITY_PCT = 100.0 / 9.81
+#: Eigenvector condition κ_F up to which the deflection approximants' peak is taken from their modal response.
+#: Their 40-50 Oustaloup pairs over many decades have κ_F ≈ 6e6-9e7 (tifCsky), above the general limits (1e6 for
+#: the peak, 1e7 for the modal form), which would send every point to the per-point FOH method (31 ms of the
+#: 36 ms a point cost). The modal response's round-off grows like ~0.1 ε κ_F (PEAK_COND_LIMIT's note): ≤ 2e-8
+#: relative at this limit, a thousandth of the approximants' own error (the finest two differ by ~1e-3 mm of
+#: ~60 mm, 2e-5 relative), which the deflection carries anyway.
+DEFLECTION_COND_LIMIT = 1e9
 
 
 def _chi(m: np.ndarray, k_s: np.ndarray, K: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -192,12 +199,12 @@ def assess_fractional_exact_batch(vehicle_params: Mapping[str, np.ndarray] | Qua
         for approx in members:
             Ak, Bk, Ck, Dk = approximant_batch(family, ps, approx).to_ss(approx.realisation)
             A, B, _, C_defl = close_active_loop_batch(ms_, ks_, Ak, Bk, Ck, Dk, measured="zm_ddot")
-            modal = modal_batch(A)
+            modal = modal_batch(A, cond_limit=DEFLECTION_COND_LIMIT)
             if not np.all(modal.stable):
                 i = int(idx[np.nonzero(~modal.stable)[0][0]])
                 raise ParameterError("approximant", approx, "a stable approximant of a stable exact loop",
                                      "design point " + ", ".join(f"{k}={v[i]:g}" for k, v in p.items()))
-            pk = peak_abs_output_batch(A, B, C_defl, None, tk, uk[:, 0], modal=modal)
+            pk = peak_abs_output_batch(A, B, C_defl, None, tk, uk[:, 0], modal=modal, cond_limit=DEFLECTION_COND_LIMIT)
             vals.append(1e3 * pk.peak)
             lams.append(modal.lam)
             out["_fallback_peak"][idx] |= pk.fallback

@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import sys
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -22,7 +23,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402  (must follow matplotlib.use)
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
@@ -124,7 +124,11 @@ def save_figure(
         return write_bytes_atomic(path, figure_png_bytes(fig, dpi=dpi, metadata=metadata))
     finally:
         if close and isinstance(fig, Figure):
-            plt.close(fig)
+            # figures from new_figure are not pyplot's; one a caller made with pyplot is released from it (pyplot
+            # is not imported here: 0.14 s of every command's start-up)
+            pyplot = sys.modules.get("matplotlib.pyplot")
+            if pyplot is not None:
+                pyplot.close(fig)
 
 
 #: How :func:`mark_regions` draws each kind of region: hatch, edge colour, legend label.
