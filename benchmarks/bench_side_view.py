@@ -112,6 +112,9 @@ def main() -> None:
     t_pc, c_pc = best_of(lambda: python_control_point(v, c_t0, w_fc0, zeta0, ev, args.pade), rep_pc)
     ctrl0 = SelfZeroSkyhook(c_t0, w_fc0, zeta0)
     t_sp, c_sp = best_of(lambda: ev.assess(ctrl0), rep_sp)
+    # like for like: only the metrics (a) computes (assess's ``only``), not the whole loop-goal library
+    same = frozenset(KEYS)
+    t_same, c_same = best_of(lambda: ev.assess(ctrl0, only=same), rep_sp)
 
     c_t, w_fc, zeta = np.meshgrid(np.linspace(30e3, 300e3, shape[0]), np.linspace(0.3, 4.0, shape[1]),
                                   np.linspace(0.3, 1.5, shape[2]), indexing="ij")
@@ -128,7 +131,10 @@ def main() -> None:
           f"{os.cpu_count()} CPUs, {load}")
     print("                                          wall (min)      CPU (min)")
     print(f"(a) python-control + Padé, one point : {t_pc * 1e3:9.1f} ms   {c_pc * 1e3:9.1f} ms")
-    print(f"(b) SideViewEvaluator.assess, 1 point: {t_sp * 1e3:9.2f} ms   {c_sp * 1e3:9.2f} ms")
+    print(f"(b) SideViewEvaluator.assess, 1 point: {t_sp * 1e3:9.2f} ms   {c_sp * 1e3:9.2f} ms   (every metric: "
+          "margins, disk margins, ||T||, ||KS||, N_MV)")
+    print(f"(b') the same, (a)'s metrics only    : {t_same * 1e3:9.2f} ms   {c_same * 1e3:9.2f} ms"
+          f"   ratio (a)/(b') = {t_pc / t_same:.1f}x wall, {c_pc / c_same:.1f}x CPU")
     print(f"(c) batched, per point (N = {N})    : {t_b / N * 1e3:9.3f} ms   {c_b / N * 1e3:9.3f} ms"
           f"   (total {t_b:.2f} s wall)")
     for label, (a, b, c) in (("wall", (t_pc, t_sp, t_b / N)), ("CPU ", (c_pc, c_sp, c_b / N))):

@@ -180,14 +180,17 @@ class SideViewEvaluator:
         return sigma, err
 
 
-    def loop_metrics(self, controller: Any, w: np.ndarray) -> dict[str, float]:
+    def loop_metrics(self, controller: Any, w: np.ndarray, want: frozenset[str] | None = None) -> dict[str, float]:
         """‖S‖∞ and margins of each loop broken at its actuator (the other closed), worst of the two; and the
-        multiloop disk margin, both loops broken at once (:func:`railtune.lti.margins.multiloop_disk_margin`)."""
+        multiloop disk margin, both loops broken at once (:func:`railtune.lti.margins.multiloop_disk_margin`);
+        ``want`` (keys) skips what is not asked for (an optimiser's constraints, a like-for-like benchmark)."""
         out = loop_set_metrics({side: siso_response(self.vehicle.loop_at_a_time(controller, side))
-                                for side in ("front", "rear")}, w)
-        L = self.vehicle.loop_at_actuators(controller)
-        out["disk_margin_multiloop_alpha"] = multiloop_disk_margin(lambda x: L.freqresp(x), w)[0]
-        out["control_sensitivity_peak"] = hinf_peak(self.vehicle.noise_to_commands(controller))[0] / 1e3
+                                for side in ("front", "rear")}, w, want)
+        if want is None or "disk_margin_multiloop_alpha" in want:
+            L = self.vehicle.loop_at_actuators(controller)
+            out["disk_margin_multiloop_alpha"] = multiloop_disk_margin(lambda x: L.freqresp(x), w)[0]
+        if want is None or "control_sensitivity_peak" in want:
+            out["control_sensitivity_peak"] = hinf_peak(self.vehicle.noise_to_commands(controller))[0] / 1e3
         return out
 
     # ------------------------------------------------------------------ one point
@@ -232,7 +235,7 @@ class SideViewEvaluator:
                          "phase_margin_deg", "disk_margin_alpha", "disk_margin_multiloop_alpha",
                          "complementary_sensitivity_peak", "control_sensitivity_peak"}
             if want & loop_keys:
-                values.update(self.loop_metrics(controller, default_omega(loop.poles())))
+                values.update(self.loop_metrics(controller, default_omega(loop.poles()), frozenset(want)))
         if comfort:
             values.update(self.n_mv(controller if active else None))
         return SideViewMetrics(values, True)

@@ -78,20 +78,26 @@ def band_variances(edges: np.ndarray, response: Any, delays: np.ndarray, psd_lev
     return out[0], out[1]
 
 
-def loop_set_metrics(loops: dict[str, Any], w: np.ndarray) -> dict[str, float]:
+def loop_set_metrics(loops: dict[str, Any], w: np.ndarray, want: frozenset[str] | None = None) -> dict[str, float]:
     """‖S‖∞ per loop (``{side: L(ω)}``), the larger as ``sensitivity_peak``, the smaller gain margin [dB],
     |phase margin| [deg] and disk margin α of the loops, and the larger ‖T‖∞
-    (:func:`railtune.lti.loop.response_loop_metrics`, loop at a time)."""
+    (:func:`railtune.lti.loop.response_loop_metrics`, loop at a time); ``want`` (keys) skips the rest."""
     out: dict[str, float] = {}
     keys = ("gain_margin_db", "phase_margin_deg", "disk_margin_alpha", "complementary_sensitivity_peak")
+    if want is not None:
+        keys = tuple(k for k in keys if k in want)
+    peaks = want is None or bool(want & {"sensitivity_peak", *(f"sensitivity_peak_{side}" for side in loops)})
     each = []
     for side, L in loops.items():
-        out[f"sensitivity_peak_{side}"] = sensitivity_peak_of(L, w)[0]
-        each.append(response_loop_metrics(L, w, want=frozenset(keys)))
-    out["sensitivity_peak"] = max(out[f"sensitivity_peak_{side}"] for side in loops)
-    for k in keys[:3]:
-        out[k] = min(m[k] for m in each)
-    out["complementary_sensitivity_peak"] = max(m["complementary_sensitivity_peak"] for m in each)
+        if peaks:
+            out[f"sensitivity_peak_{side}"] = sensitivity_peak_of(L, w)[0]
+        if keys:
+            each.append(response_loop_metrics(L, w, want=frozenset(keys)))
+    if peaks:
+        out["sensitivity_peak"] = max(out[f"sensitivity_peak_{side}"] for side in loops)
+    for k in keys:
+        pick = max if k == "complementary_sensitivity_peak" else min
+        out[k] = pick(m[k] for m in each)
     return out
 
 
