@@ -11,8 +11,9 @@ Times (minimum wall time over ``--repeat`` runs of a fresh ``python -m railtune`
     target ≤ 60 s).
 
 Beside (a) and (b), the same work done the straightforward python-control way (``bench_quarter_car.py``'s
-``python_control_point``) in the same run: (a) one point; (b) a sample of 40 stable grid points, extrapolated
-to the 10⁴ (stated as such), plus the interpreter start-up. The ratio is printed.
+``python_control_point``) in the same run: (a) one point as a whole script in a fresh process (imports of
+python-control and SciPy included, JSON printed); (b) a sample of 40 stable grid points in this process,
+extrapolated to the 10⁴ (stated as such), plus that script's start-up. The ratio is printed.
 """
 
 from __future__ import annotations
@@ -54,13 +55,19 @@ def main() -> None:
     args = ap.parse_args()
     start = command_time(["--version"], args.repeat)
     grad, irr = GradientProfile(), VerticalIrregularity()
-    t = time.perf_counter()
-    python_control_point(30e3, 700e3, 190e3, 1.0, 0.707, grad, irr)
-    pc_one = time.perf_counter() - t
+    here = str(Path(__file__).parent)
+    script = (f"import json, sys; sys.path.insert(0, {here!r}); from bench_quarter_car import python_control_point; "
+              "from railtune.track import GradientProfile, VerticalIrregularity; print(json.dumps("
+              "python_control_point(30e3, 700e3, 190e3, 1.0, 0.707, GradientProfile(), VerticalIrregularity())))")
+    pc_one = float("inf")
+    for _ in range(args.repeat):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-c", script], env=ENV, check=True, stdout=subprocess.DEVNULL)
+        pc_one = min(pc_one, time.perf_counter() - t)
     t_assess = command_time(ASSESS, args.repeat)
     print(f"interpreter + `railtune --version`:          {start:6.2f} s")
-    print(f"(a) railtune assess quarter-car --json:       {t_assess:6.2f} s   python-control, one point: "
-          f"{pc_one + start:6.2f} s (incl. the same start-up)   ratio {(pc_one + start) / t_assess:.1f}x")
+    print(f"(a) railtune assess quarter-car --json:       {t_assess:6.2f} s   python-control, one point as a script: "
+          f"{pc_one:6.2f} s   ratio {pc_one / t_assess:.1f}x")
     rng = np.random.default_rng(0)
     sample = [(rng.uniform(50e3, 400e3), rng.uniform(0.1, 4.0), rng.uniform(0.3, 1.5)) for _ in range(60)]
     t = time.perf_counter()
@@ -74,7 +81,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as out:
         t_sweep = command_time(["sweep", "quarter-car", "--controller", "self-zero-skyhook", "--grid", *GRID,
                                 "--out", out, "--quiet"], args.repeat)
-    pc_sweep = start + per_point * 10_000
+    pc_sweep = pc_one + per_point * 10_000
     print(f"(b) railtune sweep, 10^4 points, csv+figure:  {t_sweep:6.2f} s   python-control: {pc_sweep:6.0f} s "
           f"(extrapolated from {done} stable points, {per_point * 1e3:.0f} ms each)   ratio {pc_sweep / t_sweep:.0f}x")
     if args.reproduce:

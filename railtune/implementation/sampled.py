@@ -42,7 +42,7 @@ from railtune.errors import ParameterError, check_int, check_positive
 from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
 from railtune.lti.c2d import C2D_METHODS
 from railtune.lti.statespace import StateSpace
-from railtune.lti.timeresp import foh_matrices
+from railtune.lti.timeresp import foh_matrices, zoh_matrices
 from railtune.params import Param
 from railtune.track import GradientProfile, VerticalIrregularity
 
@@ -79,12 +79,6 @@ class SampledLoop:
 
     def stable(self) -> bool:
         return bool(np.all(np.abs(self.poles()) < 1.0 - 1e-12))
-
-
-def _hold(A: np.ndarray, B: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:
-    """(e^{Aτ}, ∫₀^τ e^{As} ds B): the zero-order-hold part of :func:`railtune.lti.timeresp.foh_matrices`."""
-    Phi, Gam, _ = foh_matrices(A, B, tau)
-    return Phi, Gam
 
 
 def _noise_cov(A: np.ndarray, BWB: np.ndarray, tau: float) -> np.ndarray:
@@ -158,7 +152,7 @@ def sampled_loop(vehicle: Any, controller: Any, fs: float, method: str = "tustin
     A, Bu, Bw, Cy, Dyu = with_antialias(P.A, P.B[:, [iu]], P.B[:, [iw]], P.C[iy], float(P.D[iy, iu]),
                                         P.D[iy, [iw]], aa)
     Cz = np.hstack([P.C[rows], np.zeros((len(rows), A.shape[0] - P.A.shape[0]))])
-    Phi, Gam = _hold(A, Bu, 1.0 / dc.fs)
+    Phi, Gam = zoh_matrices(A, Bu, 1.0 / dc.fs)
     Abig, F = lifted_loop(Phi, Gam, Cy, Dyu, K, delay)
     return SampledLoop(dc, A, Bw, Bu, Cz, P.D[rows][:, [iu]], Abig, F, A.shape[0], delay, Cy, Dyu, Phi, Gam)
 
@@ -215,7 +209,7 @@ def _ride_variance(loop: SampledLoop, W: float, order: int) -> float:
     total = 0.0
     for xi, wi in zip(x, w):
         tau = xi * T
-        E, Gt = _hold(loop.A, loop.Bu, tau)
+        E, Gt = zoh_matrices(loop.A, loop.Bu, tau)
         M = cz @ E @ Sx + (cz @ Gt[:, 0] + dz) * loop.F
         total += wi * (M @ Sigma @ M + cz @ _noise_cov(loop.A, BWB, tau) @ cz)
     return float(total)

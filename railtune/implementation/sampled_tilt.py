@@ -49,7 +49,6 @@ from railtune.implementation.digital import DigitalController, SampleRateWarning
 from railtune.implementation.fixedpoint import quantisations
 from railtune.implementation.sampled import (
     STANDARD_RATES_HZ,
-    _hold,
     antialias_filter,
     descending_rates,
     lifted_loop,
@@ -58,6 +57,7 @@ from railtune.implementation.sampled import (
 from railtune.lti import StateSpace, pwl_response
 from railtune.lti.margins import bandwidth_from_sensitivity, loop_margins, sensitivity_peak
 from railtune.lti.statespace import series
+from railtune.lti.timeresp import zoh_matrices
 from railtune.metrics.tilt_evaluator import TILT_EXTRA_KEYS, TILT_METRIC_KEYS, TiltEvaluator
 from railtune.metrics.tilt_precedence import is_command_driven
 
@@ -105,7 +105,7 @@ def _channel(ev: TiltEvaluator, aa_hz: float, aa_order: int) -> _Channel:
 
 def _discrete_plant(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float, T: float, z: np.ndarray) -> np.ndarray:
     """C (zI − Φ)⁻¹ Γ + D of the ZOH-sampled SISO plant (A, B, C, D) at the points ``z``."""
-    Phi, Gam = _hold(A, B.reshape(-1, 1), T)
+    Phi, Gam = zoh_matrices(A, B.reshape(-1, 1), T)
     n = A.shape[0]
     R = z[:, None, None] * np.eye(n)[None] - Phi[None]
     X = np.linalg.solve(R, np.broadcast_to(Gam.astype(complex), (len(z), n, 1)))[:, :, 0]
@@ -188,7 +188,7 @@ def _curve(ev: TiltEvaluator, ch: _Channel, K: StateSpace, fs: float, delay: int
     grid = on_grid(ev, T / m)
     A, Bu, Cc, Duc = ch.A, ch.Bu.reshape(-1, 1), ch.C, ch.Du
     y = pwl_response(StateSpace(A, ch.Bw, Cc, ch.Dw), grid.tk, grid.uk, grid.t)[0]   # the track, δ_ti = 0
-    Ph, Gh = _hold(A, Bu, T / m)
+    Ph, Gh = zoh_matrices(A, Bu, T / m)
     n = A.shape[0]
     Ms, Ns = np.empty((m, 4, n)), np.empty((m, 4))
     P, G = np.eye(n), np.zeros(n)
@@ -247,7 +247,7 @@ def sampled_tilt_metrics(evaluator: TiltEvaluator, controller: Any, fs: float, m
     K = StateSpace.from_zpk(*(dc.discrete if dc.discrete is not None else sos2zpk(dc.sos)))
     T = 1.0 / dc.fs
     ch = _channel(evaluator, aa_hz, aa_order)
-    PhiT, GamT = _hold(ch.A, ch.Bu.reshape(-1, 1), T)
+    PhiT, GamT = zoh_matrices(ch.A, ch.Bu.reshape(-1, 1), T)
     Abig, _ = lifted_loop(PhiT, GamT, ch.C[3], float(ch.Du[3]), K, delay)
     out: dict[str, Any] = {"fs_hz": dc.fs, "method": method, "delay": delay, "aa_hz": aa_hz,
                            "stable": bool(np.all(np.abs(np.linalg.eigvals(Abig)) < 1.0 - 1e-12))}

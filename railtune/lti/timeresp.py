@@ -25,8 +25,8 @@ from railtune.errors import ParameterError, check_int
 from railtune.lti.scalar_search import fminbound
 from railtune.lti.statespace import StateSpace
 
-__all__ = ["siso_response", "foh_matrices", "pwl_response", "pwl_response_modal", "peak_abs_output", "PeakResult",
-           "ModalForm", "modal_form", "held_input_response"]
+__all__ = ["siso_response", "foh_matrices", "zoh_matrices", "pwl_response", "pwl_response_modal", "peak_abs_output",
+           "PeakResult", "ModalForm", "modal_form", "held_input_response"]
 
 EIGVEC_COND_LIMIT = 1e7   # Frobenius estimate; modal round-off ~ cond·eps stays below 1e-9
 #: lobes of |y| refined (and reported) when their sampled value is within this fraction of the peak
@@ -42,6 +42,13 @@ def foh_matrices(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np
     M[n:n + m, n + m:] = np.eye(m)
     E = expm(M)
     return E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
+
+
+def zoh_matrices(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(Φ, Γ) = (e^{Ah}, ∫₀ʰ e^{Aσ}dσ B): the zero-order hold over ``h`` [s] (the first two blocks of
+    :func:`foh_matrices`' exponential: exact, and the same numbers)."""
+    Phi, Gam, _ = foh_matrices(A, B, h)
+    return Phi, Gam
 
 
 def _input_at(t: np.ndarray, t_knots: np.ndarray, u_knots: np.ndarray) -> np.ndarray:
