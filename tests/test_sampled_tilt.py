@@ -100,12 +100,48 @@ def test_a_computation_delay_costs_phase_and_a_low_rate_is_unstable(cf8):
     assert slow["stable"] is False and "pct_standing" not in slow
 
 
+@pytest.mark.parametrize("delay", [0, 1])
+def test_design_plant_loop_stability_against_python_control(cf8, delay):
+    """The sampled loop around the loop plant (eq. (6)) whose margins are reported: stable or not as python-control's
+    ZOH discretisation of eq. (6) closed with the same discrete controller says (its poles inside the unit circle),
+    at rates from where it holds to where it fails."""
+    import control
+    from scipy.signal import sos2zpk
+
+    from railtune.implementation.sampled_tilt import _loop_plant_ss
+
+    ev, ctrl, _ = cf8
+    G = _loop_plant_ss(ev)
+    verdicts = []
+    for fs in (4.0, 8.0, 15.0, 30.0, 100.0):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SampleRateWarning)
+            ours = sampled_tilt_metrics(ev, ctrl, fs, delay=delay, only=("loop",))
+            dc = digital_controller(ctrl, fs, "tustin", None, legacy="K")
+        if not ours["stable"]:
+            assert "design_plant_closed_loop_stable" not in ours
+            continue
+        Gd = control.c2d(control.ss(G.A, G.B, G.C, G.D), 1.0 / fs, "zoh")
+        # the measurement is taken just before the update (the command of the previous period in its D term)
+        Gd = control.ss(Gd.A, Gd.B, Gd.C, 0.0, 1.0 / fs) + control.ss([[0.0]], [[1.0]], Gd.D, 0.0, 1.0 / fs)
+        z, p, k = dc.discrete if dc.discrete is not None else sos2zpk(dc.sos)
+        Kd = control.tf(np.real(np.poly(z)) * k, np.real(np.poly(p)), 1.0 / fs)
+        if delay:
+            Kd = Kd * control.tf([1.0], [1.0, 0.0], 1.0 / fs)
+        loop = control.feedback(Gd, Kd)
+        reference = bool(np.all(np.abs(loop.poles()) < 1.0 - 1e-12))
+        assert ours["design_plant_closed_loop_stable"] == reference, fs
+        verdicts.append(reference)
+    assert verdicts and all(verdicts[-2:])                       # stable at the usual rates
+
+
 def test_cli_assess_tilt_with_a_sample_rate(cf8, capsys):
     ev, ctrl, _ = cf8
     assert main(["assess", "tilt", "--controller", "table4", "--set", "row=CF8", "fs=500", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert list(out) == [*TILT_METRIC_KEYS, *TILT_EXTRA_KEYS, "fs_hz", "c2d", "delay", "substeps",
-                         "ride_quality_abs_error_pct_g", "aa_hz"]
+                         "ride_quality_abs_error_pct_g", "aa_hz", "design_plant_closed_loop_stable"]
+    assert out["design_plant_closed_loop_stable"] is True
     direct = sampled_tilt_metrics(ev, ctrl, 500.0)
     for k in COMPARED:
         assert out[k] == pytest.approx(direct[k], rel=1e-12), k

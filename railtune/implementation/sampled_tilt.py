@@ -221,11 +221,13 @@ class SampledTiltMetrics:
 
     def as_dict(self) -> dict[str, Any]:
         """The tilt contract keys (:data:`TILT_METRIC_KEYS`), ``n_mv`` (null), then the sample rate, method, delay,
-        the grid's points per sample and the ride quality's error bound."""
+        the grid's points per sample, the ride quality's error bound, the anti-aliasing corner and whether the
+        sampled loop around the loop plant (eq. (6)) is stable (null when unstable or the loop was not asked)."""
         v = self.values
         return {**{k: v.get(k) for k in (*TILT_METRIC_KEYS, *TILT_EXTRA_KEYS)}, "fs_hz": v["fs_hz"],
                 "c2d": v["method"], "delay": v["delay"], "substeps": v.get("substeps"),
-                "ride_quality_abs_error_pct_g": v.get("ride_quality_abs_error_pct_g"), "aa_hz": v.get("aa_hz", 0.0)}
+                "ride_quality_abs_error_pct_g": v.get("ride_quality_abs_error_pct_g"), "aa_hz": v.get("aa_hz", 0.0),
+                "design_plant_closed_loop_stable": v.get("design_plant_closed_loop_stable")}
 
 
 def sampled_tilt_metrics(evaluator: TiltEvaluator, controller: Any, fs: float, method: str = "tustin",
@@ -261,6 +263,11 @@ def sampled_tilt_metrics(evaluator: TiltEvaluator, controller: Any, fs: float, m
         out.update(ride_quality_pct_g=rq, ride_quality_abs_error_pct_g=err, ride_quality_degradation_pct=deg)
     if "loop" in only:
         G = _loop_plant_ss(evaluator) if ch.filter is None else series(_loop_plant_ss(evaluator), ch.filter)
+        # the margins are the loop plant's (eq. (6) for the paper's vehicle): whether the sampled loop closed
+        # around it is stable, as the continuous assessment reports it (a margin of an unstable loop misleads)
+        PhiG, GamG = zoh_matrices(G.A, G.B[:, :1], T)
+        AG, _ = lifted_loop(PhiG, GamG, G.C[0], float(G.D[0, 0]), K, delay)
+        out["design_plant_closed_loop_stable"] = bool(np.all(np.abs(np.linalg.eigvals(AG)) < 1.0 - 1e-12))
         # up to just below Nyquist, where L is real (z = −1): rounding decides the sign of Im L exactly there
         w = np.geomspace(1e-3, 0.9999 * math.pi * dc.fs, 4000)
 
