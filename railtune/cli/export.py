@@ -28,6 +28,8 @@ from railtune.implementation.ccode import c_sources
 from railtune.implementation.digital import SampleRateWarning, digital_controller
 from railtune.implementation.fixedarith import fixed_point
 from railtune.implementation.fmu import export_fmu
+from railtune.implementation.roundoff import fixed_point_ride_quality
+from railtune.metrics.registry import evaluation_of
 from railtune.report import atomic_output_dir, build_manifest, write_manifest
 from railtune.spec import assessment
 from railtune.studies.files import load_study
@@ -49,11 +51,12 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
             raise ParameterError("--study", args.study, "either --study FILE [--name NAME] or --controller/--set")
         controller, vehicle, design = _from_study(args.study, args.name)
         source = {"study": str(args.study), "name": args.name}
+        scenario = None
     else:
         if args.controller is None:
             raise ParameterError("--controller", None, "a controller family, or --study FILE")
         a = assessment(args.model, args.controller, params, source="cli")
-        controller, vehicle = a.controller, a.vehicle
+        controller, vehicle, scenario = a.controller, a.vehicle, a.scenario
         design = f"{a.kind} / {a.family.name}: {a.family.describe(a.controller_params)}"
         source = {"model": a.kind, "controller": a.family.name, "parameters": params}
     if controller is None:
@@ -65,11 +68,19 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
                                 legacy=vehicle.legacy_sign_convention, provenance={"railtune design": design})
     meta = {"design": design, "vehicle": vehicle.title}
     fixed = None
+    rounding: dict[str, Any] | None = None
     if args.fixed is not None:
         fixed = fixed_point(dc, args.fixed, args.full_scale, args.horizon_s)
         notes.append(f"fixed point {args.fixed} bits: error bound {fixed.error_bound:.4g} on the command "
                      f"({100.0 * fixed.error_bound / fixed.output_range:.3g} % of its worst-case range "
                      f"{fixed.output_range:.4g}), rounding noise r.m.s. {fixed.noise_rms:.4g}")
+        if evaluation_of(vehicle).name == "vertical":          # what the rounding noise does to ride quality
+            irregularity = scenario.irregularity() if scenario is not None else None
+            rounding = fixed_point_ride_quality(vehicle, controller, dc, fixed, irregularity=irregularity)
+            if rounding["stable"]:
+                notes.append(f"ride quality with it at {dc.fs:g} Hz: {rounding['ride_quality_pct_g']:.4g} %g "
+                             f"({rounding['ride_quality_quantised_pct_g']:.4g} with the quantised coefficients alone, "
+                             f"the rounding noise's part {rounding['ride_quality_roundoff_pct_g']:.3g} %g)")
     elif args.full_scale != 1.0 or args.horizon_s is not None:
         raise ParameterError("--full-scale/--horizon-s", args.full_scale, "given together with --fixed W")
     files = c_sources(dc, meta, args.prefix, fixed=fixed)
@@ -84,6 +95,8 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
                            "coefficient_frac_bits": [list(f) for f in fixed.coefficients.frac_bits],
                            "error_bound": fixed.error_bound, "noise_rms": fixed.noise_rms,
                            "output_range": fixed.output_range}
+        if rounding is not None:
+            config["fixed"]["sampled_ride_quality"] = rounding
     final = Path(args.out)
     written = [*files, "manifest.json"]
     with atomic_output_dir(final) as tmp:

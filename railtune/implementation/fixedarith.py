@@ -42,7 +42,7 @@ from railtune.errors import ParameterError, check_int, check_positive
 from railtune.implementation.digital import DigitalController
 from railtune.implementation.fixedpoint import QuantisedCoefficients, quantise
 
-__all__ = ["FixedPointController", "fixed_point", "FIXED_WORD_BITS"]
+__all__ = ["FixedPointController", "fixed_point", "noise_sources", "FIXED_WORD_BITS"]
 
 #: Word lengths of the fixed-point C code [bits] (states stored as int32_t, accumulators int64_t).
 FIXED_WORD_BITS = (8, 32)
@@ -74,6 +74,10 @@ class FixedPointController:
     @property
     def sos(self) -> np.ndarray:
         return self.coefficients.sos
+
+    def noise_sources(self) -> list[tuple[float, np.ndarray]]:
+        """(variance per sample, path sections) of every independent rounding source (:func:`noise_sources`)."""
+        return noise_sources(self.sos, self.frac_in, self.frac_out, self.frac_s1, self.frac_s2)
 
     def reference_output(self, y: np.ndarray) -> np.ndarray:
         """u = −K_q y in double precision: the same sections with the quantised coefficients, no rounding."""
@@ -231,15 +235,31 @@ def fixed_point(dc: DigitalController, word_bits: int, full_scale: float = 1.0,
     h = _impulse(sos, n)
     gain = float(np.sum(np.abs(h)))
     bound = 2.0 ** -(frac_in + 1) * gain
-    variance = 4.0 ** -frac_in / 12.0 * float(np.sum(h * h))
+    sources = noise_sources(sos, frac_in, fo, f1, f2)
+    variance = sources[0][0] * float(np.sum(h * h))
     for i in range(len(sos)):
-        g = _impulse(np.vstack([np.array([[1.0, 0.0, 0.0, *sos[i, 3:]]]), sos[i + 1:]]), n)
+        g = _impulse(sources[i + 1][1], n)
         bound += (2.0 ** -(fo[i] + 1) + 2.0 ** -(f1[i] + 1) + 2.0 ** -(f2[i] + 1)) * float(np.sum(np.abs(g)))
-        variance += (4.0 ** -fo[i] + 4.0 ** -f1[i] + 4.0 ** -f2[i]) / 12.0 * float(np.sum(g * g))
+        variance += sources[i + 1][0] * float(np.sum(g * g))
     fp = FixedPointController(w, full_scale, q, frac_in, tuple(fo), tuple(f1), tuple(f2), float(bound),
                               dc.output_sign, horizon, full_scale * gain, math.sqrt(variance))
     _check_accumulators(fp)
     return fp
+
+
+def noise_sources(sos: np.ndarray, frac_in: int, frac_out: tuple[int, ...] | list[int],
+                  frac_s1: tuple[int, ...] | list[int], frac_s2: tuple[int, ...] | list[int]
+                  ) -> list[tuple[float, np.ndarray]]:
+    """The rounding noise of the fixed-point cascade as independent white sources at the command (module
+    docstring): (variance [command units²] per sample, the sections from the source to the command) — the input
+    sample's rounding (LSB²/12) through every section, then per section i its three roundings (output and both
+    states, each LSB²/12 of its own format) through 1/A_i(z) and the sections after it. The states' extra delays
+    change no spectrum, so a section's three sources share one path."""
+    out = [(4.0 ** -frac_in / 12.0, np.asarray(sos, float))]
+    for i in range(len(sos)):
+        path = np.vstack([np.array([[1.0, 0.0, 0.0, *sos[i, 3:]]]), sos[i + 1:]])
+        out.append(((4.0 ** -frac_out[i] + 4.0 ** -frac_s1[i] + 4.0 ** -frac_s2[i]) / 12.0, path))
+    return out
 
 
 def _check_accumulators(fp: FixedPointController) -> None:

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from railtune._scipy_lazy import butter, expm, matrix_balance, solve_discrete_lyapunov
+from railtune._scipy_lazy import butter, expm, matrix_balance, solve_discrete_lyapunov, sos2zpk
 from railtune.comfort.ride_quality import to_pct_g
 from railtune.errors import ParameterError, check_int, check_positive
 from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
@@ -46,9 +46,9 @@ from railtune.lti.timeresp import foh_matrices, zoh_matrices
 from railtune.params import Param
 from railtune.track import GradientProfile, VerticalIrregularity
 
-__all__ = ["SampledLoop", "sampled_loop", "lifted_loop", "antialias_filter", "with_antialias", "sampled_metrics",
-           "descending_rates", "lowest_sample_rate", "SAMPLED_METRICS", "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS",
-           "SampledMetrics", "assess_sampled"]
+__all__ = ["SampledLoop", "sampled_loop", "lifted_loop", "ride_variance", "gauss_legendre_01", "antialias_filter",
+           "with_antialias", "sampled_metrics", "descending_rates", "lowest_sample_rate", "SAMPLED_METRICS",
+           "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics", "assess_sampled"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,15 +130,17 @@ def with_antialias(A: np.ndarray, Bu: np.ndarray, Bw: np.ndarray, Cy: np.ndarray
 
 
 def sampled_loop(vehicle: Any, controller: Any, fs: float, method: str = "tustin", delay: int = 0,
-                 prewarp_hz: float | None = None, aa_hz: float = 0.0, aa_order: int = 2) -> SampledLoop:
+                 prewarp_hz: float | None = None, aa_hz: float = 0.0, aa_order: int = 2,
+                 digital: DigitalController | None = None) -> SampledLoop:
     """The sampled-data loop of a vertical ``vehicle`` (one actuator, one disturbance) with ``controller`` run at
     ``fs`` [Hz] by ``method``, ``delay`` samples of computation delay (0 or 1), an anti-aliasing Butterworth of
-    ``aa_order`` at ``aa_hz`` before the sampler (0: none, :func:`antialias_filter`)."""
+    ``aa_order`` at ``aa_hz`` before the sampler (0: none, :func:`antialias_filter`); ``digital``: this digital
+    controller instead of discretising ``controller`` (e.g. its quantised coefficients)."""
     delay = check_int("delay", delay, 0)
     if delay > 1:
         raise ParameterError("delay", delay, "0 or 1 sample")
-    dc = digital_controller(controller, fs, method, prewarp_hz, legacy=vehicle.legacy_sign_convention)
-    zd, pd, kd = dc.discrete
+    dc = digital or digital_controller(controller, fs, method, prewarp_hz, legacy=vehicle.legacy_sign_convention)
+    zd, pd, kd = dc.discrete if dc.discrete is not None else sos2zpk(dc.sos)
     K = StateSpace.from_zpk(zd, pd, kd)                 # K(z): the cascade realisation holds in z as in s
     P = vehicle.state_space()
     act, dist = vehicle.actuators[0].name, vehicle.disturbances[0].name
@@ -187,12 +189,15 @@ def lifted_loop(Phi: np.ndarray, Gam: np.ndarray, Cy: np.ndarray, Dyu: float, K:
     return Abig, F
 
 
-def _gl(order: int) -> tuple[np.ndarray, np.ndarray]:
+def gauss_legendre_01(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Legendre nodes and weights of ``order`` points on [0, 1] (the hold interval in units of T)."""
     x, w = np.polynomial.legendre.leggauss(order)
     return 0.5 * (x + 1.0), 0.5 * w
 
 
-def _ride_variance(loop: SampledLoop, W: float, order: int) -> float:
+def ride_variance(loop: SampledLoop, W: float, order: int) -> float:
+    """The time-averaged variance of the body acceleration for white track velocity of intensity ``W`` (module
+    docstring: Lyapunov at the instants, Gauss–Legendre of ``order`` over the hold interval)."""
     T, n = loop.T, loop.n
     BWB = W * (loop.Bw @ loop.Bw.T)
     Qd = _noise_cov(loop.A, BWB, T)
@@ -205,7 +210,7 @@ def _ride_variance(loop: SampledLoop, W: float, order: int) -> float:
     Sx = np.zeros((n, N))
     Sx[:, :n] = np.eye(n)
     cz, dz = loop.Cz[0], float(loop.Dzu[0, 0])
-    x, w = _gl(order)
+    x, w = gauss_legendre_01(order)
     total = 0.0
     for xi, wi in zip(x, w):
         tau = xi * T
@@ -269,9 +274,9 @@ def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tus
                 "min_damping_pct": None, "sensitivity_peak": None}
     if "ride_quality_pct_g" in only:
         W = irregularity.velocity_psd_level / 2.0
-        rq = to_pct_g(math.sqrt(max(_ride_variance(loop, W, order), 0.0)))
+        rq = to_pct_g(math.sqrt(max(ride_variance(loop, W, order), 0.0)))
         out["ride_quality_pct_g"] = rq
-        coarse = to_pct_g(math.sqrt(max(_ride_variance(loop, W, order // 2), 0.0)))
+        coarse = to_pct_g(math.sqrt(max(ride_variance(loop, W, order // 2), 0.0)))
         out["ride_quality_abs_error_pct_g"] = abs(rq - coarse)
     if "max_deflection_mm" in only:
         out["max_deflection_mm"] = 1e3 * _deflection_peak(loop, gradient, substeps, duration_s)

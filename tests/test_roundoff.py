@@ -1,0 +1,115 @@
+"""Fixed-point rounding noise carried to ride quality (issue 17): the exact sampled-data variance against the
+frequency-domain form, the standard-model variance on the command, and its vanishing as the word grows."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from railtune.controllers.registry import make_controller
+from railtune.implementation.digital import digital_controller
+from railtune.implementation.fixedarith import fixed_point
+from railtune.implementation.roundoff import fixed_point_ride_quality, roundoff_variance
+from railtune.implementation.sampled import sampled_loop, sampled_metrics
+from railtune.models import QuarterCar
+
+
+@pytest.fixture(scope="module")
+def design():
+    qc = QuarterCar()
+    return qc, make_controller("self-zero-skyhook", {"c_t": 190e3, "w_fc": 1.0, "zeta": 0.707})
+
+
+def _frequency_domain_variance(loop, digital, sources, delay: int, points: int = 20000, aliases: int = 20) -> float:
+    """(1/2π)∫ (1/T)|H_zu(jω) H₀(jω)|² |S_u(e^{jωT})|² Φ_d(e^{jωT}) dω over all ω: the command's noise
+    Φ_d = Σ v_i |P_i|², the input sensitivity S_u = 1/(1 + K P̃_d) of the sampled loop, the hold H₀ =
+    (1 − e^{−jωT})/(jω) and the continuous force → acceleration response, folded onto one Nyquist band (midpoint
+    rule: the folded integrand is periodic) with ``aliases`` copies each side, the rest of the hold's aliases in
+    closed form through its feedthrough (Σ_l |H₀(j(ω + lω_s))|² = T²)."""
+    T = 1.0 / digital.fs
+    ws = 2.0 * math.pi * digital.fs
+    w = (np.arange(points) + 0.5) / points * ws - ws / 2.0
+    z = np.exp(1j * w * T)
+    n = loop.n
+    X = np.linalg.solve(z[:, None, None] * np.eye(n)[None] - loop.Phi[None],
+                        np.broadcast_to(loop.Gam.astype(complex), (points, n, 1)))[:, :, 0]
+    Pd = (X @ loop.Cy + loop.Dyu / z) * z ** (-delay)
+    Su = 1.0 / (1.0 + digital.freqresp(w) * Pd)
+    Phid = sum(v * np.abs(signal.sosfreqz(sos, worN=w * T)[1]) ** 2 for v, sos in sources)
+    wl = w[:, None] + np.arange(-aliases, aliases + 1)[None, :] * ws
+    s = 1j * wl
+    cz, dz = loop.Cz[0], float(loop.Dzu[0, 0])
+    Xs = np.linalg.solve(s[..., None, None] * np.eye(n) - loop.A,
+                         np.broadcast_to(loop.Bu.astype(complex), s.shape + (n, 1)))[..., 0]
+    H0 = (1.0 - np.exp(-s * T)) / s
+    folded = np.sum(np.abs((Xs @ cz + dz) * H0) ** 2, axis=1) + dz ** 2 * (T ** 2 - np.sum(np.abs(H0) ** 2, axis=1))
+    return float(np.sum(folded / T * np.abs(Su) ** 2 * Phid) * (ws / points) / (2.0 * math.pi))
+
+
+@pytest.mark.parametrize("fs, delay, word", [(200.0, 0, 16), (200.0, 1, 16), (500.0, 0, 20)])
+def test_rounding_variance_against_the_frequency_domain(design, fs, delay, word):
+    qc, ctrl = design
+    dc = digital_controller(ctrl, fs, "tustin", None, legacy=qc.legacy_sign_convention)
+    fp = fixed_point(dc, word, 5.0)
+    quantised = dataclasses.replace(dc, sos=fp.sos, discrete=None)
+    loop = sampled_loop(qc, ctrl, fs, delay=delay, digital=quantised)
+    ours = roundoff_variance(loop, fp.noise_sources())
+    # measured 5e-12 .. 1.2e-11 (the reference needs a fine grid: the controller's slow pole is at |z| = 0.993)
+    assert ours == pytest.approx(_frequency_domain_variance(loop, quantised, fp.noise_sources(), delay), rel=1e-9)
+
+
+def test_sources_are_the_standard_model_of_the_command_noise(design):
+    """The sources' variances through their paths sum to the command's noise_rms² (the same model, one place)."""
+    qc, ctrl = design
+    dc = digital_controller(ctrl, 200.0, "tustin", None, legacy=qc.legacy_sign_convention)
+    fp = fixed_point(dc, 16, 5.0)
+    impulse = np.zeros(20000)
+    impulse[0] = 1.0
+    total = sum(v * float(np.sum(signal.sosfilt(sos, impulse) ** 2)) for v, sos in fp.noise_sources())
+    assert math.sqrt(total) == pytest.approx(fp.noise_rms, rel=1e-9)
+
+
+def test_fixed_point_ride_quality_adds_the_noise_and_vanishes_with_the_word(design):
+    qc, ctrl = design
+    dc = digital_controller(ctrl, 200.0, "tustin", None, legacy=qc.legacy_sign_convention)
+    floating = sampled_metrics(qc, ctrl, 200.0, only=("ride_quality_pct_g",))["ride_quality_pct_g"]
+    parts = {}
+    for word in (16, 18, 24, 26):                  # 28 bits and more overflow this design's 64-bit accumulators
+        m = fixed_point_ride_quality(qc, ctrl, dc, fixed_point(dc, word, 5.0))
+        assert m["stable"]
+        assert m["ride_quality_pct_g"] ** 2 == pytest.approx(
+            m["ride_quality_quantised_pct_g"] ** 2 + m["ride_quality_roundoff_pct_g"] ** 2, rel=1e-12)
+        parts[word] = m
+    # each bit halves the noise: 8 bits more, 256 times less (to the word-dependent scaling's rounding)
+    ratio = parts[16]["ride_quality_roundoff_pct_g"] / parts[24]["ride_quality_roundoff_pct_g"]
+    assert 128 < ratio < 512
+    # measured: 3.03 %g at 16 bits (the noise dominates: 2.80 of it), 1.240 at 18, 1.1378 at 24 and 26 bits
+    # against 1.13778 in floating point
+    assert parts[26]["ride_quality_pct_g"] == pytest.approx(floating, rel=1e-5)
+    assert parts[16]["ride_quality_pct_g"] > 2.0 * floating
+    assert parts[16]["ride_quality_roundoff_pct_g"] > parts[18]["ride_quality_roundoff_pct_g"]
+
+
+def test_cli_export_fixed_reports_the_ride_quality_with_the_rounding_noise(tmp_path, capsys, design):
+    """`railtune export c --fixed W` on a vertical vehicle: the ride quality the fixed-point controller gives (note
+    and manifest), equal to fixed_point_ride_quality; the tilt vehicle gets no such line."""
+    import json
+
+    from railtune.cli.main import main
+
+    qc, ctrl = design
+    argv = ["export", "c", "--model", "quarter-car", "--controller", "self-zero-skyhook", "--set", "w_fc=1",
+            "--fs", "200", "--fixed", "18", "--full-scale", "5", "--out", str(tmp_path / "qc")]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "ride quality with it at 200 Hz: 1.24 %g (1.14 with the quantised coefficients alone" in out
+    got = json.loads((tmp_path / "qc" / "manifest.json").read_text())["config"]["fixed"]["sampled_ride_quality"]
+    dc = digital_controller(ctrl, 200.0, "tustin", None, legacy=qc.legacy_sign_convention)
+    assert got == fixed_point_ride_quality(qc, ctrl, dc, fixed_point(dc, 18, 5.0))
+    assert main(["export", "c", "--model", "tilt", "--controller", "table4", "--set", "row=CF8", "--fs", "500",
+                 "--fixed", "20", "--horizon-s", "60", "--out", str(tmp_path / "tilt")]) == 0
+    assert "ride quality with it" not in capsys.readouterr().out
