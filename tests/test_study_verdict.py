@@ -1,0 +1,47 @@
+"""A user study's verdict section (issue 20): requirements at the design, objective against passive, the design
+against the study's other schemes; no design; a requirement the assessment does not list."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+
+from railtune.report import KeyValueBlock, Paragraph, TableBlock
+from railtune.studies.files.verdict import VERDICT_TITLE, design_verdict
+
+ASSESSMENT = pd.DataFrame([
+    {"scheme": "passive", "ride_quality_pct_g": 3.45, "max_deflection_mm": 33.8},
+    {"scheme": "controller", "ride_quality_pct_g": 1.34, "max_deflection_mm": 96.7},
+    {"scheme": "design", "ride_quality_pct_g": 2.06, "max_deflection_mm": 60.0},
+])
+DESIGN = {"objective": "ride_quality_pct_g",
+          "constraints": [{"metric": "max_deflection_mm", "upper": 60.0, "lower": None},
+                          {"metric": "min_damping_pct", "upper": None, "lower": 10.0}]}
+
+
+def test_requirements_objective_and_comparison():
+    section = design_verdict(DESIGN, ASSESSMENT, "scheme", metrics={"min_damping_pct": 4.0})
+    assert section.title == VERDICT_TITLE
+    text, checks, comparison = section.blocks
+    assert isinstance(text, Paragraph) and isinstance(checks, TableBlock) and isinstance(comparison, TableBlock)
+    # 60.0 <= 60 holds (bound inclusive); the damping comes from the optimiser's metrics and fails
+    assert text.text.startswith("The design meets 1 of 2 requirements. Objective ride_quality_pct_g = 2.06 (-40.3 % "
+                                "against passive, 3.45).")
+    assert list(checks.dataframe["met"]) == [True, False]
+    assert list(checks.dataframe["requirement"]) == ["max_deflection_mm <= 60", "min_damping_pct >= 10"]
+    row = comparison.dataframe.set_index("metric").loc["ride_quality_pct_g"]
+    assert math.isclose(row["change vs passive [%]"], 100 * (2.06 / 3.45 - 1))
+    assert math.isclose(row["change vs controller [%]"], 100 * (2.06 / 1.34 - 1))
+
+
+def test_a_requirement_nobody_evaluated_is_said_so():
+    section = design_verdict(DESIGN, ASSESSMENT, "scheme")
+    assert list(section.blocks[1].dataframe["met"]) == [True, "not assessed"]
+    assert "meets 1 of 2" in section.blocks[0].text
+
+
+def test_no_design_says_why():
+    section = design_verdict(DESIGN, ASSESSMENT[ASSESSMENT.scheme != "design"], "scheme")
+    assert len(section.blocks) == 1 and "No design" in section.blocks[0].text
+    assert not any(isinstance(b, KeyValueBlock) for b in section.blocks)
