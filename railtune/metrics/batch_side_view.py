@@ -58,23 +58,26 @@ def _controller_arrays(controllers: list[Any], legacy: str) -> tuple[np.ndarray,
             mats.append((K.A, K.B, K.C, K.D, tuple(K.inputs)))
             singles.append(None)
             continue
-        K = controller_realisation(c, legacy)
-        nk = K.nstates
-        Z = np.zeros((nk, nk))
-        A2 = np.block([[K.A, Z], [Z, K.A]])
-        B2 = np.block([[K.B, np.zeros((nk, 1))], [np.zeros((nk, 1)), K.B]])
-        C2 = np.block([[K.C, np.zeros((1, nk))], [np.zeros((1, nk)), K.C]])
         sig = getattr(c, "measured", "zm_ddot")
-        mats.append((A2, B2, C2, float(K.D[0, 0]) * np.eye(2), (f"{sig}_front", f"{sig}_rear")))
-        singles.append(K)
+        singles.append(controller_realisation(c, legacy))
+        mats.append((singles[-1].A, None, None, None, (f"{sig}_front", f"{sig}_rear")))
     if len({(m[0].shape, m[4]) for m in mats}) != 1 or len({s is None for s in singles}) != 1:
         return None
-    local = None
-    if singles[0] is not None:          # one K per bogie: its own realisation gives K(jω) (no repeated poles)
-        local = (np.stack([k.A for k in singles]), np.stack([k.B[:, 0] for k in singles]),
-                 np.stack([k.C[0] for k in singles]), np.array([k.D[0, 0] for k in singles]))
-    return (np.stack([m[0] for m in mats]), np.stack([m[1] for m in mats]), np.stack([m[2] for m in mats]),
-            np.stack([m[3] for m in mats]), mats[0][4], local)
+    if singles[0] is None:
+        return (np.stack([m[0] for m in mats]), np.stack([m[1] for m in mats]), np.stack([m[2] for m in mats]),
+                np.stack([m[3] for m in mats]), mats[0][4], None)
+    # one K per bogie, the same K at both: block-diagonal stacks (placed, not computed: the same numbers as
+    # per-point np.block, without its cost); its own realisation gives K(jω) (no repeated poles)
+    A = np.stack([k.A for k in singles])
+    B = np.stack([k.B[:, 0] for k in singles])
+    C = np.stack([k.C[0] for k in singles])
+    D = np.array([k.D[0, 0] for k in singles])
+    N, nk = A.shape[0], A.shape[1]
+    A2, B2, C2 = np.zeros((N, 2 * nk, 2 * nk)), np.zeros((N, 2 * nk, 2)), np.zeros((N, 2, 2 * nk))
+    for j in range(2):
+        part = slice(j * nk, (j + 1) * nk)
+        A2[:, part, part], B2[:, part, j], C2[:, j, part] = A, B, C
+    return A2, B2, C2, D[:, None, None] * np.eye(2)[None], mats[0][4], (A, B, C, D)
 
 
 def _plant_arrays(vehicles: list[SideView], measured: tuple[str, str]) -> dict[str, np.ndarray]:
