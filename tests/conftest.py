@@ -38,8 +38,9 @@ def pytest_collection_modifyitems(config, items):  # noqa: ARG001 - pytest's hoo
 
 
 # ------------------------------------------------------------------------------ one quick tilt run per session
-#: The seed of the quick tilt-pid-2017 reproduction shared by test_tilt_study and test_reproducibility.
-SHARED_TILT_SEED = 11
+#: The seed of the quick tilt-pid-2017 reproduction shared by test_tilt_study, test_reproducibility and
+#: test_study_files: the study's own default (the shipped study file's), so the study-file comparison shares it too.
+SHARED_TILT_SEED = 2017
 
 
 @pytest.fixture(scope="session")

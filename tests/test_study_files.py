@@ -8,6 +8,7 @@ import os
 from pathlib import Path
 
 import pytest
+from conftest import SHARED_TILT_SEED
 
 import railtune
 from railtune.errors import ParameterError
@@ -169,12 +170,17 @@ _SLOW = os.environ.get("RAILTUNE_SLOW_TESTS", "") not in ("", "0")
 @pytest.mark.slow
 @pytest.mark.parametrize("paper", [pytest.param("fo-skyhook-2018", marks=pytest.mark.skipif(
     not _SLOW, reason="minutes long; set RAILTUNE_SLOW_TESTS=1")), "tilt-pid-2017"])
-def test_paper_study_file_gives_the_tables_of_reproduce(tmp_path, paper):
+def test_paper_study_file_gives_the_tables_of_reproduce(tmp_path, paper, request):
     study = load_study(PAPER_FILES[paper])
     run_study(study, tmp_path / "run", quick=True)
-    reproduce(paper, tmp_path / "rep", quick=True)
+    if paper == "tilt-pid-2017":           # the session's quick run (conftest) is reproduce at the default seed
+        assert study.seed == SHARED_TILT_SEED
+        rep = request.getfixturevalue("shared_quick_tilt")
+    else:
+        rep = tmp_path / "rep"
+        reproduce(paper, rep, quick=True)
     ours = tmp_path / "run" / paper / "tables"
-    ref = tmp_path / "rep" / paper / "tables"
+    ref = rep / paper / "tables"
     names = sorted(p.name for p in ref.iterdir())
     assert names and sorted(p.name for p in ours.iterdir()) == names
     for name in names:
