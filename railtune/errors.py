@@ -122,7 +122,7 @@ def _show(value: Any) -> str:
 def _show_array(value: Any) -> str:
     """A large array as its shape and range (and how many entries are not finite), not its every element."""
     try:
-        import numpy as np
+        import numpy as np  # here, not at the top: railtune.errors is imported before anything else, numpy-free
 
         a = np.asarray(value, float)
         finite = np.isfinite(a)

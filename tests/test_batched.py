@@ -217,6 +217,19 @@ def test_h2_kronecker_fallback_against_exact_rational_arithmetic(seed, n, log_de
     assert rel(lyap_h2sq(A, B, C), exact) < 5e-11
 
 
+def test_h2_kronecker_chunks_give_the_same_numbers():
+    """More points than one Kronecker chunk: solved in chunks, each point's value as when solved alone."""
+    from railtune.lti.batched.h2 import _KRON_CHUNK, h2_squared_kron_batch
+
+    rng = np.random.default_rng(9)
+    N = _KRON_CHUNK + 7
+    A = np.stack([near_defective(rng, 1e-8) for _ in range(N)])
+    B, C = rng.standard_normal((N, 4)), rng.standard_normal((N, 4))
+    whole = h2_squared_kron_batch(A, B, C)
+    for i in (0, _KRON_CHUNK - 1, _KRON_CHUNK, N - 1):
+        assert whole[i] == h2_squared_kron_batch(A[i:i + 1], B[i:i + 1], C[i:i + 1])[0]
+
+
 def test_h2_fallback_is_stacked_up_to_its_size_limit_and_scipy_beyond(monkeypatch):
     """Fallback points of up to KRON_MAX_STATES states are solved stacked without SciPy; larger ones by SciPy."""
     import railtune.lti.batched.h2 as h2mod

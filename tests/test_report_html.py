@@ -236,7 +236,7 @@ def test_reports_are_valid_html5_with_the_headline_figure_first(tmp_path: Path) 
     images = tree.findall(".//img")
     assert len(images) == 2 and all(img.get("alt") for img in images)
     summary = text[text.index('<section id="summary">'):text.index("</section>")]
-    assert 'alt="Every compared number (10 rows)' in summary
+    assert 'alt="Every compared number (8 rows)' in summary          # the erratum without tolerance is not one
     md = md_path.read_text("utf-8")
     assert md.index("## What was reproduced") < md.index("](<figures/summary.png>)") < md.index("## Scorecard")
     # the paper's digits plus one in both renderings: 0.337 printed, ours 0.3372 shown as 0.3372

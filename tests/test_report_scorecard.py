@@ -190,6 +190,7 @@ def test_printed_digits_and_format_to_digits():
     assert format_to_digits(2.5312e-7, "2.5e-7") == "2.53e-07"
     assert format_to_digits(1e-5, "0.00000001") == "1.0e-05"          # > 8 decimals: scientific, 1 digit + 1
     assert format_to_digits(-0.00001, "3.37") == "0.000"              # no "-0.000"
+    assert format_to_digits(-0.0, "2.5e-7") == "0.00e+00"             # nor "-0.00e+00"
     assert format_to_digits(None, "3.37") == "" and format_to_digits(math.inf, "3.37") == "inf"
     with pytest.raises(ParameterError, match="printed"):
         printed_digits("3,37")
@@ -212,6 +213,8 @@ def test_row_display_uses_the_printed_text_or_the_shortest_repr():
     assert row.display() == {"paper": "0.330", "ours": "0.3312", "deviation": "0.0012", "tolerance": "0.005"}
     inferred = compare("T", "r", "q", "-", 60.0, 61.26, 0.5)
     assert inferred.display() == {"paper": "60", "ours": "61.3", "deviation": "1.3", "tolerance": "0.5"}
+    computed = compare("T", "r", "q", "-", 25.4e3 * 1e-3, 25.41, 0.05)       # 25.400000000000002 as a float
+    assert computed.display()["paper"] == "25.4" and computed.display()["ours"] == "25.41"
     missing = compare("T", "r", "q", "-", None, 1.234567, None, status="unreproducible", note="why")
     assert missing.display() == {"paper": "", "ours": "1.2346", "deviation": "", "tolerance": ""}
     assert "printed" not in row.as_dict() and "0.330" not in Scorecard([row]).to_csv()   # the CSV is unchanged

@@ -13,7 +13,12 @@ from scipy import signal
 from railtune.controllers.registry import make_controller
 from railtune.implementation.digital import digital_controller
 from railtune.implementation.fixedarith import fixed_point
-from railtune.implementation.roundoff import fixed_point_ride_quality, roundoff_variance
+from railtune.implementation.roundoff import (
+    fixed_point_ride_quality,
+    node_variances,
+    roundoff_variance,
+    section_cascade,
+)
 from railtune.implementation.sampled import sampled_loop, sampled_metrics
 from railtune.models import QuarterCar
 
@@ -50,16 +55,56 @@ def _frequency_domain_variance(loop, digital, sources, delay: int, points: int =
     return float(np.sum(folded / T * np.abs(Su) ** 2 * Phid) * (ws / points) / (2.0 * math.pi))
 
 
+def _fixed_loop(qc, ctrl, fs, delay, word, horizon_s=None, full_scale=5.0):
+    dc = digital_controller(ctrl, fs, "tustin", None, legacy=qc.legacy_sign_convention)
+    fp = fixed_point(dc, word, full_scale, horizon_s)
+    quantised = dataclasses.replace(dc, sos=fp.sos, discrete=None)
+    K, E, F = section_cascade(fp.sos)
+    return fp, quantised, sampled_loop(qc, ctrl, fs, delay=delay, digital=quantised, realisation=K), E, F
+
+
 @pytest.mark.parametrize("fs, delay, word", [(200.0, 0, 16), (200.0, 1, 16), (500.0, 0, 20)])
 def test_rounding_variance_against_the_frequency_domain(design, fs, delay, word):
     qc, ctrl = design
-    dc = digital_controller(ctrl, fs, "tustin", None, legacy=qc.legacy_sign_convention)
-    fp = fixed_point(dc, word, 5.0)
-    quantised = dataclasses.replace(dc, sos=fp.sos, discrete=None)
-    loop = sampled_loop(qc, ctrl, fs, delay=delay, digital=quantised)
-    ours = roundoff_variance(loop, fp.noise_sources())
+    fp, quantised, loop, E, F = _fixed_loop(qc, ctrl, fs, delay, word)
+    ours = roundoff_variance(loop, E, F, node_variances(fp))
     # measured 5e-12 .. 1.2e-11 (the reference needs a fine grid: the controller's slow pole is at |z| = 0.993)
     assert ours == pytest.approx(_frequency_domain_variance(loop, quantised, fp.noise_sources(), delay), rel=1e-9)
+
+
+def test_a_pole_the_loop_cannot_move_is_not_stable_never_a_zero_noise():
+    """tpCsky (Oustaloup N = 3) at 1 kHz in 24 bits: quantised, its slowest pole lands on z = 1, and the quarter
+    car's force-to-acceleration zero at DC leaves it a closed-loop pole (|z| = 1 + 1e-11): the rounding in that
+    integrator would random-walk. The result says unstable (None values), not a clamped variance; the
+    frequency-domain form stays finite there only because the acceleration does not see the drift."""
+    qc = QuarterCar()
+    ctrl = make_controller("fo-skyhook", {"k_t": 42286.7, "n": 1.14, "approx": "oustaloup", "approx_order": 3})
+    dc = digital_controller(ctrl, 1000.0, "tustin", None, legacy=qc.legacy_sign_convention)
+    m = fixed_point_ride_quality(qc, ctrl, dc, fixed_point(dc, 24, 5.0, 10.0))
+    assert m == {"stable": False, "ride_quality_pct_g": None, "ride_quality_quantised_pct_g": None,
+                 "ride_quality_roundoff_pct_g": None}
+
+
+def test_section_cascade_is_the_sections_and_its_noise_the_standard_model(design):
+    """The realisation is the cascade's K(z), and its rounding inputs reach the output as the documented paths:
+    the controller alone carries noise_rms² of command noise."""
+    qc, ctrl = design
+    dc = digital_controller(ctrl, 200.0, "tustin", None, legacy=qc.legacy_sign_convention)
+    fp = fixed_point(dc, 16, 5.0)
+    K, E, F = section_cascade(fp.sos)
+    w = np.linspace(0.1, 600.0, 50)
+    z = np.exp(1j * w / 200.0)
+    ours = np.array([complex(K.C[0] @ np.linalg.solve(zz * np.eye(K.nstates) - K.A, K.B[:, 0]) + K.D[0, 0])
+                     for zz in z])
+    # rtol 1e-10: measured 2.6e-12 at 0.1 rad/s, next to the slow pole (|z| = 0.9965), the sums conditioned there
+    np.testing.assert_allclose(ours, signal.sosfreqz(fp.sos, worN=w / 200.0)[1], rtol=1e-10)
+    # open-loop output noise: Σ v_m (‖C (zI − A)⁻¹ E_m + F_m‖₂²) by the discrete Lyapunov equation
+    from scipy.linalg import solve_discrete_lyapunov
+
+    v = node_variances(fp)
+    P = solve_discrete_lyapunov(K.A, (E * v) @ E.T)
+    total = float(K.C[0] @ P @ K.C[0] + np.sum(F * F * v))
+    assert math.sqrt(total) == pytest.approx(fp.noise_rms, rel=1e-9)
 
 
 def test_sources_are_the_standard_model_of_the_command_noise(design):

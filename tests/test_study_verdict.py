@@ -4,6 +4,7 @@ against the study's other schemes; no design; a requirement the assessment does 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pandas as pd
 
@@ -45,3 +46,17 @@ def test_no_design_says_why():
     section = design_verdict(DESIGN, ASSESSMENT[ASSESSMENT.scheme != "design"], "scheme")
     assert len(section.blocks) == 1 and "No design" in section.blocks[0].text
     assert not any(isinstance(b, KeyValueBlock) for b in section.blocks)
+
+
+def test_a_tilt_controller_named_design_beside_a_design_is_refused():
+    """The optimum is assessed as the 'design' row; a user's [controllers.design] would be overwritten by it."""
+    import pytest
+
+    from railtune.studies.files import StudyFileError, parse_study
+
+    text = (Path(__file__).resolve().parents[1] / "examples" / "studies" / "tilt-own-pid.toml").read_text()
+    assert "[design]" in text
+    text = text.replace("[controllers.mine]", "[controllers.design]")
+    with pytest.raises(StudyFileError) as info:
+        parse_study(text)
+    assert "controllers.design" in {p.path for p in info.value.problems}

@@ -225,6 +225,11 @@ def test_brentq_is_scipy_brentq_bit_for_bit():
         brentq(lambda x: x ** 5 - 0.3, 0.0, 1.0, xtol=1e-300, rtol=1e-15, maxiter=3)
     assert brentq(lambda x: x ** 5 - 0.3, 0.0, 1.0, xtol=1e-300, rtol=1e-15, maxiter=2, disp=False) == scipy_brentq(
         lambda x: x ** 5 - 0.3, 0.0, 1.0, xtol=1e-300, rtol=1e-15, maxiter=2, disp=False)
+    from railtune.errors import ParameterError
+
+    for kwargs, name in (({"xtol": 0.0}, "xtol"), ({"rtol": 1e-16}, "rtol"), ({"maxiter": 0}, "maxiter")):
+        with pytest.raises(ParameterError, match=name):                 # SciPy refuses these too (ValueError)
+            brentq(lambda x: x - 0.3, 0.0, 1.0, **kwargs)
 
 
 def test_grid_peak_finds_the_resonance_peak_in_closed_form():

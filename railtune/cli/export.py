@@ -81,6 +81,10 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
                 notes.append(f"ride quality with it at {dc.fs:g} Hz: {rounding['ride_quality_pct_g']:.4g} %g "
                              f"({rounding['ride_quality_quantised_pct_g']:.4g} with the quantised coefficients alone, "
                              f"the rounding noise's part {rounding['ride_quality_roundoff_pct_g']:.3g} %g)")
+            else:
+                notes.append(f"with these quantised coefficients the sampled loop at {dc.fs:g} Hz is not "
+                             "asymptotically stable (a pole on or outside the unit circle): no ride quality; a "
+                             "longer word or another sample rate")
     elif args.full_scale != 1.0 or args.horizon_s is not None:
         raise ParameterError("--full-scale/--horizon-s", args.full_scale, "given together with --fixed W")
     files = c_sources(dc, meta, args.prefix, fixed=fixed)

@@ -3,8 +3,10 @@
 :func:`railtune.implementation.fixedarith.fixed_point` bounds the rounding error on the command and gives its
 r.m.s. under the standard model (each stored value rounded, uniform over one LSB, independent: Oppenheim &
 Schafer, *Discrete-Time Signal Processing*, 3rd ed., §6.9). Here that noise drives the sampled-data loop:
-every source, white with its LSB²/12, through its path of sections to the command, adds to the held command;
-the body acceleration's time-averaged variance follows exactly (discrete Lyapunov at the instants, Gauss–Legendre
+the controller is realised as the sections the fixed-point code runs (:func:`section_cascade`), every rounding
+point a white input of its LSB²/12 inside it, so the loop acts on the noise as on the running code's (an
+integrating controller's rounding is corrected by the loop, not accumulated); the body acceleration's
+time-averaged variance follows exactly (discrete Lyapunov at the instants, Gauss–Legendre
 over the hold interval, as the track's part in :mod:`railtune.implementation.sampled`). The track and the
 rounding are independent, so ride quality with the fixed-point controller is √(σ²_track + σ²_rounding), the
 track's part computed with the quantised coefficients. Checked in the tests against the frequency-domain form
@@ -19,54 +21,82 @@ from typing import Any
 
 import numpy as np
 
-from railtune._scipy_lazy import matrix_balance, solve_discrete_lyapunov, sos2zpk
+from railtune._scipy_lazy import matrix_balance, solve_discrete_lyapunov
 from railtune.comfort.ride_quality import to_pct_g
+from railtune.errors import ParameterError
 from railtune.implementation.digital import DigitalController
 from railtune.implementation.fixedarith import FixedPointController
-from railtune.implementation.sampled import SampledLoop, gauss_legendre_01, ride_variance, sampled_loop
+from railtune.implementation.sampled import SampledLoop, gauss_legendre_01, ride_variance, sampled_loop, white_track
 from railtune.lti.statespace import StateSpace
 from railtune.lti.timeresp import zoh_matrices
 from railtune.track import VerticalIrregularity
 
-__all__ = ["roundoff_variance", "fixed_point_ride_quality"]
+__all__ = ["section_cascade", "node_variances", "roundoff_variance", "fixed_point_ride_quality"]
 
 
-def roundoff_variance(loop: SampledLoop, sources: list[tuple[float, np.ndarray]], order: int = 24) -> float:
-    """The time-averaged variance of the body acceleration [(m/s²)²] from a fixed-point controller's rounding
-    noise (:meth:`railtune.implementation.fixedarith.FixedPointController.noise_sources`: independent white
-    sources, each through its sections to the command): the loop at the instants augmented with the sources'
-    paths, u_k = F ξ_k + d_k, d the summed path outputs, its steady covariance from a discrete Lyapunov equation,
-    then averaged over the hold interval as the track's part. Independent of the track's noise, so the two
-    variances add."""
+def section_cascade(sos: np.ndarray) -> tuple[StateSpace, np.ndarray, np.ndarray]:
+    """K(z) of the sections ``sos`` as the fixed-point code runs them (transposed direct form II in series:
+    :mod:`railtune.implementation.fixedarith`), with its rounding points as inputs: (K, E, F) with
+    x_c' = A x_c + B y + E e and K's output + F e, e = [input sample, then per section its output and two
+    states] — each rounding where the stored value is made, the rounded output feeding its section's states."""
+    sos = np.asarray(sos, float)
+    S = sos.shape[0]
+    nc, m = 2 * S, 1 + 3 * S
+    width = nc + 1 + m                                   # linear forms over [x_c, y, e]
+
+    def unit(k: int) -> np.ndarray:
+        v = np.zeros(width)
+        v[k] = 1.0
+        return v
+
+    v = unit(nc) + unit(nc + 1)                           # the sample, rounded
+    rows = np.zeros((nc, width))
+    for i, (b0, b1, b2, _, a1, a2) in enumerate(sos):
+        e = nc + 2 + 3 * i
+        out = b0 * v + unit(2 * i) + unit(e)              # out = b0 v + s1, rounded
+        rows[2 * i] = b1 * v - a1 * out + unit(2 * i + 1) + unit(e + 1)
+        rows[2 * i + 1] = b2 * v - a2 * out + unit(e + 2)
+        v = out
+    K = StateSpace(rows[:, :nc], rows[:, nc:nc + 1], v[None, :nc], np.array([[v[nc]]]))
+    return K, rows[:, nc + 1:], v[nc + 1:]
+
+
+def node_variances(fixed: FixedPointController) -> np.ndarray:
+    """LSB²/12 of every rounding point of :func:`section_cascade`, in its order (the input sample's format, then
+    each section's output and states formats)."""
+    fracs = [fixed.frac_in]
+    for i in range(len(fixed.frac_out)):
+        fracs += [fixed.frac_out[i], fixed.frac_s1[i], fixed.frac_s2[i]]
+    return np.array([4.0 ** -f / 12.0 for f in fracs])
+
+
+def roundoff_variance(loop: SampledLoop, E: np.ndarray, F: np.ndarray, variances: np.ndarray,
+                      order: int = 24) -> float:
+    """The time-averaged variance of the body acceleration [(m/s²)²] from rounding noise inside the controller:
+    ``loop`` built with the controller realised as :func:`section_cascade` (``realisation=``), independent white
+    sources of ``variances`` entering its states through ``E`` and its output through ``F``. The sources are in
+    the loop, so a controller's integrator is corrected by the loop as the running code's is. Steady covariance
+    at the instants from a discrete Lyapunov equation, then averaged over the hold interval as the track's part;
+    independent of the track's noise, so the two variances add."""
     T, n, N = loop.T, loop.n, loop.Abig.shape[0]
-    paths = [StateSpace.from_zpk(*sos2zpk(sos)) for _, sos in sources]
-    var = np.array([v for v, _ in sources])
-    ne = sum(P.nstates for P in paths)
-    gam = np.zeros(N)                          # where the command enters ξ: the plant through Γ, the held u
-    gam[:n], gam[n] = loop.Gam[:, 0], 1.0
-    Ce, De = np.zeros(ne), np.array([float(P.D[0, 0]) for P in paths])
-    Ae, Be = np.zeros((ne, ne)), np.zeros((ne, len(paths)))
-    k = 0
-    for j, P in enumerate(paths):
-        m = P.nstates
-        Ae[k:k + m, k:k + m], Be[k:k + m, j], Ce[k:k + m] = P.A, P.B[:, 0], P.C[0]
-        k += m
-    A = np.zeros((N + ne, N + ne))
-    A[:N, :N], A[:N, N:], A[N:, N:] = loop.Abig, np.outer(gam, Ce), Ae
-    B = np.vstack([np.outer(gam, De), Be])
-    Ab, (t, _) = matrix_balance(A, permute=False, separate=True)
-    G = (B * var) @ B.T
+    nc = E.shape[0]
+    Ge = -np.asarray(F, float)                           # u = −(C_c x_c + D_c ỹ + F e)
+    B = np.zeros((N, Ge.size))
+    B[:n] = np.outer(loop.Gam[:, 0], Ge)                 # the command through the hold, and as the held u
+    B[n] = Ge
+    B[n + 1:n + 1 + nc] += E                             # the controller's states (ξ = [x, u_prev, x_c, …])
+    Ab, (t, _) = matrix_balance(loop.Abig, permute=False, separate=True)
+    G = (B * variances) @ B.T
     Sigma = t[:, None] * solve_discrete_lyapunov(Ab, G / np.outer(t, t), method="bilinear") * t[None, :]
-    Fx = np.concatenate([loop.F, Ce])          # u_k = Fx ξ'_k + De e_k
-    d_var = float(np.sum(De * De * var))
+    d_var = float(np.sum(Ge * Ge * variances))
     cz, dz = loop.Cz[0], float(loop.Dzu[0, 0])
     x, w = gauss_legendre_01(order)
     total = 0.0
     for xi, wi in zip(x, w):
-        E, Gt = zoh_matrices(loop.A, loop.Bu, xi * T)
+        Ex, Gt = zoh_matrices(loop.A, loop.Bu, xi * T)
         g = float(cz @ Gt[:, 0] + dz)
-        M = g * Fx
-        M[:n] += cz @ E
+        M = g * loop.F
+        M[:n] += cz @ Ex
         total += wi * (M @ Sigma @ M + g * g * d_var)
     return float(total)
 
@@ -78,16 +108,18 @@ def fixed_point_ride_quality(vehicle: Any, controller: Any, digital: DigitalCont
     ``vehicle``: ``ride_quality_pct_g`` with the rounding noise, ``ride_quality_quantised_pct_g`` without it (the
     quantised coefficients only), ``ride_quality_roundoff_pct_g`` the noise's part alone; ``stable`` False (and
     None values) when the quantised loop is unstable."""
-    irregularity = VerticalIrregularity(speed=getattr(vehicle, "speed", 55.0)) if irregularity is None \
-        else irregularity
-    irregularity.require_white("the sampled-data ride quality")
+    irregularity = white_track(vehicle, irregularity)
     quantised = dataclasses.replace(digital, sos=fixed.sos, discrete=None)
+    K, E, F = section_cascade(fixed.sos)
     loop = sampled_loop(vehicle, controller, digital.fs, digital.method, delay, digital.prewarp_hz,
-                        digital=quantised)
+                        digital=quantised, realisation=K)
     keys = ("ride_quality_pct_g", "ride_quality_quantised_pct_g", "ride_quality_roundoff_pct_g")
     if not loop.stable():
         return {"stable": False, **dict.fromkeys(keys)}
-    track = max(ride_variance(loop, irregularity.velocity_psd_level / 2.0, order), 0.0)
-    noise = max(roundoff_variance(loop, fixed.noise_sources(), order), 0.0)
+    track = ride_variance(loop, irregularity.velocity_psd_level / 2.0, order)
+    noise = roundoff_variance(loop, E, F, node_variances(fixed), order)
+    if not (track >= 0.0 and noise >= 0.0):             # a covariance: negative only if the solve failed
+        raise ParameterError("word_bits", fixed.word_bits, "a controller whose sampled loop has a steady covariance",
+                             f"the variances came out {track:.3g} and {noise:.3g}")
     values = (math.sqrt(track + noise), math.sqrt(track), math.sqrt(noise))
     return {"stable": True, **{k: to_pct_g(v) for k, v in zip(keys, values)}}

@@ -46,9 +46,9 @@ from railtune.lti.timeresp import foh_matrices, zoh_matrices
 from railtune.params import Param
 from railtune.track import GradientProfile, VerticalIrregularity
 
-__all__ = ["SampledLoop", "sampled_loop", "lifted_loop", "ride_variance", "gauss_legendre_01", "antialias_filter",
-           "with_antialias", "sampled_metrics", "descending_rates", "lowest_sample_rate", "SAMPLED_METRICS",
-           "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics", "assess_sampled"]
+__all__ = ["SampledLoop", "sampled_loop", "lifted_loop", "ride_variance", "white_track", "gauss_legendre_01",
+           "antialias_filter", "with_antialias", "sampled_metrics", "descending_rates", "lowest_sample_rate",
+           "SAMPLED_METRICS", "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics", "assess_sampled"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,17 +131,19 @@ def with_antialias(A: np.ndarray, Bu: np.ndarray, Bw: np.ndarray, Cy: np.ndarray
 
 def sampled_loop(vehicle: Any, controller: Any, fs: float, method: str = "tustin", delay: int = 0,
                  prewarp_hz: float | None = None, aa_hz: float = 0.0, aa_order: int = 2,
-                 digital: DigitalController | None = None) -> SampledLoop:
+                 digital: DigitalController | None = None, realisation: StateSpace | None = None) -> SampledLoop:
     """The sampled-data loop of a vertical ``vehicle`` (one actuator, one disturbance) with ``controller`` run at
     ``fs`` [Hz] by ``method``, ``delay`` samples of computation delay (0 or 1), an anti-aliasing Butterworth of
     ``aa_order`` at ``aa_hz`` before the sampler (0: none, :func:`antialias_filter`); ``digital``: this digital
-    controller instead of discretising ``controller`` (e.g. its quantised coefficients)."""
+    controller instead of discretising ``controller`` (e.g. its quantised coefficients); ``realisation``: K(z) as
+    this state space (e.g. the cascade of sections the fixed-point code runs, whose nodes take its rounding)
+    instead of the zero-pole-gain cascade."""
     delay = check_int("delay", delay, 0)
     if delay > 1:
         raise ParameterError("delay", delay, "0 or 1 sample")
     dc = digital or digital_controller(controller, fs, method, prewarp_hz, legacy=vehicle.legacy_sign_convention)
     zd, pd, kd = dc.discrete if dc.discrete is not None else sos2zpk(dc.sos)
-    K = StateSpace.from_zpk(zd, pd, kd)                 # K(z): the cascade realisation holds in z as in s
+    K = StateSpace.from_zpk(zd, pd, kd) if realisation is None else realisation   # K(z), positive (u = −K y)
     P = vehicle.state_space()
     act, dist = vehicle.actuators[0].name, vehicle.disturbances[0].name
     meas = vehicle.measured_signal(controller)
@@ -193,6 +195,15 @@ def gauss_legendre_01(order: int) -> tuple[np.ndarray, np.ndarray]:
     """Gauss–Legendre nodes and weights of ``order`` points on [0, 1] (the hold interval in units of T)."""
     x, w = np.polynomial.legendre.leggauss(order)
     return 0.5 * (x + 1.0), 0.5 * w
+
+
+def white_track(vehicle: Any, irregularity: VerticalIrregularity | None) -> VerticalIrregularity:
+    """The track of a sampled-data ride quality: ``irregularity`` (default: the white track at the vehicle's
+    speed), which must be white (the Lyapunov form takes white track velocity)."""
+    irregularity = VerticalIrregularity(speed=getattr(vehicle, "speed", 55.0)) if irregularity is None \
+        else irregularity
+    irregularity.require_white("the sampled-data ride quality")
+    return irregularity
 
 
 def ride_variance(loop: SampledLoop, W: float, order: int) -> float:
@@ -262,9 +273,7 @@ def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tus
     for key in only:
         if key not in SAMPLED_METRICS:
             raise ParameterError("only", key, "names among " + ", ".join(SAMPLED_METRICS))
-    irregularity = VerticalIrregularity(speed=getattr(vehicle, "speed", 55.0)) if irregularity is None \
-        else irregularity
-    irregularity.require_white("the sampled-data ride quality")
+    irregularity = white_track(vehicle, irregularity)
     gradient = GradientProfile() if gradient is None else gradient
     loop = sampled_loop(vehicle, controller, fs, method, delay, prewarp_hz, aa_hz, aa_order)
     out: dict[str, Any] = {"stable": loop.stable(), "fs_hz": loop.digital.fs, "method": method, "delay": delay,

@@ -17,9 +17,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+from railtune.errors import ParameterError
+
 __all__ = ["fminbound", "brentq", "RootNotBracketedError"]
 
 _SQRT_EPS = math.sqrt(2.2e-16)
+_RTOL_MIN = 4.0 * 2.220446049250313e-16
 _GOLDEN = 0.5 * (3.0 - math.sqrt(5.0))
 
 
@@ -106,6 +109,12 @@ def brentq(func: Callable[[float], float], a: float, b: float, xtol: float = 2e-
     a ``RuntimeError`` as in SciPy (``disp=False``: the last iterate). ``func`` takes and returns a float; a NaN
     value raises :class:`ValueError` (SciPy ≥ 1.11 does the same).
     """
+    if not xtol > 0:                                     # SciPy's own argument checks
+        raise ParameterError("xtol", xtol, "a tolerance > 0")
+    if not rtol >= _RTOL_MIN:
+        raise ParameterError("rtol", rtol, f"a relative tolerance >= 4 eps = {_RTOL_MIN:g}")
+    if not (isinstance(maxiter, int) and maxiter >= 1):
+        raise ParameterError("maxiter", maxiter, "an integer >= 1")
     xpre, xcur = float(a), float(b)
     xblk = fblk = spre = scur = 0.0
     fpre, fcur = _value(func, xpre), _value(func, xcur)

@@ -17,14 +17,19 @@ from pathlib import Path
 import numpy as np
 
 from railtune.report.figures import new_figure, save_figure, style
-from railtune.report.scorecard import Scorecard
+from railtune.report.scorecard import Scorecard, ScoreRow
 
-__all__ = ["MARKER_COLOURS", "EDGE", "deviation_figure"]
+__all__ = ["MARKER_COLOURS", "EDGE", "comparable", "deviation_figure"]
 
 #: Marker colour per status (strong versions of the report's row colours).
 MARKER_COLOURS = {"match": "#2e7d32", "mismatch": "#c62828", "erratum": "#d98c00", "unreproducible": "#757575"}
 #: Deviations (in tolerances) beyond this are drawn on the axis edge.
 EDGE = 1e3
+
+
+def comparable(row: ScoreRow) -> bool:
+    """Whether ``row`` can be placed: a compared number (not unreproducible, with a deviation and a tolerance)."""
+    return row.deviation is not None and row.tolerance is not None and row.status != "unreproducible"
 
 
 def _ratio(deviation: float, tolerance: float | None) -> float:
@@ -46,7 +51,7 @@ def deviation_figure(cards: Sequence[tuple[str, Scorecard]], path: str | os.Path
             y = len(cards) - 1 - k
             missing = 0
             for j, row in enumerate(card):
-                if row.deviation is None or row.tolerance is None or row.status == "unreproducible":
+                if not comparable(row):
                     missing += 1
                     continue
                 r = _ratio(row.deviation, row.tolerance)

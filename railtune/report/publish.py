@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from railtune.report.blocks import FigureBlock, ScorecardBlock, Section, check_sections
-from railtune.report.headline import deviation_figure
+from railtune.report.headline import comparable, deviation_figure
 from railtune.report.html import write_report
 from railtune.report.markdown import write_markdown
 
@@ -34,7 +34,7 @@ def write_reports(folder: str | os.PathLike[str], title: str, sections: Sequence
     headline = None
     if cards:
         (folder / SUMMARY_FIGURE).parent.mkdir(parents=True, exist_ok=True)
-        n = sum(len(c) for _, c in cards)
+        n = sum(comparable(r) for _, c in cards for r in c)
         headline = FigureBlock(deviation_figure(cards, folder / SUMMARY_FIGURE),
                                f"Every compared number ({n} rows), ours against the paper: deviation in units of its "
                                "tolerance, one row per scorecard; inside the green band is a match.")

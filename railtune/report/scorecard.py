@@ -97,6 +97,7 @@ def format_to_digits(value: float | None, printed: str, extra: int = 1) -> str:
         return ""
     if not math.isfinite(value):
         return format_number(value)
+    value = float(value) if value != 0 else 0.0          # no "-0.00e+00"
     last, significant, scientific = printed_digits(printed)
     decimals = max(0, extra - last)
     if scientific or decimals > 8:
@@ -106,10 +107,10 @@ def format_to_digits(value: float | None, printed: str, extra: int = 1) -> str:
 
 
 def _inferred_printed(value: float) -> str:
-    """The paper's number as printed, when only its float is known: the shortest repr, ``60.0`` read as
-    ``"60"`` (an integer-valued float gives no evidence of a printed decimal)."""
-    text = repr(float(value))
-    return text[:-2] if text.endswith(".0") else text
+    """The paper's number as printed, when only its float is known: as the CSV writes it (10 significant
+    digits, so a value computed from the printed one, ``25.4e3 * 1e-3``, reads ``25.4``); ``60.0`` is ``"60"`` (an
+    integer-valued float gives no evidence of a printed decimal)."""
+    return format_number(value)
 
 
 def _optional_real(name: str, value: Any) -> float | None:
@@ -170,7 +171,7 @@ class ScoreRow:
 
     def display(self) -> dict[str, str]:
         """``paper``, ``ours``, ``deviation`` and ``tolerance`` as a reader sees them: the paper's value as
-        printed (``printed``, else its shortest repr), ours and the deviation to the paper's digits plus one,
+        printed (``printed``, else as the CSV writes it), ours and the deviation to the paper's digits plus one,
         the tolerance to two significant digits. Full precision stays in the CSV."""
         if self.paper is None:
             ours = format_number(self.ours, ".5g")

@@ -24,6 +24,7 @@ _EPS = np.finfo(float).eps
 #: Largest state dimension whose Lyapunov fallback is solved stacked, through the Kronecker form (n² unknowns,
 #: O(n⁶) per point, 64 unknowns at n = 8); larger systems use SciPy's Bartels–Stewart solver point by point.
 KRON_MAX_STATES = 8
+_KRON_CHUNK = 256                        # points per Kronecker solve: 256 × 64² × 3 × 8 B ≈ 25 MB at n = 8
 
 
 @dataclass(frozen=True)
@@ -93,6 +94,10 @@ def h2_squared_kron_batch(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.nda
     """
     A = np.asarray(A, float)
     N, n = A.shape[0], A.shape[1]
+    if N > _KRON_CHUNK:                  # the Kronecker stacks are N n⁴ numbers: solve in chunks (memory bounded)
+        B, C = np.asarray(B, float).reshape(N, n), np.asarray(C, float).reshape(N, n)
+        return np.concatenate([h2_squared_kron_batch(A[s:s + _KRON_CHUNK], B[s:s + _KRON_CHUNK], C[s:s + _KRON_CHUNK])
+                               for s in range(0, N, _KRON_CHUNK)])
     Ab, t = balance_batch(A)
     Bb = np.asarray(B, float).reshape(N, n) / t
     Cb = np.asarray(C, float).reshape(N, n) * t

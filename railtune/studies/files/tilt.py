@@ -89,6 +89,8 @@ def normalise(data: Mapping[str, Any], ck: Checker, kind: str = "tilt") -> dict[
     design = _design(data, ck, [f for f in DESIGN_FAMILIES if f in fitting], base)
     if not controllers and design is None:
         ck.add("controllers", MISSING, "at least one [controllers.NAME] table or a [design]")
+    if design is not None and "design" in controllers:     # the designed controller is assessed as "design"
+        ck.add("controllers.design", "design", "another name: with a [design] the optimum is the 'design' row")
     rob = None
     if "robustness" in data:
         r = ck.table("robustness", data, "robustness")

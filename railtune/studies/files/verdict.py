@@ -14,6 +14,7 @@ from typing import Any
 
 import pandas as pd
 
+from railtune.design.multistart import Constraint, feasible
 from railtune.report import Paragraph, Section, TableBlock
 
 __all__ = ["VERDICT_TITLE", "design_verdict"]
@@ -31,12 +32,21 @@ def _bound(lower: float | None, upper: float | None) -> str:
     return " and ".join(parts)
 
 
-def _met(value: float, lower: float | None, upper: float | None) -> bool:
-    if value is None or not math.isfinite(value):
+def _number(value: Any) -> float:
+    """A metric value as a float (NaN when it is missing or not a number: a sequence-valued metric, None)."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return math.nan
+    return number
+
+
+def _met(metric: str, value: float, lower: float | None, upper: float | None) -> bool:
+    """The design's own feasibility rule (:func:`railtune.design.multistart.feasible`, the optimiser's
+    tolerance), so a design the optimiser accepted reads as met."""
+    if not math.isfinite(value):
         return False
-    lo_ok = lower is None or (isinstance(lower, float) and math.isnan(lower)) or value >= lower * (1 - 1e-9) - 1e-12
-    up_ok = upper is None or (isinstance(upper, float) and math.isnan(upper)) or value <= upper * (1 + 1e-9) + 1e-12
-    return bool(lo_ok and up_ok)
+    return feasible([Constraint(metric, upper=upper, lower=lower)], {metric: value})
 
 
 def design_verdict(design: Mapping[str, Any], assessment: pd.DataFrame, key: str,
@@ -60,15 +70,15 @@ def design_verdict(design: Mapping[str, Any], assessment: pd.DataFrame, key: str
     if goals is not None and not goals.empty:
         for g in goals.itertuples(index=False):
             if g.kind == "soft":
-                soft.append(f"{g.metric} ({g.aggregate} over the models) = {float(g.value):.5g}")
+                soft.append(f"{g.metric} ({g.aggregate} over the models) = {_number(g.value):.5g}")
                 continue
             checks.append({"requirement": f"{g.metric} ({g.aggregate} over the models) {_bound(g.lower, g.upper)}",
-                           "design": float(g.value), "met": bool(g.met), "worst model": str(g.worst_model)})
+                           "design": _number(g.value), "met": bool(g.met), "worst model": str(g.worst_model)})
     for c in design.get("constraints") or []:
         known = c["metric"] in row or c["metric"] in (metrics or {})
-        value = float(row[c["metric"]] if c["metric"] in row else (metrics or {}).get(c["metric"], math.nan))
+        value = _number(row[c["metric"]] if c["metric"] in row else (metrics or {}).get(c["metric"], math.nan))
         checks.append({"requirement": f"{c['metric']} {_bound(c['lower'], c['upper'])}", "design": value,
-                       "met": _met(value, c["lower"], c["upper"]) if known else "not assessed"})
+                       "met": _met(c["metric"], value, c["lower"], c["upper"]) if known else "not assessed"})
     n_met = sum(c["met"] is True for c in checks)
     objective = design.get("objective")
     metrics = list(dict.fromkeys([m for m in ([objective] if isinstance(objective, str) else [])
@@ -80,11 +90,12 @@ def design_verdict(design: Mapping[str, Any], assessment: pd.DataFrame, key: str
     if soft:
         text += " Minimised: " + "; ".join(soft) + "."
     elif isinstance(objective, str) and objective in schemes.columns:
-        text += f" Objective {objective} = {float(row[objective]):.5g}"
-        if "passive" in schemes.index and objective in schemes.columns:
-            ref = float(schemes.loc["passive", objective])
+        value = _number(row[objective])
+        text += f" Objective {objective} = {value:.5g}"
+        if "passive" in schemes.index:
+            ref = _number(schemes.loc["passive", objective])
             if math.isfinite(ref) and ref != 0:
-                text += f" ({100 * (float(row[objective]) / ref - 1):+.1f} % against passive, {ref:.5g})"
+                text += f" ({100 * (value / ref - 1):+.1f} % against passive, {ref:.5g})"
         text += "."
     elif best_objective is not None and math.isfinite(best_objective):
         text += f" Objective (soft goals) at the design: {best_objective:.5g}."
@@ -95,11 +106,12 @@ def design_verdict(design: Mapping[str, Any], assessment: pd.DataFrame, key: str
     if metrics and others:
         comp = []
         for m in metrics:
-            entry: dict[str, Any] = {"metric": m, "design": float(row[m])}
+            mine = _number(row[m])
+            entry: dict[str, Any] = {"metric": m, "design": mine}
             for n in others:
-                v = float(schemes.loc[n, m])
+                v = _number(schemes.loc[n, m])
                 entry[str(n)] = v
-                entry[f"change vs {n} [%]"] = 100 * (float(row[m]) / v - 1) if math.isfinite(v) and v else math.nan
+                entry[f"change vs {n} [%]"] = 100 * (mine / v - 1) if math.isfinite(v) and v else math.nan
             comp.append(entry)
         blocks.append(TableBlock(pd.DataFrame(comp), "the design against the study's other schemes (nominal "
                                  "vehicle)", float_format=".4g"))
