@@ -309,6 +309,10 @@ def test_paper_designs_on_the_train():
     assert t.loc["tpCsky", "lowest fs within 1 % [Hz]"] == 25.0 and t.loc["iCsky (optim.-A)",
                                                                          "lowest fs within 1 % [Hz]"] == 50.0
     assert list(t["smallest word at that fs [bits]"]) == [17, 18]
+    # the whole arithmetic (rounding noise included) judged by ride quality, |z̈| <= 5 m/s²: measured 19 and 15
+    # bits — tpCsky needs more than its coefficients (its slow Oustaloup pole), iCsky less (ride quality forgives
+    # a 1 % error of K(e^jwT) far from its band)
+    assert list(t["smallest arithmetic word, |y| <= 5 m/s^2 [bits]"]) == [19, 15]
     assert abs(t.loc["tpCsky", "approximant error vs exact [%]"]) < 0.5
     assert (t["ride quality at that fs [%]"].abs() <= 1.0).all()
 

@@ -158,3 +158,16 @@ def test_cli_export_fixed_reports_the_ride_quality_with_the_rounding_noise(tmp_p
     assert main(["export", "c", "--model", "tilt", "--controller", "table4", "--set", "row=CF8", "--fs", "500",
                  "--fixed", "20", "--horizon-s", "60", "--out", str(tmp_path / "tilt")]) == 0
     assert "ride quality with it" not in capsys.readouterr().out
+
+
+def test_smallest_arithmetic_word_is_the_smallest(design):
+    from railtune.implementation.roundoff import smallest_arithmetic_word
+
+    qc, ctrl = design
+    dc = digital_controller(ctrl, 200.0, "tustin", None, legacy=qc.legacy_sign_convention)
+    floating = sampled_metrics(qc, ctrl, 200.0, only=("ride_quality_pct_g",))["ride_quality_pct_g"]
+    word, rq = smallest_arithmetic_word(qc, ctrl, dc, 5.0, floating, 0.01)
+    assert word is not None and abs(rq / floating - 1) <= 0.01
+    below = fixed_point_ride_quality(qc, ctrl, dc, fixed_point(dc, word - 1, 5.0))
+    assert not (below["stable"] and abs(below["ride_quality_pct_g"] / floating - 1) <= 0.01)
+    assert smallest_arithmetic_word(qc, ctrl, dc, 5.0, floating, 1e-12) == (None, None)

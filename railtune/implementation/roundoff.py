@@ -25,13 +25,14 @@ from railtune._scipy_lazy import matrix_balance, solve_discrete_lyapunov
 from railtune.comfort.ride_quality import to_pct_g
 from railtune.errors import ParameterError
 from railtune.implementation.digital import DigitalController
-from railtune.implementation.fixedarith import FixedPointController
+from railtune.implementation.fixedarith import FixedPointController, fixed_point
 from railtune.implementation.sampled import SampledLoop, gauss_legendre_01, ride_variance, sampled_loop, white_track
 from railtune.lti.statespace import StateSpace
 from railtune.lti.timeresp import zoh_matrices
 from railtune.track import VerticalIrregularity
 
-__all__ = ["section_cascade", "node_variances", "roundoff_variance", "fixed_point_ride_quality"]
+__all__ = ["section_cascade", "node_variances", "roundoff_variance", "fixed_point_ride_quality",
+           "smallest_arithmetic_word"]
 
 
 def section_cascade(sos: np.ndarray) -> tuple[StateSpace, np.ndarray, np.ndarray]:
@@ -123,3 +124,23 @@ def fixed_point_ride_quality(vehicle: Any, controller: Any, digital: DigitalCont
                              f"the variances came out {track:.3g} and {noise:.3g}")
     values = (math.sqrt(track + noise), math.sqrt(track), math.sqrt(noise))
     return {"stable": True, **{k: to_pct_g(v) for k, v in zip(keys, values)}}
+
+
+def smallest_arithmetic_word(vehicle: Any, controller: Any, digital: DigitalController, full_scale: float,
+                             reference: float, tolerance: float = 0.01,
+                             irregularity: VerticalIrregularity | None = None,
+                             words: range = range(8, 33)) -> tuple[int | None, float | None]:
+    """The smallest word of ``words`` whose fixed-point controller (:func:`railtune.implementation.fixedarith.
+    fixed_point` for measurements |y| ≤ ``full_scale``) keeps the ride quality, rounding noise and quantised
+    coefficients included, within ``tolerance`` (relative) of ``reference`` (the floating-point sampled value
+    [%g]); with that ride quality. Words the arithmetic refuses (a pole quantised onto the unit circle, an
+    accumulator overflow) or that leave the loop unstable are skipped; ``(None, None)`` when none qualifies."""
+    for word in words:
+        try:
+            fixed = fixed_point(digital, word, full_scale)
+        except ParameterError:
+            continue
+        m = fixed_point_ride_quality(vehicle, controller, digital, fixed, irregularity=irregularity)
+        if m["stable"] and abs(m["ride_quality_pct_g"] / reference - 1.0) <= tolerance:
+            return word, m["ride_quality_pct_g"]
+    return None, None

@@ -442,7 +442,10 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
                 Paragraph("What each optimum design needs on a control unit: the lowest standard sample rate from "
                           "which the sampled-data ride quality (exact: zero-order hold, sampling before the update, "
                           "Tustin K(z), no computation delay) stays within 1 % of the continuous value, and at that "
-                          "rate the smallest coefficient word keeping K(e^jwT) within 1 % in gain and phase. "
+                          "rate the smallest coefficient word keeping K(e^jwT) within 1 % in gain and phase, and the "
+                          "smallest word of the whole fixed-point arithmetic (coefficients, states, and the rounding "
+                          "noise they carry into the loop) keeping the sampled ride quality within 1 % of its "
+                          "floating-point value, scaled for body accelerations up to 5 m/s^2 (a stated range). "
                           "Fractional designs run as an Oustaloup N=5 approximant on [1e-2, 1e2] rad/s; its own "
                           "error against the exact design is listed. Not part of any scorecard."),
                 TableBlock(impl, "tables/implementation.csv", float_format=".4g")]),
