@@ -58,10 +58,7 @@ def _block(block: Block, base: Path | None) -> str:
     if isinstance(block, ScorecardBlock):
         summary = block.scorecard.summary()
         counts = ", ".join(f"{s}: {summary[s]}" for s in STATUSES)
-        headers = ("table", "row", "quantity", "unit", "paper", "ours", "deviation", "tolerance", "status", "note")
-        rows = [[r.table, r.row, r.quantity, r.unit, *(r.display()[k] for k in headers[4:8]), r.status, r.note]
-                for r in block.scorecard]
-        table = md_table(headers, rows, [4 <= k < 8 for k in range(len(headers))])
+        table = block.scorecard.to_markdown(shown=True)      # the paper's digits plus one, as in the HTML
         return _caption(block.caption) + f"{counts}\n\n" + table.rstrip("\n")
     if isinstance(block, FigureBlock):
         return _figure_link(block, base)

@@ -347,6 +347,14 @@ class Scorecard(Sequence[ScoreRow]):
         """Write :meth:`to_csv` to ``path`` (UTF-8, atomically); return the path."""
         return write_text_atomic(path, self.to_csv(float_format))
 
-    def to_markdown(self, float_format: str = FLOAT_FORMAT) -> str:
-        """A GitHub-flavoured Markdown table of all columns, numbers right-aligned, ending with a newline."""
-        return md_table(_ALL_COLUMNS, self._formatted(float_format), [c in _NUMERIC for c in _ALL_COLUMNS])
+    def to_markdown(self, float_format: str = FLOAT_FORMAT, shown: bool = False) -> str:
+        """A GitHub-flavoured Markdown table of all columns, numbers right-aligned, ending with a newline;
+        ``shown``: the numbers as a reader sees them (:meth:`ScoreRow.display`) instead of ``float_format``."""
+        rows = self._formatted(float_format)
+        if shown:
+            numeric = [i for i, c in enumerate(_ALL_COLUMNS) if c in _NUMERIC]
+            for cells, row in zip(rows, self._rows):
+                display = row.display()
+                for i in numeric:
+                    cells[i] = display[_ALL_COLUMNS[i]]
+        return md_table(_ALL_COLUMNS, rows, [c in _NUMERIC for c in _ALL_COLUMNS])
