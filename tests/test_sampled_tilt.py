@@ -64,7 +64,7 @@ def test_aliasing_formula_is_the_exact_sampled_ride_quality(family, params, fs, 
 
     iy, iu = P.output_index(meas), P.input_index("f_a")
     z = np.exp(1j * w / fs)
-    Pd = _discrete_plant(P.A, P.B[:, iu], P.C[iy], 0.0, 1.0 / fs, z) + P.D[iy, iu] / z   # y sampled before update
+    Pd = _discrete_plant(P.A, P.B[:, iu], P.C[iy], P.D[iy, iu], 1.0 / fs, z)     # y sampled before update
     power, half = aliased_power(w, resp("zm_ddot", "zr_dot")(w), resp("zm_ddot", "f_a"), resp(meas, "zr_dot")(w), Pd,
                                 dc.freqresp(w) * z ** (-delay), fs, 200)
     rq = to_pct_g(math.sqrt(float(np.sum(wt * power)) * irr.velocity_psd_level))

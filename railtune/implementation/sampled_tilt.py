@@ -104,12 +104,14 @@ def _channel(ev: TiltEvaluator, aa_hz: float, aa_order: int) -> _Channel:
 
 
 def _discrete_plant(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float, T: float, z: np.ndarray) -> np.ndarray:
-    """C (zI − Φ)⁻¹ Γ + D of the ZOH-sampled SISO plant (A, B, C, D) at the points ``z``."""
+    """C (zI − Φ)⁻¹ Γ + D z⁻¹ of the ZOH-sampled SISO plant (A, B, C, D) at the points ``z``: the measurement is
+    taken just before the update, so a feedthrough reads the previous command — the convention of the loop at the
+    instants (:func:`railtune.implementation.sampled.lifted_loop`), so margins, ride quality and stability agree."""
     Phi, Gam = zoh_matrices(A, B.reshape(-1, 1), T)
     n = A.shape[0]
     R = z[:, None, None] * np.eye(n)[None] - Phi[None]
     X = np.linalg.solve(R, np.broadcast_to(Gam.astype(complex), (len(z), n, 1)))[:, :, 0]
-    return X @ C + D
+    return X @ C + D / z
 
 
 def _loop_plant_ss(ev: TiltEvaluator) -> StateSpace:
