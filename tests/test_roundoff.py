@@ -12,13 +12,8 @@ from scipy import signal
 
 from railtune.controllers.registry import make_controller
 from railtune.implementation.digital import digital_controller
-from railtune.implementation.fixedarith import fixed_point
-from railtune.implementation.roundoff import (
-    fixed_point_ride_quality,
-    node_variances,
-    roundoff_variance,
-    section_cascade,
-)
+from railtune.implementation.fixedarith import fixed_point, node_variances
+from railtune.implementation.roundoff import fixed_point_ride_quality, roundoff_variance, section_cascade
 from railtune.implementation.sampled import sampled_loop, sampled_metrics
 from railtune.models import QuarterCar
 

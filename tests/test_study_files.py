@@ -130,7 +130,7 @@ def test_heavy_vehicle_report_complete(heavy_runs):
     assert html.index("<h2>Verdict</h2>") < html.index("<h2>About</h2>") < html.index("<h2>Design</h2>")
     verdict = html[html.index("<h2>Verdict</h2>"):html.index("<h2>About</h2>")]
     assert "The design meets 1 of 1 requirements" in verdict and "against passive" in verdict
-    assert "max_deflection_mm &lt;= 60" in verdict and "<th>change vs passive [%]</th>" in verdict
+    assert "max_deflection_mm&lt;=60" in verdict and "<th>change vs passive [%]</th>" in verdict
     md = (out / "report.md").read_text(encoding="utf-8")
     assert "figures/sweep.png" in md
     manifest = json.loads((out / "manifest.json").read_text(encoding="utf-8"))

@@ -30,7 +30,7 @@ def test_requirements_objective_and_comparison():
     assert text.text.startswith("The design meets 1 of 2 requirements. Objective ride_quality_pct_g = 2.06 (-40.3 % "
                                 "against passive, 3.45).")
     assert list(checks.dataframe["met"]) == [True, False]
-    assert list(checks.dataframe["requirement"]) == ["max_deflection_mm <= 60", "min_damping_pct >= 10"]
+    assert list(checks.dataframe["requirement"]) == ["max_deflection_mm<=60", "min_damping_pct>=10"]  # .label
     row = comparison.dataframe.set_index("metric").loc["ride_quality_pct_g"]
     assert math.isclose(row["change vs passive [%]"], 100 * (2.06 / 3.45 - 1))
     assert math.isclose(row["change vs controller [%]"], 100 * (2.06 / 1.34 - 1))

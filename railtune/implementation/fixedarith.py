@@ -42,7 +42,7 @@ from railtune.errors import ParameterError, check_int, check_positive
 from railtune.implementation.digital import DigitalController
 from railtune.implementation.fixedpoint import QuantisedCoefficients, quantise
 
-__all__ = ["FixedPointController", "fixed_point", "noise_sources", "FIXED_WORD_BITS"]
+__all__ = ["FixedPointController", "fixed_point", "noise_sources", "node_variances", "FIXED_WORD_BITS"]
 
 #: Word lengths of the fixed-point C code [bits] (states stored as int32_t, accumulators int64_t).
 FIXED_WORD_BITS = (8, 32)
@@ -260,6 +260,16 @@ def noise_sources(sos: np.ndarray, frac_in: int, frac_out: tuple[int, ...] | lis
         path = np.vstack([np.array([[1.0, 0.0, 0.0, *sos[i, 3:]]]), sos[i + 1:]])
         out.append(((4.0 ** -frac_out[i] + 4.0 ** -frac_s1[i] + 4.0 ** -frac_s2[i]) / 12.0, path))
     return out
+
+
+def node_variances(fixed: FixedPointController) -> np.ndarray:
+    """LSB²/12 of every rounding point, one per stored value, in the order of
+    :func:`railtune.implementation.roundoff.section_cascade` (the input sample's format, then each section's
+    output and states formats): the same model as :func:`noise_sources`, node by node."""
+    fracs = [fixed.frac_in]
+    for i in range(len(fixed.frac_out)):
+        fracs += [fixed.frac_out[i], fixed.frac_s1[i], fixed.frac_s2[i]]
+    return np.array([4.0 ** -f / 12.0 for f in fracs])
 
 
 def _check_accumulators(fp: FixedPointController) -> None:

@@ -21,17 +21,22 @@ from typing import Any
 
 import numpy as np
 
-from railtune._scipy_lazy import matrix_balance, solve_discrete_lyapunov
 from railtune.comfort.ride_quality import to_pct_g
 from railtune.errors import ParameterError
 from railtune.implementation.digital import DigitalController
-from railtune.implementation.fixedarith import FixedPointController, fixed_point
-from railtune.implementation.sampled import SampledLoop, gauss_legendre_01, ride_variance, sampled_loop, white_track
+from railtune.implementation.fixedarith import FixedPointController, fixed_point, node_variances
+from railtune.implementation.sampled import (
+    SampledLoop,
+    hold_average,
+    ride_variance,
+    sampled_loop,
+    steady_covariance,
+    white_track,
+)
 from railtune.lti.statespace import StateSpace
-from railtune.lti.timeresp import zoh_matrices
 from railtune.track import VerticalIrregularity
 
-__all__ = ["section_cascade", "node_variances", "roundoff_variance", "fixed_point_ride_quality",
+__all__ = ["section_cascade", "roundoff_variance", "fixed_point_ride_quality",
            "smallest_arithmetic_word"]
 
 
@@ -62,15 +67,6 @@ def section_cascade(sos: np.ndarray) -> tuple[StateSpace, np.ndarray, np.ndarray
     return K, rows[:, nc + 1:], v[nc + 1:]
 
 
-def node_variances(fixed: FixedPointController) -> np.ndarray:
-    """LSB²/12 of every rounding point of :func:`section_cascade`, in its order (the input sample's format, then
-    each section's output and states formats)."""
-    fracs = [fixed.frac_in]
-    for i in range(len(fixed.frac_out)):
-        fracs += [fixed.frac_out[i], fixed.frac_s1[i], fixed.frac_s2[i]]
-    return np.array([4.0 ** -f / 12.0 for f in fracs])
-
-
 def roundoff_variance(loop: SampledLoop, E: np.ndarray, F: np.ndarray, variances: np.ndarray,
                       order: int = 24) -> float:
     """The time-averaged variance of the body acceleration [(m/s²)²] from rounding noise inside the controller:
@@ -79,27 +75,16 @@ def roundoff_variance(loop: SampledLoop, E: np.ndarray, F: np.ndarray, variances
     the loop, so a controller's integrator is corrected by the loop as the running code's is. Steady covariance
     at the instants from a discrete Lyapunov equation, then averaged over the hold interval as the track's part;
     independent of the track's noise, so the two variances add."""
-    T, n, N = loop.T, loop.n, loop.Abig.shape[0]
+    n, N = loop.n, loop.Abig.shape[0]
     nc = E.shape[0]
     Ge = -np.asarray(F, float)                           # u = −(C_c x_c + D_c ỹ + F e)
     B = np.zeros((N, Ge.size))
     B[:n] = np.outer(loop.Gam[:, 0], Ge)                 # the command through the hold, and as the held u
     B[n] = Ge
     B[n + 1:n + 1 + nc] += E                             # the controller's states (ξ = [x, u_prev, x_c, …])
-    Ab, (t, _) = matrix_balance(loop.Abig, permute=False, separate=True)
-    G = (B * variances) @ B.T
-    Sigma = t[:, None] * solve_discrete_lyapunov(Ab, G / np.outer(t, t), method="bilinear") * t[None, :]
+    Sigma = steady_covariance(loop.Abig, (B * variances) @ B.T)
     d_var = float(np.sum(Ge * Ge * variances))
-    cz, dz = loop.Cz[0], float(loop.Dzu[0, 0])
-    x, w = gauss_legendre_01(order)
-    total = 0.0
-    for xi, wi in zip(x, w):
-        Ex, Gt = zoh_matrices(loop.A, loop.Bu, xi * T)
-        g = float(cz @ Gt[:, 0] + dz)
-        M = g * loop.F
-        M[:n] += cz @ Ex
-        total += wi * (M @ Sigma @ M + g * g * d_var)
-    return float(total)
+    return hold_average(loop, Sigma, loop.F, order, lambda tau, g: g * g * d_var)
 
 
 def fixed_point_ride_quality(vehicle: Any, controller: Any, digital: DigitalController, fixed: FixedPointController,

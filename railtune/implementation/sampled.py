@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -48,7 +49,8 @@ from railtune.track import GradientProfile, VerticalIrregularity
 
 __all__ = ["SampledLoop", "sampled_loop", "lifted_loop", "ride_variance", "white_track", "gauss_legendre_01",
            "antialias_filter", "with_antialias", "sampled_metrics", "descending_rates", "lowest_sample_rate",
-           "SAMPLED_METRICS", "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics", "assess_sampled"]
+           "SAMPLED_METRICS", "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics", "assess_sampled",
+           "sampled_plant_response", "steady_covariance", "hold_average"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -211,23 +213,37 @@ def ride_variance(loop: SampledLoop, W: float, order: int) -> float:
     docstring: Lyapunov at the instants, Gauss–Legendre of ``order`` over the hold interval)."""
     T, n = loop.T, loop.n
     BWB = W * (loop.Bw @ loop.Bw.T)
-    Qd = _noise_cov(loop.A, BWB, T)
     N = loop.Abig.shape[0]
     G = np.zeros((N, N))
-    G[:n, :n] = Qd
-    # balanced by an exact diagonal similarity (powers of two): the entries span 1e-12 … 1e4
-    Ab, (t, _) = matrix_balance(loop.Abig, permute=False, separate=True)
-    Sigma = t[:, None] * solve_discrete_lyapunov(Ab, G / np.outer(t, t), method="bilinear") * t[None, :]
-    Sx = np.zeros((n, N))
-    Sx[:, :n] = np.eye(n)
+    G[:n, :n] = _noise_cov(loop.A, BWB, T)
+    Sigma = steady_covariance(loop.Abig, G)
+    cz = loop.Cz[0]
+    return hold_average(loop, Sigma, loop.F, order, lambda tau, g: cz @ _noise_cov(loop.A, BWB, tau) @ cz)
+
+
+def steady_covariance(Abig: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """Σ = 𝔸 Σ 𝔸ᵀ + G, the steady covariance at the instants, solved on the balanced 𝔸 (an exact diagonal
+    similarity, powers of two: the entries span 1e-12 … 1e4)."""
+    Ab, (t, _) = matrix_balance(Abig, permute=False, separate=True)
+    return t[:, None] * solve_discrete_lyapunov(Ab, G / np.outer(t, t), method="bilinear") * t[None, :]
+
+
+def hold_average(loop: SampledLoop, Sigma: np.ndarray, F: np.ndarray, order: int,
+                 extra: Callable[[float, float], float]) -> float:
+    """(1/T)∫₀ᵀ Var z(t_k + τ) dτ by Gauss–Legendre of ``order``, z the body acceleration: z(τ) = c_z (e^{Aτ} x_k +
+    Γ(τ) u_k) + d_z u_k, u_k = F ξ_k with ξ_k of covariance ``Sigma`` (x_k its first n entries), plus
+    ``extra(τ, g)``: the variance of what is independent of ξ_k (g = c_z Γ(τ) + d_z, the held command's gain)."""
+    T, n = loop.T, loop.n
     cz, dz = loop.Cz[0], float(loop.Dzu[0, 0])
     x, w = gauss_legendre_01(order)
     total = 0.0
     for xi, wi in zip(x, w):
         tau = xi * T
         E, Gt = zoh_matrices(loop.A, loop.Bu, tau)
-        M = cz @ E @ Sx + (cz @ Gt[:, 0] + dz) * loop.F
-        total += wi * (M @ Sigma @ M + cz @ _noise_cov(loop.A, BWB, tau) @ cz)
+        g = float(cz @ Gt[:, 0] + dz)
+        M = g * F
+        M[:n] += cz @ E
+        total += wi * (M @ Sigma @ M + extra(tau, g))
     return float(total)
 
 
@@ -335,11 +351,18 @@ def _sensitivity_peak(loop: SampledLoop) -> float:
     fs = loop.digital.fs
     w = np.geomspace(1e-3, math.pi * fs * 0.999, 4000)
     z = np.exp(1j * w / fs)
-    n = loop.n
-    R = z[:, None, None] * np.eye(n)[None] - loop.Phi[None]
-    X = np.linalg.solve(R, np.broadcast_to(loop.Gam.astype(complex), (len(z), n, 1)))[:, :, 0]
-    Pd = (X @ loop.Cy + loop.Dyu / z) * z ** (-loop.delay)
+    Pd = sampled_plant_response(loop.Phi, loop.Gam, loop.Cy, loop.Dyu, z) * z ** (-loop.delay)
     return float(np.max(np.abs(1.0 / (1.0 + loop.digital.freqresp(w) * Pd))))
+
+
+def sampled_plant_response(Phi: np.ndarray, Gam: np.ndarray, C: np.ndarray, D: float, z: np.ndarray) -> np.ndarray:
+    """P_d(z) = C (zI − Φ)⁻¹ Γ + D z⁻¹ of a ZOH-sampled SISO plant (Φ = e^{AT}, Γ = ∫₀ᵀ e^{Aτ}dτ B) at the points
+    ``z``: the measurement is taken just before the update, so a feedthrough reads the previous command — the
+    convention of the loop at the instants (:func:`lifted_loop`)."""
+    n = Phi.shape[0]
+    R = z[:, None, None] * np.eye(n)[None] - Phi[None]
+    X = np.linalg.solve(R, np.broadcast_to(Gam.astype(complex), (len(z), n, 1)))[:, :, 0]
+    return X @ C + D / z
 
 
 #: The implementation parameters ``railtune assess … --set fs=500 c2d=tustin delay=1`` takes (spec layer).

@@ -52,6 +52,7 @@ from railtune.implementation.sampled import (
     antialias_filter,
     descending_rates,
     lifted_loop,
+    sampled_plant_response,
     with_antialias,
 )
 from railtune.lti import StateSpace, pwl_response
@@ -104,14 +105,9 @@ def _channel(ev: TiltEvaluator, aa_hz: float, aa_order: int) -> _Channel:
 
 
 def _discrete_plant(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: float, T: float, z: np.ndarray) -> np.ndarray:
-    """C (zI − Φ)⁻¹ Γ + D z⁻¹ of the ZOH-sampled SISO plant (A, B, C, D) at the points ``z``: the measurement is
-    taken just before the update, so a feedthrough reads the previous command — the convention of the loop at the
-    instants (:func:`railtune.implementation.sampled.lifted_loop`), so margins, ride quality and stability agree."""
+    """:func:`railtune.implementation.sampled.sampled_plant_response` of the SISO plant (A, B, C, D) held over T."""
     Phi, Gam = zoh_matrices(A, B.reshape(-1, 1), T)
-    n = A.shape[0]
-    R = z[:, None, None] * np.eye(n)[None] - Phi[None]
-    X = np.linalg.solve(R, np.broadcast_to(Gam.astype(complex), (len(z), n, 1)))[:, :, 0]
-    return X @ C + D / z
+    return sampled_plant_response(Phi, Gam, C, D, z)
 
 
 def _loop_plant_ss(ev: TiltEvaluator) -> StateSpace:
@@ -276,8 +272,8 @@ def sampled_tilt_metrics(evaluator: TiltEvaluator, controller: Any, fs: float, m
         def L(x: np.ndarray) -> np.ndarray:            # beyond the grid: its value at Nyquist (the limit ω → ∞)
             x = np.asarray(x, float)
             x = np.where(x > w[-1], math.pi * dc.fs, x)
-            zz = np.exp(1j * x * T)
-            return dc.freqresp(x) * zz ** (-delay) * _discrete_plant(G.A, G.B[:, 0], G.C[0], float(G.D[0, 0]), T, zz)
+            zz = np.exp(1j * x * T)                       # G held once above, not once per evaluation
+            return dc.freqresp(x) * zz ** (-delay) * sampled_plant_response(PhiG, GamG, G.C[0], float(G.D[0, 0]), zz)
 
         mg = loop_margins(L, w)
         out.update(gain_margin_db=mg.gain_margin_db, phase_margin_deg=mg.phase_margin_deg,

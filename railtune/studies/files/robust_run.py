@@ -59,12 +59,15 @@ def front_figure(front: ParetoFront, path: Path) -> Path:
 
 def robust_blocks(problem: RobustProblem, result: RobustResult, d: Mapping[str, Any], others: Mapping[str, Any],
                   tmp: Path, tables: tuple[str, ...] | list[str], figures: tuple[str, ...] | list[str], seed: int,
-                  quick: bool) -> list:
-    """Write the robust design's tables (module docstring) and return its report blocks."""
+                  quick: bool, found: dict | None = None) -> list:
+    """Write the robust design's tables (module docstring) and return its report blocks; ``found`` receives the
+    per-goal table and the objective at the best design (the study's verdict, without a second evaluation)."""
     blocks: list = [Paragraph(f"{len(problem.models)} models: " + ", ".join(m.name for m in problem.models) + ". "
                               "Goals: " + "; ".join(g.label for g in problem.goals) + ".")]
     if result.best is not None:
         per_model, per_goal = result.goal_table()
+        if found is not None:
+            found.update(goals=per_goal, best_objective=result.best.objective)
         blocks.append(KeyValueBlock({"objective (soft goals)": result.best.objective,
                                      **{f"x.{k}": v for k, v in (result.params or {}).items()},
                                      "feasible optima": f"{result.multistart.n_feasible} of "

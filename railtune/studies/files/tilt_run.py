@@ -137,10 +137,9 @@ def _robust_section(cfg: dict[str, Any], study: Any, tmp: Path, quick: bool, ctr
     problem, result = solve_robust("tilt", d, base_values(cfg), d["fixed"], d["family"], study.name, study.seed, quick)
     if result.best is not None:
         ctrls["design"] = with_fixed_kappa(result.controller, _vehicle(cfg))
-        found.update(goals=result.goal_table()[1], best_objective=result.best.objective)
     others = {n: c for n, c in ctrls.items() if c is not None}
     return Section("Robust design", robust_blocks(problem, result, d, others, tmp, out["tables"], out["figures"],
-                                                 study.seed, quick))
+                                                 study.seed, quick, found))
 
 
 def _design_section(cfg: dict[str, Any], study: Any, tmp: Path, quick: bool, ctrls: dict, found: dict) -> Section:

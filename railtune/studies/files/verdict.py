@@ -23,15 +23,6 @@ __all__ = ["VERDICT_TITLE", "design_verdict"]
 VERDICT_TITLE = "Verdict"
 
 
-def _bound(lower: float | None, upper: float | None) -> str:
-    parts = []
-    if lower is not None and not (isinstance(lower, float) and math.isnan(lower)):
-        parts.append(f">= {lower:g}")
-    if upper is not None and not (isinstance(upper, float) and math.isnan(upper)):
-        parts.append(f"<= {upper:g}")
-    return " and ".join(parts)
-
-
 def _number(value: Any) -> float:
     """A metric value as a float (NaN when it is missing or not a number: a sequence-valued metric, None)."""
     try:
@@ -39,14 +30,6 @@ def _number(value: Any) -> float:
     except (TypeError, ValueError):
         return math.nan
     return number
-
-
-def _met(metric: str, value: float, lower: float | None, upper: float | None) -> bool:
-    """The design's own feasibility rule (:func:`railtune.design.multistart.feasible`, the optimiser's
-    tolerance), so a design the optimiser accepted reads as met."""
-    if not math.isfinite(value):
-        return False
-    return feasible([Constraint(metric, upper=upper, lower=lower)], {metric: value})
 
 
 def design_verdict(design: Mapping[str, Any], assessment: pd.DataFrame, key: str,
@@ -68,23 +51,25 @@ def design_verdict(design: Mapping[str, Any], assessment: pd.DataFrame, key: str
     checks: list[dict[str, Any]] = []
     soft: list[str] = []
     if goals is not None and not goals.empty:
-        for g in goals.itertuples(index=False):
+        for g in goals.itertuples(index=False):         # each goal as the goal table names it (Goal.label)
             if g.kind == "soft":
-                soft.append(f"{g.metric} ({g.aggregate} over the models) = {_number(g.value):.5g}")
+                soft.append(f"{g.goal} = {_number(g.value):.5g}")
                 continue
-            checks.append({"requirement": f"{g.metric} ({g.aggregate} over the models) {_bound(g.lower, g.upper)}",
-                           "design": _number(g.value), "met": bool(g.met), "worst model": str(g.worst_model)})
+            checks.append({"requirement": g.goal, "design": _number(g.value), "met": bool(g.met),
+                           "worst model": str(g.worst_model)})
     for c in design.get("constraints") or []:
+        constraint = Constraint(c["metric"], upper=c["upper"], lower=c["lower"])
         known = c["metric"] in row or c["metric"] in (metrics or {})
         value = _number(row[c["metric"]] if c["metric"] in row else (metrics or {}).get(c["metric"], math.nan))
-        checks.append({"requirement": f"{c['metric']} {_bound(c['lower'], c['upper'])}", "design": value,
-                       "met": _met(c["metric"], value, c["lower"], c["upper"]) if known else "not assessed"})
+        # the design's own feasibility rule and tolerance, so a design the optimiser accepted reads as met
+        met = (math.isfinite(value) and feasible([constraint], {c["metric"]: value})) if known else "not assessed"
+        checks.append({"requirement": constraint.label, "design": value, "met": met})
     n_met = sum(c["met"] is True for c in checks)
     objective = design.get("objective")
-    metrics = list(dict.fromkeys([m for m in ([objective] if isinstance(objective, str) else [])
-                                  + [c["metric"] for c in design.get("constraints") or []]
-                                  + ([] if goals is None or goals.empty else list(goals["metric"]))
-                                  if m in schemes.columns]))
+    compared = list(dict.fromkeys([m for m in ([objective] if isinstance(objective, str) else [])
+                                   + [c["metric"] for c in design.get("constraints") or []]
+                                   + ([] if goals is None or goals.empty else list(goals["metric"]))
+                                   if m in schemes.columns]))
     text = (f"The design meets {n_met} of {len(checks)} requirements" if checks else "The design has no hard "
             "requirement") + "."
     if soft:
@@ -103,9 +88,9 @@ def design_verdict(design: Mapping[str, Any], assessment: pd.DataFrame, key: str
     if checks:
         blocks.append(TableBlock(pd.DataFrame(checks), "each requirement at the design", float_format=".5g"))
     others = [n for n in schemes.index if n != "design"]
-    if metrics and others:
+    if compared and others:
         comp = []
-        for m in metrics:
+        for m in compared:
             mine = _number(row[m])
             entry: dict[str, Any] = {"metric": m, "design": mine}
             for n in others:

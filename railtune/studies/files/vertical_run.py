@@ -225,10 +225,9 @@ def _robust_section(cfg: dict[str, Any], kind: str, study: Any, tmp: Path, quick
         best = result.params
         schemes["design"] = (result.controller, best)
         base.update(best)
-        found.update(goals=result.goal_table()[1], best_objective=result.best.objective)
     others = {n: c for n, (c, _) in schemes.items() if c is not None}
     return Section("Robust design", robust_blocks(problem, result, d, others, tmp, out["tables"], out["figures"],
-                                                 study.seed, quick))
+                                                 study.seed, quick, found))
 
 
 def _design_section(cfg: dict[str, Any], kind: str, study: Any, tmp: Path, quick: bool,
