@@ -319,7 +319,8 @@ def test_paper_designs_on_the_train():
 
 def test_cli_assess_with_a_sample_rate(capsys, quarter_car_designs):
     """`railtune assess quarter-car … --set fs=200 delay=1`: the sampled-data loop through the spec layer, the
-    contract keys first and equal to sampled_metrics; the side view refuses fs > 0 by name."""
+    contract keys first and equal to sampled_metrics; the passive vehicle (no digital controller) refuses fs > 0
+    by name."""
     import json
 
     from railtune.implementation.sampled import sampled_metrics
@@ -335,5 +336,20 @@ def test_cli_assess_with_a_sample_rate(capsys, quarter_car_designs):
     for k in ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak"):
         assert out[k] == pytest.approx(direct[k], rel=1e-12)
     assert out["fs_hz"] == 200.0 and out["delay"] == 1 and out["c2d"] == "tustin"
-    assert main(["assess", "side-view", "--controller", "skyhook", "--set", "c_t=1e5", "fs=500"]) == 2
-    assert "fs=500.0 is invalid: expected 0 for the side-view vehicle" in capsys.readouterr().err
+    assert main(["assess", "side-view", "--controller", "passive", "--set", "fs=500"]) == 2
+    assert "fs=500.0 is invalid: expected 0 for the passive vehicle" in capsys.readouterr().err
+
+
+def test_sampled_n_mv_tends_to_the_continuous(quarter_car_designs):
+    """N_MV of the sampled quarter car (W_b on the body acceleration's time-averaged spectrum per output frequency,
+    :func:`railtune.implementation.harmonic.sampled_n_mv`) is within 1e-3 of the continuous evaluator's exact-moment
+    N_MV at 5 kHz (measured 4e-4) and further from it at 100 Hz; ``railtune assess … fs=`` reports it."""
+    from railtune.implementation.sampled import sampled_metrics
+    from railtune.metrics.quarter_car_evaluator import VerticalEvaluator
+
+    qc, ctrl, _ = quarter_car_designs
+    cont = VerticalEvaluator(qc).assess(ctrl, only=frozenset({"n_mv"})).n_mv
+    fine = sampled_metrics(qc, ctrl, 5000.0, only=("n_mv",))["n_mv"]
+    coarse = sampled_metrics(qc, ctrl, 100.0, only=("n_mv",))["n_mv"]
+    assert fine == pytest.approx(cont, rel=1e-3)
+    assert abs(coarse - cont) > abs(fine - cont)

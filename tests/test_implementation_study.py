@@ -11,8 +11,10 @@ from railtune.controllers.registry import make_controller
 from railtune.implementation.digital import digital_controller
 from railtune.implementation.fixedpoint import smallest_word
 from railtune.implementation.sampled import assess_sampled, lowest_sample_rate
+from railtune.implementation.sampled_side_view import assess_sampled_side_view, lowest_side_view_rate
 from railtune.implementation.sampled_tilt import assess_sampled_tilt
 from railtune.metrics.quarter_car_evaluator import VerticalEvaluator
+from railtune.metrics.side_view import SideViewEvaluator
 from railtune.metrics.tilt_evaluator import evaluator
 from railtune.models import QuarterCar
 from railtune.studies.files import StudyFileError, parse_study, run_study
@@ -95,10 +97,31 @@ def test_bad_implementation_section(section, path, fragment):
     assert got[path].line is not None or path == "implementation.fs"
 
 
-def test_side_view_refuses_an_implementation_section():
-    text = '[study]\nname = "sv"\nkind = "side-view"\n\n[controller]\nfamily = "skyhook"\nc_t = 1e5\n\n' \
-           "[implementation]\nfs = 200\n"
-    with pytest.raises(StudyFileError) as info:
-        parse_study(text, "sv.toml")
-    assert "implementation" in {p.path for p in info.value.problems}
-    assert "no [implementation] for the side-view vehicle" in str(info.value)
+SIDE_VIEW = """[study]
+name = "impl-sv"
+kind = "side-view"
+
+[controller]
+family = "skyhook"
+c_t = 1.9e5
+
+[implementation]
+fs = [50, 200]
+smallest_word = false
+"""
+
+
+def test_side_view_study_implementation(tmp_path):
+    """The side view takes an [implementation] too: its rows are the sampled-data side view's metrics, the lowest
+    rate the library's search."""
+    files = run_study(parse_study(SIDE_VIEW, "sv.toml"), tmp_path)
+    table = pd.read_csv(next(f for f in files if f.name == "implementation.csv"))
+    assert list(table["fs_hz"]) == [50.0, 200.0]
+    ctrl = make_controller("skyhook", {"c_t": 1.9e5})
+    ev = SideViewEvaluator()
+    for _, row in table.iterrows():
+        direct = assess_sampled_side_view(ev, ctrl, row["fs_hz"]).as_dict()
+        for k in ("ride_quality_pct_g", "ride_quality_rear_pct_g", "max_deflection_front_mm", "actuator_force_rms_kn"):
+            assert row[k] == pytest.approx(direct[k], rel=1e-9), k
+    lowest, _ = lowest_side_view_rate(ev, ctrl, ev.assess(ctrl).as_dict())
+    assert set(table["lowest fs within 1 % [Hz]"]) == {lowest} and lowest is not None

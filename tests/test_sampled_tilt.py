@@ -89,6 +89,20 @@ def test_sampled_tilt_converges_to_the_continuous_design(cf8):
     assert errors[5000.0]["pct_standing"] < 1e-4                         # measured 3e-5
 
 
+def test_sampled_n_mv_tends_to_the_continuous(cf8):
+    """N_MV of the sampled tilt loop (W_d on the passenger lateral acceleration's spectrum per output frequency,
+    every alias below 200 Hz beyond the band) is within 1e-4 of the continuous evaluator's at 20 kHz (measured
+    3e-5) and further from it at 100 Hz."""
+    ev, ctrl, cont = cf8
+    cont = cont["n_mv"]
+    fine = sampled_tilt_metrics(ev, ctrl, 20000.0, only=("comfort",))["n_mv"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SampleRateWarning)
+        coarse = sampled_tilt_metrics(ev, ctrl, 100.0, only=("comfort",))["n_mv"]
+    assert fine == pytest.approx(cont, rel=1e-4)
+    assert abs(coarse - cont) > 10 * abs(fine - cont)
+
+
 def test_a_computation_delay_costs_phase_and_a_low_rate_is_unstable(cf8):
     ev, ctrl, _ = cf8
     with warnings.catch_warnings():
@@ -145,7 +159,8 @@ def test_cli_assess_tilt_with_a_sample_rate(cf8, capsys):
     direct = sampled_tilt_metrics(ev, ctrl, 500.0)
     for k in COMPARED:
         assert out[k] == pytest.approx(direct[k], rel=1e-12), k
-    assert out["robust_stability_peak"] is None and out["n_mv"] is None
+    assert out["robust_stability_peak"] is None
+    assert out["n_mv"] == pytest.approx(sampled_tilt_metrics(ev, ctrl, 500.0, only=("comfort",))["n_mv"], rel=1e-12)
     for argv, fragment in ((["--controller", "precedence", "--set", "fs=500"],
                             "fs=500.0 is invalid: expected 0 for the non-tilting vehicle and tilt with precedence"),
                            (["--controller", "table4", "--set", "fs=-1"], "fs=-1.0 is invalid"),

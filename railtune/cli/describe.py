@@ -110,8 +110,10 @@ def reference_markdown() -> str:
     from railtune.implementation.sampled import IMPLEMENTATION_PARAMS
 
     out += ["## Digital implementation", "",
-            "`fs` > 0 assesses the sampled-data loop of a vertical vehicle (zero-order hold, the controller "
-            "discretised by `c2d`, an optional computation delay): `railtune.implementation.sampled`.", "",
+            "`fs` > 0 assesses the sampled-data loop (zero-order hold, the controller "
+            "discretised by `c2d`, an optional computation delay) of a vertical vehicle "
+            "(`railtune.implementation.sampled`), the side view (`railtune.implementation.sampled_side_view`) or the "
+            "tilt vehicle (`railtune.implementation.sampled_tilt`).", "",
             param_table(IMPLEMENTATION_PARAMS), ""]
     out += ["## Controller families", ""]
     for name, fam in FAMILIES.items():

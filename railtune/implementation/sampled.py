@@ -41,16 +41,18 @@ from railtune._scipy_lazy import butter, expm, matrix_balance, solve_discrete_ly
 from railtune.comfort.ride_quality import to_pct_g
 from railtune.errors import ParameterError, check_int, check_positive
 from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
+from railtune.implementation.harmonic import HybridLoop, gauss_legendre_01, sampled_n_mv
 from railtune.lti.c2d import C2D_METHODS
 from railtune.lti.statespace import StateSpace
 from railtune.lti.timeresp import foh_matrices, zoh_matrices
 from railtune.params import Param
 from railtune.track import GradientProfile, VerticalIrregularity
 
-__all__ = ["SampledLoop", "sampled_loop", "lifted_loop", "ride_variance", "white_track", "gauss_legendre_01",
+__all__ = ["SampledLoop", "sampled_loop", "interval_gramian", "lifted_loop", "ride_variance", "white_track",
+           "gauss_legendre_01",
            "antialias_filter", "with_antialias", "sampled_metrics", "descending_rates", "lowest_sample_rate",
            "SAMPLED_METRICS", "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics", "assess_sampled",
-           "sampled_plant_response", "steady_covariance", "hold_average"]
+           "sampled_plant_response", "steady_covariance", "hold_average", "discrete_min_damping_pct", "hold_gain"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,7 +85,7 @@ class SampledLoop:
         return bool(np.all(np.abs(self.poles()) < 1.0 - 1e-12))
 
 
-def _noise_cov(A: np.ndarray, BWB: np.ndarray, tau: float) -> np.ndarray:
+def interval_gramian(A: np.ndarray, BWB: np.ndarray, tau: float) -> np.ndarray:
     """∫₀^τ e^{As} BWBᵀ e^{Aᵀs} ds by Van Loan's block exponential; on a stiff plant (‖A‖₁τ > 4, e.g. a fast
     anti-aliasing filter, where the block's e^{−Aτ} would overflow) over τ/2^k and doubled k times,
     Q(2h) = Q(h) + e^{Ah} Q(h) e^{Aᵀh}."""
@@ -115,13 +117,16 @@ def antialias_filter(aa_hz: float, order: int = 2) -> StateSpace:
     return StateSpace.from_zpk(z, p, float(k))
 
 
-def with_antialias(A: np.ndarray, Bu: np.ndarray, Bw: np.ndarray, Cy: np.ndarray, Dyu: float, Dyw: np.ndarray,
-                   F: StateSpace | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+def with_antialias(A: np.ndarray, Bu: np.ndarray, Bw: np.ndarray, Cy: np.ndarray, Dyu: Any, Dyw: np.ndarray,
+                   F: StateSpace | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Any]:
     """(A, B_u, B_w, C_y, D_yu) of the plant with the filter ``F`` between its measurement and the sampler
     (states: the plant's, then the filter's); unchanged when ``F`` is None. The filter is strictly proper or not:
-    its feedthrough D_f carries into C_y and D_yu."""
+    its feedthrough D_f carries into C_y and D_yu. One measurement: ``Cy`` (n,), ``Dyu`` a number; p measurements:
+    ``Cy`` (p, n), ``Dyu`` (p, m), ``Dyw`` (p, q), one copy of the filter on each (its states in that order)."""
     if F is None:
         return A, Bu, Bw, Cy, Dyu
+    if np.ndim(Cy) == 2:
+        return _antialias_each(A, Bu, Bw, np.asarray(Cy, float), np.asarray(Dyu, float), np.asarray(Dyw, float), F)
     n, nf = A.shape[0], F.nstates
     bf, cf, df = F.B[:, 0], F.C[0], float(F.D[0, 0])
     Aa = np.zeros((n + nf, n + nf))
@@ -129,6 +134,26 @@ def with_antialias(A: np.ndarray, Bu: np.ndarray, Bw: np.ndarray, Cy: np.ndarray
     Bua = np.vstack([Bu.reshape(n, -1), (bf * Dyu).reshape(nf, -1)])
     Bwa = np.vstack([Bw.reshape(n, -1), np.outer(bf, np.atleast_1d(Dyw))])
     return Aa, Bua, Bwa, np.concatenate([df * Cy, cf]), df * Dyu
+
+
+def _antialias_each(A: np.ndarray, Bu: np.ndarray, Bw: np.ndarray, Cy: np.ndarray, Dyu: np.ndarray,
+                    Dyw: np.ndarray, F: StateSpace) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                                             np.ndarray]:
+    """:func:`with_antialias` of p measurements, one filter on each."""
+    n, nf, p = A.shape[0], F.nstates, Cy.shape[0]
+    bf, cf, df = F.B[:, 0], F.C[0], float(F.D[0, 0])
+    N = n + p * nf
+    Aa = np.zeros((N, N))
+    Aa[:n, :n] = A
+    Bua = np.vstack([Bu, np.zeros((p * nf, Bu.shape[1]))])
+    Bwa = np.vstack([Bw, np.zeros((p * nf, Bw.shape[1]))])
+    Ca = np.zeros((p, N))
+    for i in range(p):
+        rows = slice(n + i * nf, n + (i + 1) * nf)
+        Aa[rows, :n], Aa[rows, rows] = np.outer(bf, Cy[i]), F.A
+        Bua[rows], Bwa[rows] = np.outer(bf, Dyu[i]), np.outer(bf, Dyw[i])
+        Ca[i, :n], Ca[i, rows] = df * Cy[i], cf
+    return Aa, Bua, Bwa, Ca, df * Dyu
 
 
 def sampled_loop(vehicle: Any, controller: Any, fs: float, method: str = "tustin", delay: int = 0,
@@ -163,40 +188,61 @@ def sampled_loop(vehicle: Any, controller: Any, fs: float, method: str = "tustin
     return SampledLoop(dc, A, Bw, Bu, Cz, P.D[rows][:, [iu]], Abig, F, A.shape[0], delay, Cy, Dyu, Phi, Gam)
 
 
-def lifted_loop(Phi: np.ndarray, Gam: np.ndarray, Cy: np.ndarray, Dyu: float, K: StateSpace,
+def lifted_loop(Phi: np.ndarray, Gam: np.ndarray, Cy: np.ndarray, Dyu: Any, K: StateSpace,
                 delay: int) -> tuple[np.ndarray, np.ndarray]:
     """(𝔸, F): the loop at the sampling instants, ξ_{k+1} = 𝔸 ξ_k with ξ = [x, u_{k−1}, x_c, y_{k−1} (delay)],
     and the command u_k = F ξ_k, for the plant x_{k+1} = Φ x_k + Γ u_k, y_k = C_y x_k + D_yu u_{k−1} (sampled just
-    before the update) and the discrete controller K (u = −K ỹ, ỹ the sample or, with ``delay``, the last one)."""
-    n, nc = Phi.shape[0], K.nstates
-    # ξ = [x (n), u_prev (1), x_c (nc), y_prev (delay)]
-    N = n + 1 + nc + delay
-    iu_prev, ic, iyp = n, slice(n + 1, n + 1 + nc), n + 1 + nc
-    y_row = np.zeros(N)                                  # y_k = C_y x_k + D_yu u_{k−1}
-    y_row[:n], y_row[iu_prev] = Cy, Dyu
+    before the update) and the discrete controller K (u = −K ỹ, ỹ the sample or, with ``delay``, the last one).
+
+    One measurement and actuator: ``Cy`` (n,), ``Dyu`` a number, F (N,); p measurements and m actuators: ``Cy``
+    (p, n), ``Dyu`` (p, m), K p inputs → m outputs, F (m, N) (ξ's blocks m, n_c and p·delay long)."""
+    siso = np.ndim(Cy) == 1
+    Cy2, Dyu2 = np.atleast_2d(Cy), np.atleast_2d(np.asarray(Dyu, float))
+    n, m, p, nc = Phi.shape[0], Gam.shape[1], Cy2.shape[0], K.nstates
+    N = n + m + nc + p * delay
+    iu_prev, ic, iyp = slice(n, n + m), slice(n + m, n + m + nc), slice(n + m + nc, N)
+    y_rows = np.zeros((p, N))                            # y_k = C_y x_k + D_yu u_{k−1}
+    y_rows[:, :n], y_rows[:, iu_prev] = Cy2, Dyu2
     if delay:
-        yin = np.zeros(N)
-        yin[iyp] = 1.0
+        yin = np.zeros((p, N))
+        yin[:, iyp] = np.eye(p)
     else:
-        yin = y_row
-    F = np.zeros(N)                                      # u_k = −(C_c x_c + D_c ỹ_k)
-    F[ic] = -K.C[0]
-    F -= float(K.D[0, 0]) * yin
+        yin = y_rows
+    F = np.zeros((m, N))                                 # u_k = −(C_c x_c + D_c ỹ_k)
+    F[:, ic] = -K.C
+    F -= K.D @ yin
     Abig = np.zeros((N, N))
     Abig[:n, :n] = Phi
-    Abig[:n] += np.outer(Gam[:, 0], F)
+    Abig[:n] += Gam @ F
     Abig[iu_prev] = F
-    Abig[ic] = np.outer(K.B[:, 0], yin)
+    Abig[ic] = K.B @ yin
     Abig[ic, ic] += K.A
     if delay:
-        Abig[iyp] = y_row
-    return Abig, F
+        Abig[iyp] = y_rows
+    return Abig, (F[0] if siso else F)
 
 
-def gauss_legendre_01(order: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss–Legendre nodes and weights of ``order`` points on [0, 1] (the hold interval in units of T)."""
-    x, w = np.polynomial.legendre.leggauss(order)
-    return 0.5 * (x + 1.0), 0.5 * w
+def discrete_min_damping_pct(z: np.ndarray, fs: float) -> float:
+    """The smallest damping ratio [%] of the discrete poles ``z`` mapped back, s = ln(z) f_s (non-oscillatory
+    and zero poles left out; 100 when none is left)."""
+    s = np.log(z[np.abs(z) > 0]) * fs
+    osc = s[np.abs(s) > 1e-9]
+    return float(100.0 * np.min(-osc.real / np.abs(osc))) if osc.size else 100.0
+
+
+def hold_gain(fs: float) -> Callable[[np.ndarray], np.ndarray]:
+    """ν ↦ H₀(jν)/T = (1 − e^{−jνT})/(jνT) [-], the zero-order hold's response over T = 1/``fs`` (its limit 1 at
+    ν = 0): u_k = U e^{jωkT} held has the components H₀(jν_l)/T · U e^{jν_l t} at ν_l = ω + l ω_s."""
+    T = 1.0 / fs
+
+    def h0(nu: np.ndarray) -> np.ndarray:
+        x = 1j * np.asarray(nu, float) * T
+        out = np.ones_like(x)
+        nz = np.abs(x) > 1e-12
+        out[nz] = (1.0 - np.exp(-x[nz])) / x[nz]
+        return out
+
+    return h0
 
 
 def white_track(vehicle: Any, irregularity: VerticalIrregularity | None) -> VerticalIrregularity:
@@ -215,10 +261,10 @@ def ride_variance(loop: SampledLoop, W: float, order: int) -> float:
     BWB = W * (loop.Bw @ loop.Bw.T)
     N = loop.Abig.shape[0]
     G = np.zeros((N, N))
-    G[:n, :n] = _noise_cov(loop.A, BWB, T)
+    G[:n, :n] = interval_gramian(loop.A, BWB, T)
     Sigma = steady_covariance(loop.Abig, G)
     cz = loop.Cz[0]
-    return hold_average(loop, Sigma, loop.F, order, lambda tau, g: cz @ _noise_cov(loop.A, BWB, tau) @ cz)
+    return hold_average(loop, Sigma, loop.F, order, lambda tau, g: cz @ interval_gramian(loop.A, BWB, tau) @ cz)
 
 
 def steady_covariance(Abig: np.ndarray, G: np.ndarray) -> np.ndarray:
@@ -287,8 +333,8 @@ def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tus
     ‖S‖∞ and stability of the sampled-data loop (module docstring); ``None`` metrics when unstable; ``only``
     the metrics asked for."""
     for key in only:
-        if key not in SAMPLED_METRICS:
-            raise ParameterError("only", key, "names among " + ", ".join(SAMPLED_METRICS))
+        if key not in (*SAMPLED_METRICS, "n_mv"):
+            raise ParameterError("only", key, "names among " + ", ".join((*SAMPLED_METRICS, "n_mv")))
     irregularity = white_track(vehicle, irregularity)
     gradient = GradientProfile() if gradient is None else gradient
     loop = sampled_loop(vehicle, controller, fs, method, delay, prewarp_hz, aa_hz, aa_order)
@@ -296,7 +342,7 @@ def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tus
                            "aa_hz": aa_hz}
     if not out["stable"]:
         return {**out, "ride_quality_pct_g": None, "ride_quality_abs_error_pct_g": None, "max_deflection_mm": None,
-                "min_damping_pct": None, "sensitivity_peak": None}
+                "min_damping_pct": None, "sensitivity_peak": None, "n_mv": None}
     if "ride_quality_pct_g" in only:
         W = irregularity.velocity_psd_level / 2.0
         rq = to_pct_g(math.sqrt(max(ride_variance(loop, W, order), 0.0)))
@@ -306,12 +352,14 @@ def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tus
     if "max_deflection_mm" in only:
         out["max_deflection_mm"] = 1e3 * _deflection_peak(loop, gradient, substeps, duration_s)
     if "min_damping_pct" in only:
-        z = loop.poles()
-        s = np.log(z[np.abs(z) > 0]) * loop.digital.fs
-        osc = s[np.abs(s) > 1e-9]
-        out["min_damping_pct"] = float(100.0 * np.min(-osc.real / np.abs(osc))) if osc.size else 100.0
+        out["min_damping_pct"] = discrete_min_damping_pct(loop.poles(), loop.digital.fs)
     if "sensitivity_peak" in only:
         out["sensitivity_peak"] = _sensitivity_peak(loop)
+    if "n_mv" in only:                     # the body acceleration's N_MV (harmonic.sampled_n_mv)
+        hybrid = HybridLoop(loop.A, loop.Bu, loop.Abig, loop.F[None], loop.Cz[:1], loop.Dzu[:1], loop.digital.fs)
+        b = loop.Bw[:, 0].astype(complex)
+        out["n_mv"] = sampled_n_mv(hybrid, lambda f: np.broadcast_to(b, (len(f), b.size)),
+                                   irregularity.velocity_psd)[0]
     return out
 
 
@@ -390,21 +438,24 @@ class SampledMetrics:
             raise AttributeError(name) from exc
 
     def as_dict(self) -> dict[str, Any]:
-        """The contract keys of ``railtune assess`` (:data:`railtune.metrics.METRIC_KEYS`), then ``n_mv`` (not
-        defined for the sampled loop: ``None``), the sample rate, method, delay and the quadrature error."""
+        """The contract keys of ``railtune assess`` (:data:`railtune.metrics.METRIC_KEYS`), then ``n_mv`` (``None``
+        unless asked), the sample rate, method, delay and the quadrature error."""
         v = self.values
         keys = ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak", "stable")
-        return {**{k: v.get(k) for k in keys}, "n_mv": None, "fs_hz": v["fs_hz"], "c2d": v["method"],
+        return {**{k: v.get(k) for k in keys}, "n_mv": v.get("n_mv"), "fs_hz": v["fs_hz"], "c2d": v["method"],
                 "delay": v["delay"], "ride_quality_abs_error_pct_g": v.get("ride_quality_abs_error_pct_g"),
                 "aa_hz": v.get("aa_hz", 0.0)}
 
 
 def assess_sampled(evaluator: Any, controller: Any, fs: float, c2d: str = "tustin", delay: int = 0,
-                   prewarp_hz: float = 0.0, aa_hz: float = 0.0, aa_order: int = 2) -> SampledMetrics:
-    """The sampled-data metrics of ``controller`` on a vertical ``evaluator``'s vehicle, gradient and track."""
+                   prewarp_hz: float = 0.0, aa_hz: float = 0.0, aa_order: int = 2,
+                   comfort: bool = False) -> SampledMetrics:
+    """The sampled-data metrics of ``controller`` on a vertical ``evaluator``'s vehicle, gradient and track; N_MV
+    with ``comfort`` (``railtune assess`` asks; tables do not pay for it)."""
     if getattr(evaluator, "band_hz", None) is not None:
         raise ParameterError("rq_band", evaluator.band_hz, "no band for the sampled-data ride quality (exact H2)")
     if controller is None:
         raise ParameterError("fs", fs, "0 for the passive vehicle (it has no digital controller)")
     return SampledMetrics(sampled_metrics(evaluator.vehicle, controller, fs, c2d, delay, evaluator.irregularity,
-                                          evaluator.gradient, prewarp_hz or None, aa_hz=aa_hz, aa_order=aa_order))
+                                          evaluator.gradient, prewarp_hz or None, aa_hz=aa_hz, aa_order=aa_order,
+                                          only=(*SAMPLED_METRICS, "n_mv") if comfort else SAMPLED_METRICS))

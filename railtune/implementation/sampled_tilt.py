@@ -22,7 +22,9 @@ Every tilt metric of :class:`~railtune.metrics.tilt_evaluator.TiltEvaluator` is 
 * **margins, ‖S‖∞, bandwidth**: on the unit circle, L = K(z) z^{−d} P_d(z) with P_d the ZOH-sampled loop plant
   (the design plant eq. (6) or the model's channel, as the continuous evaluator), on 4 000 frequencies up to
   Nyquist (a phase crossover at Nyquist itself, where L is real, is the limit ω → ∞ of the margins); ‖W_δ T‖∞
-  (a continuous-time multiplicative-uncertainty weight) and N_MV are not defined here (null).
+  (a continuous-time multiplicative-uncertainty weight) is not defined here (null);
+* **N_MV** (when asked): W_d on the passenger lateral acceleration's time-averaged spectrum per output frequency,
+  the same lemma read by output frequency (:func:`_n_mv`).
 
 An anti-aliasing Butterworth (``aa_hz``, ``aa_order``, :func:`railtune.implementation.sampled.antialias_filter`)
 between y_ecd and the sampler joins the model as further states, in every metric above.
@@ -42,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from railtune._scipy_lazy import sos2zpk
+from railtune.comfort.en12299 import N_MV_GRID_HZ, n_mv_from_psd
 from railtune.comfort.ride_quality import to_pct_g
 from railtune.comfort.weighting import weighting_filter
 from railtune.errors import ParameterError, check_int
@@ -51,6 +54,7 @@ from railtune.implementation.sampled import (
     STANDARD_RATES_HZ,
     antialias_filter,
     descending_rates,
+    hold_gain,
     lifted_loop,
     sampled_plant_response,
     with_antialias,
@@ -120,19 +124,6 @@ def _loop_plant_ss(ev: TiltEvaluator) -> StateSpace:
                          "sampled-data margins discretise it)")
 
 
-def _hold_over(fs: float) -> Any:
-    T = 1.0 / fs
-
-    def h0(nu: np.ndarray) -> np.ndarray:            # H₀(jν)/T, its limit 1 at ν = 0
-        x = 1j * nu * T
-        out = np.ones_like(x)
-        nz = np.abs(x) > 1e-12
-        out[nz] = (1.0 - np.exp(-x[nz])) / x[nz]
-        return out
-
-    return h0
-
-
 def aliased_power(w: np.ndarray, P_aw: np.ndarray, P_au: Any, P_ew: np.ndarray, Pd: np.ndarray, Kz: np.ndarray,
                   fs: float, aliases: int, weight: Any = None) -> tuple[np.ndarray, np.ndarray]:
     """Time-averaged power of the output a of a sampled-data loop per unit input component at each ω of ``w``
@@ -142,7 +133,7 @@ def aliased_power(w: np.ndarray, P_aw: np.ndarray, P_au: Any, P_ew: np.ndarray, 
     ``weight`` a function ν ↦ |W(jν)|² of the output weighting (default 1)."""
     T = 1.0 / fs
     weight = weight or (lambda nu: np.ones(np.shape(nu)))
-    h0 = _hold_over(fs)
+    h0 = hold_gain(fs)
     U = -Kz * P_ew / (1.0 + Kz * Pd)
     direct = np.abs(P_aw + P_au(w) * h0(w) * U) ** 2 * weight(w)
     out = []
@@ -178,6 +169,41 @@ def _ride_quality(ev: TiltEvaluator, ch: _Channel, dc: Any, delay: int, aliases:
 
     fine, coarse, trunc = rq(power, slice(k, None)), rq(power, slice(0, k)), rq(half, slice(k, None))
     return fine, abs(fine - coarse) + abs(fine - trunc), 100.0 * (fine / ev.rq0 - 1.0)
+
+
+def _n_mv(ev: TiltEvaluator, ch: _Channel, dc: Any, delay: int, aliases: int) -> float:
+    """EN 12299 N_MV of the passenger lateral acceleration of the sampled loop: W_d on its time-averaged spectrum
+    per output frequency ν (:class:`~railtune.metrics.tilt_comfort.LateralNmv`'s grid and χ² rule),
+
+        |P_ay + P_au H₀/T · U|² S(ν) + |P_au H₀/T|² Σ_{0<|l|≤aliases} |U(ν − l ω_s)|² S(|ν − l ω_s|),
+
+    U(ω) = −K(z) z^{−d} P_ey / (1 + K(z) z^{−d} P_d(z)) the held command per unit track component at the input
+    frequency ω (|U(−ω)| = |U(ω)|), S the lateral irregularity's displacement PSD (module docstring's lemma);
+    ``aliases``: 1 + ⌈200 Hz / f_s⌉ (every input below 200 Hz beyond the band, as
+    :func:`railtune.implementation.harmonic.sampled_n_mv`)."""
+    nm = ev.lateral_nmv()
+    T = 1.0 / dc.fs
+    P = ev.vehicle.state_space(tilting=True)
+    P_ey = P.select(inputs="y0", outputs="y_ecd")
+    if ch.filter is not None:
+        P_ey = series(P_ey, ch.filter)
+
+    def command(w: np.ndarray) -> np.ndarray:
+        z = np.exp(1j * w * T)
+        Kz = dc.freqresp(w) * z ** (-delay)
+        Pd = _discrete_plant(ch.A, ch.Bu, ch.C[3], float(ch.Du[3]), T, z)
+        return -Kz * P_ey.freqresp(w)[:, 0, 0] / (1.0 + Kz * Pd)
+
+    w = nm.w
+    gain = nm.P[3] * hold_gain(dc.fs)(w)                 # P_au H₀/T at the output frequency
+    S = ev.irregularity.displacement_psd
+    power = np.abs(nm.P[2] + gain * command(w)) ** 2 * S(w / (2 * math.pi))
+    for l in [k for k in range(-aliases, aliases + 1) if k != 0]:
+        wi = np.abs(w - l * 2 * math.pi * dc.fs)
+        ok = wi > 0.0                                    # an input at DC carries nothing (S ~ f⁻³ but U ~ ω²)
+        power[ok] += np.abs(gain[ok]) ** 2 * np.abs(command(wi[ok])) ** 2 * S(wi[ok] / (2 * math.pi))
+    Wd2 = np.abs(weighting_filter("en12299_wd").freqresp(w)[:, 0, 0]) ** 2
+    return n_mv_from_psd(N_MV_GRID_HZ, y=np.concatenate([[0.0], power * Wd2]))
 
 
 def _curve(ev: TiltEvaluator, ch: _Channel, K: StateSpace, fs: float, delay: int) -> tuple[dict[str, float], int]:
@@ -218,9 +244,10 @@ class SampledTiltMetrics:
     values: dict[str, Any]
 
     def as_dict(self) -> dict[str, Any]:
-        """The tilt contract keys (:data:`TILT_METRIC_KEYS`), ``n_mv`` (null), then the sample rate, method, delay,
-        the grid's points per sample, the ride quality's error bound, the anti-aliasing corner and whether the
-        sampled loop around the loop plant (eq. (6)) is stable (null when unstable or the loop was not asked)."""
+        """The tilt contract keys (:data:`TILT_METRIC_KEYS`), ``n_mv`` (null unless asked), then the sample rate,
+        method, delay, the grid's points per sample, the ride quality's error bound, the anti-aliasing corner and
+        whether the sampled loop around the loop plant (eq. (6)) is stable (null when unstable or the loop was not
+        asked)."""
         v = self.values
         return {**{k: v.get(k) for k in (*TILT_METRIC_KEYS, *TILT_EXTRA_KEYS)}, "fs_hz": v["fs_hz"],
                 "c2d": v["method"], "delay": v["delay"], "substeps": v.get("substeps"),
@@ -234,7 +261,8 @@ def sampled_tilt_metrics(evaluator: TiltEvaluator, controller: Any, fs: float, m
                          digital: DigitalController | None = None, aa_hz: float = 0.0,
                          aa_order: int = 2) -> dict[str, Any]:
     """The tilt metrics of ``controller`` run at ``fs`` [Hz] on ``evaluator``'s vehicle, curve and track (module
-    docstring); ``None`` metrics when the sampled loop is unstable; ``only`` the groups asked for. ``digital``:
+    docstring); ``None`` metrics when the sampled loop is unstable; ``only`` the groups asked for (``comfort``:
+    N_MV, :func:`_n_mv`). ``digital``:
     this digital controller instead of discretising ``controller`` (e.g. quantised coefficients)."""
     if controller is None or is_command_driven(controller):
         raise ParameterError("fs", fs, "0 for the non-tilting vehicle and tilt with precedence (the sampled-data "
@@ -259,6 +287,8 @@ def sampled_tilt_metrics(evaluator: TiltEvaluator, controller: Any, fs: float, m
     if "rq" in only:
         rq, err, deg = _ride_quality(evaluator, ch, dc, delay, aliases)
         out.update(ride_quality_pct_g=rq, ride_quality_abs_error_pct_g=err, ride_quality_degradation_pct=deg)
+    if "comfort" in only:
+        out["n_mv"] = _n_mv(evaluator, ch, dc, delay, 1 + int(math.ceil(200.0 / dc.fs)))
     if "loop" in only:
         G = _loop_plant_ss(evaluator) if ch.filter is None else series(_loop_plant_ss(evaluator), ch.filter)
         # the margins are the loop plant's (eq. (6) for the paper's vehicle): whether the sampled loop closed
@@ -282,10 +312,13 @@ def sampled_tilt_metrics(evaluator: TiltEvaluator, controller: Any, fs: float, m
 
 
 def assess_sampled_tilt(evaluator: TiltEvaluator, controller: Any, fs: float, c2d: str = "tustin", delay: int = 0,
-                        prewarp_hz: float = 0.0, aa_hz: float = 0.0, aa_order: int = 2) -> SampledTiltMetrics:
-    """Every sampled-data tilt metric of ``controller`` (``railtune assess tilt … --set fs=500``)."""
+                        prewarp_hz: float = 0.0, aa_hz: float = 0.0, aa_order: int = 2,
+                        comfort: bool = False) -> SampledTiltMetrics:
+    """Every sampled-data tilt metric of ``controller`` (``railtune assess tilt … --set fs=500``), N_MV with
+    ``comfort`` (the command asks; tables do not pay for it)."""
+    groups = ("curve", "rq", "loop", *(("comfort",) if comfort else ()))
     return SampledTiltMetrics(sampled_tilt_metrics(evaluator, controller, fs, c2d, delay, prewarp_hz or None,
-                                                   aa_hz=aa_hz, aa_order=aa_order))
+                                                   aa_hz=aa_hz, aa_order=aa_order, only=groups))
 
 
 def _within(values: dict[str, Any], continuous: dict[str, float], metrics: tuple[str, ...], tolerance: float) -> bool:

@@ -31,6 +31,7 @@ from railtune.controllers.family import Family
 from railtune.controllers.registry import FAMILIES
 from railtune.errors import ParameterError, ParameterTypeError
 from railtune.implementation.sampled import IMPLEMENTATION_PARAMS, assess_sampled
+from railtune.implementation.sampled_side_view import assess_sampled_side_view
 from railtune.implementation.sampled_tilt import assess_sampled_tilt
 from railtune.metrics.registry import COMFORT_KEYS, Evaluation, evaluation_of
 from railtune.models.base import Vehicle
@@ -170,12 +171,14 @@ class Assessment:
         fs = self.implementation.get("fs", 0.0)
         if fs:
             imp = self.implementation
-            sampled = {"vertical": assess_sampled, "tilt": assess_sampled_tilt}.get(self.evaluation.name)
+            sampled = {"vertical": assess_sampled, "tilt": assess_sampled_tilt,
+                       "side-view": assess_sampled_side_view}.get(self.evaluation.name)
             if sampled is None:
                 raise ParameterError("fs", fs, f"0 for the {self.kind} vehicle: the sampled-data assessment is written "
-                                     "for the vertical and tilt evaluations so far")
+                                     "for the vertical, tilt and side-view evaluations so far")
             return sampled(evaluator, self.controller, fs, imp.get("c2d", "tustin"), imp.get("delay", 0),
-                           imp.get("prewarp_hz", 0.0), imp.get("aa_hz", 0.0), imp.get("aa_order", 2))
+                           imp.get("prewarp_hz", 0.0), imp.get("aa_hz", 0.0), imp.get("aa_order", 2),
+                           comfort=True)                   # N_MV, as the continuous assessment
         ev = evaluation_of(vehicle_class(self.kind))
         keys = frozenset({*ev.metric_keys, *(m.key for m in ev.metrics)})
         if not keys & COMFORT_KEYS:

@@ -1,4 +1,5 @@
-"""``[implementation]`` of a vertical or tilt study: the study's controllers as digital controllers (issue 17).
+"""``[implementation]`` of a vertical, side-view or tilt study: the study's controllers as digital controllers
+(issue 17).
 
     [implementation]
     fs = [100, 200, 500]     # sample rate(s) [Hz]: one number or a list
@@ -31,6 +32,11 @@ import pandas as pd
 from railtune.implementation.digital import C2D_METHODS, SampleRateWarning, digital_controller
 from railtune.implementation.fixedpoint import smallest_word
 from railtune.implementation.sampled import assess_sampled, lowest_sample_rate
+from railtune.implementation.sampled_side_view import (
+    SIDE_VIEW_SAMPLED_KEYS,
+    assess_sampled_side_view,
+    lowest_side_view_rate,
+)
 from railtune.implementation.sampled_tilt import assess_sampled_tilt, lowest_tilt_rate, smallest_tilt_word
 from railtune.metrics.tilt_precedence import is_command_driven
 from railtune.report import Paragraph, Section, TableBlock
@@ -41,9 +47,13 @@ __all__ = ["normalise_implementation", "implementation_frame", "implementation_s
 KEYS = ("fs", "c2d", "delay", "prewarp_hz", "aa_hz", "aa_order", "tolerance", "lowest_rate", "smallest_word")
 #: The metrics listed per evaluation (the first ones are the searches' key metrics).
 COMPARED = {"vertical": ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak"),
+            "side-view": ("ride_quality_pct_g", "ride_quality_front_pct_g", "ride_quality_rear_pct_g",
+                          "max_deflection_front_mm", "max_deflection_rear_mm", "min_damping_pct", "sensitivity_peak",
+                          "actuator_force_rms_kn"),
             "tilt": ("pct_standing", "ride_quality_pct_g", "peak_lateral_accel_pct_g", "gain_margin_db",
                      "phase_margin_deg", "sensitivity_peak")}
-_KEY_METRICS = {"vertical": ("ride_quality_pct_g",), "tilt": ("pct_standing", "ride_quality_pct_g")}
+_KEY_METRICS = {"vertical": ("ride_quality_pct_g",), "tilt": ("pct_standing", "ride_quality_pct_g"),
+                "side-view": SIDE_VIEW_SAMPLED_KEYS}
 
 
 def normalise_implementation(data: Mapping[str, Any], ck: Checker) -> dict[str, Any] | None:
@@ -88,10 +98,13 @@ def _search(evaluation: str, ev: Any, ctrl: Any, cont: dict[str, Any], cfg: Mapp
         word = smallest_tilt_word(ev, ctrl, lowest, cont, tolerance=tol, **how)[0] \
             if lowest is not None and cfg["smallest_word"] else None
         return lowest, word
-    lowest, _ = lowest_sample_rate(ev.vehicle, ctrl, cont["ride_quality_pct_g"], tolerance=tol,
-                                   irregularity=ev.irregularity, gradient=ev.gradient, **how)
+    if evaluation == "side-view":
+        lowest, _ = lowest_side_view_rate(ev, ctrl, cont, tolerance=tol, **how)
+    else:
+        lowest, _ = lowest_sample_rate(ev.vehicle, ctrl, cont["ride_quality_pct_g"], tolerance=tol,
+                                       irregularity=ev.irregularity, gradient=ev.gradient, **how)
     word = None
-    if lowest is not None and cfg["smallest_word"]:
+    if lowest is not None and cfg["smallest_word"] and not callable(getattr(ctrl, "mimo_state_space", None)):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SampleRateWarning)
             dc = digital_controller(ctrl, lowest, cfg["c2d"], legacy=ev.vehicle.legacy_sign_convention)
@@ -102,7 +115,7 @@ def _search(evaluation: str, ev: Any, ctrl: Any, cont: dict[str, Any], cfg: Mapp
 def implementation_frame(cfg: Mapping[str, Any], schemes: Mapping[str, Any], evaluation: str,
                          ev: Any) -> pd.DataFrame:
     """One row per (scheme, rate): continuous and sampled metrics, their change, the searches' results."""
-    sampled_of = assess_sampled_tilt if evaluation == "tilt" else assess_sampled
+    sampled_of = {"tilt": assess_sampled_tilt, "side-view": assess_sampled_side_view}.get(evaluation, assess_sampled)
     rows = []
     for name, ctrl in schemes.items():
         if ctrl is None or is_command_driven(ctrl):
@@ -136,6 +149,6 @@ def implementation_section(frame: pd.DataFrame, cfg: Mapping[str, Any], evaluati
              f"sampled-data loop computed exactly. The lowest standard rate keeps {key} within "
              f"{100 * cfg['tolerance']:g} % of the continuous design at every rate above it; the word is the smallest "
              "coefficient word (per-section Q formats) at that rate doing the same"
-             + (" for |K(e^jwT)|" if evaluation == "vertical" else "") + ".")
+             + (" for |K(e^jwT)|" if evaluation != "tilt" else "") + ".")
     return Section("Implementation - sample rate and word length", [
         Paragraph(about), TableBlock(frame, "tables/implementation.csv", float_format=".5g")])

@@ -95,7 +95,7 @@ def normalise(data: Mapping[str, Any], ck: Checker, kind: str) -> dict[str, Any]
     if robustness is not None and not complete and design is None:
         ck.add("robustness", data.get("robustness"), "a complete [controller] or a [design] to evaluate")
     implementation = normalise_implementation(data, ck)
-    if implementation is not None and evaluation.name != "vertical":
+    if implementation is not None and evaluation.name not in ("vertical", "side-view"):
         ck.add("implementation", data.get("implementation"), f"no [implementation] for the {kind} vehicle (its "
                "sampled-data assessment is not written yet)")
     elif implementation is not None and not complete and design is None:

@@ -341,10 +341,11 @@ def run_vertical(study: Any, tmp: Path, quick: bool) -> list[Section]:
     sections.append(Section("Assessment", [TableBlock(assessment, "tables/assessment.csv", float_format=".5g")]))
     if cfg.get("implementation") is not None:
         _, ev = vertical_scenario(cfg, kind)
-        frame = implementation_frame(cfg["implementation"], {n: c for n, (c, _) in schemes.items()}, "vertical", ev)
+        evaluation = evaluation_of(vehicle_class(kind)).name
+        frame = implementation_frame(cfg["implementation"], {n: c for n, (c, _) in schemes.items()}, evaluation, ev)
         if "implementation" in cfg["outputs"]["tables"]:
             write_frame(frame, tmp / "tables" / "implementation.csv")
-        sections.append(implementation_section(frame, cfg["implementation"], "vertical"))
+        sections.append(implementation_section(frame, cfg["implementation"], evaluation))
     if cfg["sweep"] is not None:
         sections.append(_sweep_section(cfg, kind, tmp, quick, base))
     if cfg["robustness"] is not None:
