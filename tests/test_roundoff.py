@@ -166,3 +166,88 @@ def test_smallest_arithmetic_word_is_the_smallest(design):
     below = fixed_point_ride_quality(qc, ctrl, dc, fixed_point(dc, word - 1, 5.0))
     assert not (below["stable"] and abs(below["ride_quality_pct_g"] / floating - 1) <= 0.01)
     assert smallest_arithmetic_word(qc, ctrl, dc, 5.0, floating, 1e-12) == (None, None)
+
+
+def _side_view_noise_by_frequency(loop, E, F, variances, points: int = 4000) -> np.ndarray:
+    """The floor accelerations' rounding variance the frequency-domain way: per source j a harmonic e_k = z^k, the
+    loop's steady response Ξ = (zI − 𝔸)⁻¹ b_j, the held command U = F_loop Ξ + g_j, the output over the hold
+    interval r(τ) = C_z (e^{Aτ} X + Γ(τ) U) + D_z U; the variance (T/2π)∫ (1/T)∫₀ᵀ |r|² dτ dω over the Nyquist
+    band, summed over the sources — nothing shared with the time-domain Lyapunov form but the loop matrices."""
+    from railtune.implementation.harmonic import gauss_legendre_01
+    from railtune.lti.quadrature import gauss_legendre_panels
+    from railtune.lti.timeresp import zoh_matrices
+
+    n, N, T = loop.A.shape[0], loop.Abig.shape[0], loop.T
+    nc, ns = E.shape
+    sources = []
+    for i in range(2):
+        for j in range(ns):
+            b = np.zeros(N)
+            g = np.zeros(2)
+            g[i] = -F[j]
+            b[:n] = loop.Gam @ g
+            b[n:n + 2] = g
+            b[n + 2 + i * nc:n + 2 + (i + 1) * nc] += E[:, j]
+            sources.append((b, g, variances[j]))
+    edges = np.unique(np.concatenate([np.geomspace(1e-6, np.pi / T, points // 4), np.linspace(0, np.pi / T, points)]))
+    w, wq = gauss_legendre_panels(edges, 8)
+    z = np.exp(1j * w * T)
+    x, tw = gauss_legendre_01(16)
+    total = np.zeros(loop.Cz.shape[0])
+    R = z[:, None, None] * np.eye(N)[None] - loop.Abig[None]
+    for b, g, v in sources:
+        Xi = np.linalg.solve(R, np.broadcast_to(b.astype(complex), (len(w), N))[:, :, None])[:, :, 0]
+        U = Xi @ loop.F.T + g
+        power = np.zeros((len(w), loop.Cz.shape[0]))
+        for xq, wgt in zip(x, tw):
+            Et, Gt = zoh_matrices(loop.A, loop.Bu, xq * T)
+            r = Xi[:, :n] @ (loop.Cz @ Et).T + U @ (loop.Cz @ Gt + loop.Dz).T
+            power += wgt * np.abs(r) ** 2
+        total += v * (T / np.pi) * (wq @ power)          # (T/2π)∫ over ±π/T: twice the positive half
+    return total
+
+
+@pytest.mark.parametrize("fs, delay, word", [(200.0, 0, 16), (100.0, 1, 18)])
+def test_side_view_rounding_variance_against_the_frequency_domain(fs, delay, word):
+    """The side view's rounding variance (two copies of the cascade, independent sources) from the discrete
+    Lyapunov form equals the frequency-domain form to 1e-7 at the centre and over both bogies."""
+    from railtune.implementation.roundoff import side_view_roundoff_variance
+    from railtune.implementation.sampled_side_view import sampled_side_view_loop
+    from railtune.metrics.side_view import SideViewEvaluator
+    from railtune.models.side_view import SideView
+
+    ctrl = make_controller("self-zero-skyhook", {"c_t": 79.61e3, "w_fc": 1.59})
+    dc = digital_controller(ctrl, fs, "tustin", None, legacy=SideView.legacy_sign_convention)
+    fp = fixed_point(dc, word, 5.0)
+    K, E, F = section_cascade(fp.sos)
+    quantised = dataclasses.replace(dc, sos=fp.sos, discrete=None)
+    loop = sampled_side_view_loop(SideViewEvaluator(), ctrl, fs, delay=delay, digital=quantised, realisation=K)
+    ours = side_view_roundoff_variance(loop, E, F, node_variances(fp))
+    ref = _side_view_noise_by_frequency(loop, E, F, node_variances(fp))
+    assert ours[:3] == pytest.approx(ref[:3], rel=1e-7)
+
+
+def test_cli_export_fixed_on_the_side_view_reports_all_three_positions(tmp_path, capsys):
+    """`railtune export c --model side-view … --fixed W`: the ride quality with the rounding noise at the centre
+    and over each bogie (notes and manifest, equal to side_view_fixed_point_ride_quality); 4 more bits cut the
+    noise's part 16-fold (the LSB halves per bit)."""
+    import json
+
+    from railtune.cli.main import main
+    from railtune.implementation.roundoff import side_view_fixed_point_ride_quality
+    from railtune.metrics.side_view import SideViewEvaluator
+    from railtune.models.side_view import SideView
+
+    argv = ["export", "c", "--model", "side-view", "--controller", "self-zero-skyhook", "--set", "c_t=79.61e3",
+            "w_fc=1.59", "--fs", "200", "--fixed", "16", "--full-scale", "5", "--out", str(tmp_path / "sv")]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    for at in ("at the centre", "over the front bogie", "over the rear bogie"):
+        assert f"ride quality {at} with it at 200 Hz:" in out, out
+    got = json.loads((tmp_path / "sv" / "manifest.json").read_text())["config"]["fixed"]["sampled_ride_quality"]
+    ctrl = make_controller("self-zero-skyhook", {"c_t": 79.61e3, "w_fc": 1.59})
+    dc = digital_controller(ctrl, 200.0, "tustin", None, legacy=SideView.legacy_sign_convention)
+    assert got == side_view_fixed_point_ride_quality(SideViewEvaluator(), ctrl, dc, fixed_point(dc, 16, 5.0))
+    finer = side_view_fixed_point_ride_quality(SideViewEvaluator(), ctrl, dc, fixed_point(dc, 20, 5.0))
+    for k in ("ride_quality_roundoff_pct_g", "ride_quality_front_roundoff_pct_g"):
+        assert finer[k] == pytest.approx(got[k] / 16.0, rel=0.05), k

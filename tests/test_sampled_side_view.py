@@ -27,8 +27,8 @@ from railtune.implementation.sampled import (
 )
 from railtune.implementation.sampled_side_view import (
     _powers,
-    _rms,
     assess_sampled_side_view,
+    floor_rms,
     sampled_side_view_loop,
     sampled_side_view_metrics,
 )
@@ -80,7 +80,7 @@ def test_alias_sum_matches_the_time_domain_lyapunov_solution(family, params, fs,
     ctrl = ModalSkyhook() if family == "modal" else make_controller(family, params)
     loop = sampled_side_view_loop(ev, ctrl, fs, delay=delay, aa_hz=aa_hz)
     assert loop.stable()
-    sigma, err = _rms(loop, ev)
+    sigma, err = floor_rms(loop, ev)
     ref = _lyapunov_rms(loop, ev.psd_level)
     assert sigma == pytest.approx(ref, rel=1e-7)
     assert np.max(np.abs(sigma[:3] - ref[:3])) <= err + 1e-12

@@ -28,8 +28,9 @@ from railtune.implementation.ccode import c_sources
 from railtune.implementation.digital import SampleRateWarning, digital_controller
 from railtune.implementation.fixedarith import fixed_point
 from railtune.implementation.fmu import export_fmu
-from railtune.implementation.roundoff import fixed_point_ride_quality
+from railtune.implementation.roundoff import fixed_point_ride_quality, side_view_fixed_point_ride_quality
 from railtune.metrics.registry import evaluation_of
+from railtune.metrics.side_view import SideViewEvaluator
 from railtune.report import atomic_output_dir, build_manifest, write_manifest
 from railtune.spec import assessment
 from railtune.studies.files import load_study
@@ -74,13 +75,23 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
         notes.append(f"fixed point {args.fixed} bits: error bound {fixed.error_bound:.4g} on the command "
                      f"({100.0 * fixed.error_bound / fixed.output_range:.3g} % of its worst-case range "
                      f"{fixed.output_range:.4g}), rounding noise r.m.s. {fixed.noise_rms:.4g}")
-        if evaluation_of(vehicle).name == "vertical":          # what the rounding noise does to ride quality
-            irregularity = scenario.irregularity() if scenario is not None else None
-            rounding = fixed_point_ride_quality(vehicle, controller, dc, fixed, irregularity=irregularity)
+        evaluation = evaluation_of(vehicle).name
+        if evaluation in ("vertical", "side-view"):            # what the rounding noise does to ride quality
+            if evaluation == "vertical":
+                irregularity = scenario.irregularity() if scenario is not None else None
+                rounding = fixed_point_ride_quality(vehicle, controller, dc, fixed, irregularity=irregularity)
+                where = [("", "")]
+            else:
+                ev = SideViewEvaluator(vehicle, scenario)
+                rounding = side_view_fixed_point_ride_quality(ev, controller, dc, fixed)
+                where = [("", " at the centre"), ("_front", " over the front bogie"), ("_rear", " over the rear bogie")]
             if rounding["stable"]:
-                notes.append(f"ride quality with it at {dc.fs:g} Hz: {rounding['ride_quality_pct_g']:.4g} %g "
-                             f"({rounding['ride_quality_quantised_pct_g']:.4g} with the quantised coefficients alone, "
-                             f"the rounding noise's part {rounding['ride_quality_roundoff_pct_g']:.3g} %g)")
+                for key, at in where:
+                    notes.append(f"ride quality{at} with it at {dc.fs:g} Hz: "
+                                 f"{rounding[f'ride_quality{key}_pct_g']:.4g} %g "
+                                 f"({rounding[f'ride_quality{key}_quantised_pct_g']:.4g} with the quantised "
+                                 "coefficients alone, the rounding noise's part "
+                                 f"{rounding[f'ride_quality{key}_roundoff_pct_g']:.3g} %g)")
             else:
                 notes.append(f"with these quantised coefficients the sampled loop at {dc.fs:g} Hz is not "
                              "asymptotically stable (a pole on or outside the unit circle): no ride quality; a "

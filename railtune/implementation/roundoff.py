@@ -25,6 +25,7 @@ from railtune.comfort.ride_quality import to_pct_g
 from railtune.errors import ParameterError
 from railtune.implementation.digital import DigitalController
 from railtune.implementation.fixedarith import FixedPointController, fixed_point, node_variances
+from railtune.implementation.harmonic import gauss_legendre_01
 from railtune.implementation.sampled import (
     SampledLoop,
     hold_average,
@@ -33,11 +34,13 @@ from railtune.implementation.sampled import (
     steady_covariance,
     white_track,
 )
+from railtune.implementation.sampled_side_view import SampledSideView, floor_rms, sampled_side_view_loop
 from railtune.lti.statespace import StateSpace
+from railtune.lti.timeresp import zoh_matrices
 from railtune.track import VerticalIrregularity
 
 __all__ = ["section_cascade", "roundoff_variance", "fixed_point_ride_quality",
-           "smallest_arithmetic_word"]
+           "smallest_arithmetic_word", "side_view_roundoff_variance", "side_view_fixed_point_ride_quality"]
 
 
 def section_cascade(sos: np.ndarray) -> tuple[StateSpace, np.ndarray, np.ndarray]:
@@ -129,3 +132,61 @@ def smallest_arithmetic_word(vehicle: Any, controller: Any, digital: DigitalCont
         if m["stable"] and abs(m["ride_quality_pct_g"] / reference - 1.0) <= tolerance:
             return word, m["ride_quality_pct_g"]
     return None, None
+
+
+def side_view_roundoff_variance(loop: SampledSideView, E: np.ndarray, F: np.ndarray, variances: np.ndarray,
+                                order: int = 24) -> np.ndarray:
+    """The time-averaged variance of each floor acceleration of ``loop`` [(m/s²)²] (centre, front, rear, the
+    bending part) from rounding noise inside the two copies of the controller (one per bogie, each realised as
+    :func:`section_cascade`: ``E``, ``F`` and ``variances`` of one copy, the copies' sources independent): the
+    MIMO form of :func:`roundoff_variance` — steady covariance at the instants, then
+    (1/T)∫₀ᵀ [M(τ) Σ M(τ)ᵀ + g(τ) D g(τ)ᵀ] dτ by Gauss–Legendre, M(τ) = C_z [e^{Aτ}, 0] + g(τ) F_loop,
+    g(τ) = C_z Γ(τ) + D_z, D the held commands' own noise covariance."""
+    n, N, T = loop.A.shape[0], loop.Abig.shape[0], loop.T
+    nc, ns = E.shape
+    Ge = np.zeros((2, 2 * ns))                           # u_i = −(C_c x_c + D_c ỹ + F e_i)
+    B = np.zeros((N, 2 * ns))
+    for i in range(2):
+        cols = slice(i * ns, (i + 1) * ns)
+        Ge[i, cols] = -np.asarray(F, float)
+        B[n + 2 + i * nc:n + 2 + (i + 1) * nc, cols] = E   # ξ = [x, u_prev (2), x_c (copy 0, copy 1), …]
+    B[:n] = loop.Gam @ Ge                                # the commands through the hold, and as the held u
+    B[n:n + 2] = Ge
+    var = np.concatenate([variances, variances])
+    Sigma = steady_covariance(loop.Abig, (B * var) @ B.T)
+    D = (Ge * var) @ Ge.T
+    x, w = gauss_legendre_01(order)
+    total = np.zeros(loop.Cz.shape[0])
+    for xq, wq in zip(x, w):
+        Et, Gt = zoh_matrices(loop.A, loop.Bu, xq * T)
+        g = loop.Cz @ Gt + loop.Dz
+        M = g @ loop.F
+        M[:, :n] += loop.Cz @ Et
+        total += wq * (np.einsum("ri,ij,rj->r", M, Sigma, M) + np.einsum("ri,ij,rj->r", g, D, g))
+    return total
+
+
+def side_view_fixed_point_ride_quality(evaluator: Any, controller: Any, digital: DigitalController,
+                                       fixed: FixedPointController, delay: int = 0) -> dict[str, Any]:
+    """Ride quality [%g] at the body centre and over each bogie of a SISO family run as the fixed-point ``fixed``
+    (made from ``digital``) at each bogie of ``evaluator``'s side view: ``ride_quality{,_front,_rear}_pct_g`` with
+    the rounding noise, ``…_quantised_pct_g`` the quantised coefficients only, ``…_roundoff_pct_g`` the noise's
+    part alone (the track's part by :func:`railtune.implementation.sampled_side_view.floor_rms`, delays exact);
+    ``stable`` False (and None values) when the quantised loop is unstable."""
+    quantised = dataclasses.replace(digital, sos=fixed.sos, discrete=None)
+    K, E, F = section_cascade(fixed.sos)
+    loop = sampled_side_view_loop(evaluator, controller, digital.fs, digital.method, delay, digital.prewarp_hz,
+                                  digital=quantised, realisation=K)
+    names = [f"ride_quality{p}" for p in ("", "_front", "_rear")]
+    if not loop.stable():
+        return {"stable": False, **{f"{k}{s}_pct_g": None for k in names for s in ("", "_quantised", "_roundoff")}}
+    track = floor_rms(loop, evaluator)[0][:3] ** 2
+    noise = side_view_roundoff_variance(loop, E, F, node_variances(fixed))[:3]
+    if not (np.all(track >= 0.0) and np.all(noise >= 0.0)):
+        raise ParameterError("word_bits", fixed.word_bits, "a controller whose sampled loop has a steady covariance",
+                             f"the rounding variances came out {noise.tolist()}")
+    out: dict[str, Any] = {"stable": True}
+    for k, t, e in zip(names, track, noise):
+        out[f"{k}_pct_g"], out[f"{k}_quantised_pct_g"] = to_pct_g(math.sqrt(t + e)), to_pct_g(math.sqrt(t))
+        out[f"{k}_roundoff_pct_g"] = to_pct_g(math.sqrt(e))
+    return out

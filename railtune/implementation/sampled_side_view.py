@@ -71,7 +71,7 @@ from railtune.metrics.side_view import (
 from railtune.metrics.side_view_exact import EXACT_BAND_HZ, loop_set_metrics, panel_edges
 
 __all__ = ["SampledSideView", "sampled_side_view_loop", "sampled_side_view_metrics", "assess_sampled_side_view",
-           "SampledSideViewMetrics", "lowest_side_view_rate",
+           "SampledSideViewMetrics", "lowest_side_view_rate", "floor_rms",
            "SIDE_VIEW_SAMPLED_KEYS"]
 
 _Z_OUTPUTS = ("accel_centre", "accel_front", "accel_rear", "accel_centre_bending")
@@ -146,9 +146,11 @@ def _resolvent(A: np.ndarray, B: np.ndarray, z: np.ndarray) -> np.ndarray:
     return np.linalg.solve(R, np.broadcast_to(B.astype(complex), (len(z), *B.shape)))
 
 
-def _digital_pair(vehicle: Any, controller: Any, fs: float, method: str, prewarp_hz: float | None
+def _digital_pair(vehicle: Any, controller: Any, fs: float, method: str, prewarp_hz: float | None,
+                  digital: DigitalController | None = None, realisation: StateSpace | None = None
                   ) -> tuple[StateSpace, DigitalController | None, list[str]]:
-    """(K(z) 2 → 2, the SISO digital controller or None, the two measurement names)."""
+    """(K(z) 2 → 2, the SISO digital controller or None, the two measurement names); ``digital``: this SISO
+    digital controller instead of discretising ``controller``, ``realisation``: its K(z) as this state space."""
     mimo = getattr(controller, "mimo_state_space", None)
     if callable(mimo):
         Km = mimo()
@@ -160,8 +162,8 @@ def _digital_pair(vehicle: Any, controller: Any, fs: float, method: str, prewarp
     if sig not in ("zm_ddot", "zm_dot"):
         raise ParameterError("measured", sig, "zm_ddot or zm_dot (a local controller reads the body motion above "
                              "its own bogie)")
-    dc = digital_controller(controller, fs, method, prewarp_hz, legacy=vehicle.legacy_sign_convention)
-    k1 = StateSpace.from_zpk(*(dc.discrete if dc.discrete is not None else sos2zpk(dc.sos)))
+    dc = digital or digital_controller(controller, fs, method, prewarp_hz, legacy=vehicle.legacy_sign_convention)
+    k1 = realisation or StateSpace.from_zpk(*(dc.discrete if dc.discrete is not None else sos2zpk(dc.sos)))
     nk = k1.nstates
     A = np.zeros((2 * nk, 2 * nk))
     B, C, D = np.zeros((2 * nk, 2)), np.zeros((2, 2 * nk)), np.eye(2) * float(k1.D[0, 0])
@@ -173,14 +175,18 @@ def _digital_pair(vehicle: Any, controller: Any, fs: float, method: str, prewarp
 
 def sampled_side_view_loop(evaluator: SideViewEvaluator, controller: Any, fs: float, method: str = "tustin",
                            delay: int = 0, prewarp_hz: float | None = None, aa_hz: float = 0.0,
-                           aa_order: int = 2, weighting: str | None = None) -> SampledSideView:
+                           aa_order: int = 2, weighting: str | None = None,
+                           digital: DigitalController | None = None,
+                           realisation: StateSpace | None = None) -> SampledSideView:
     """The sampled-data loop of ``controller`` on ``evaluator``'s side view at ``fs`` [Hz] (module docstring);
-    ``weighting`` of the floor accelerations (default: the scenario's)."""
+    ``weighting`` of the floor accelerations (default: the scenario's); ``digital``: this (SISO) digital controller
+    at each bogie instead of discretising ``controller`` (e.g. its quantised coefficients), ``realisation``: its
+    K(z) as this state space (e.g. the cascade of sections the fixed-point code runs)."""
     delay = check_int("delay", delay, 0)
     if delay > 1:
         raise ParameterError("delay", delay, "0 or 1 sample")
     vehicle = evaluator.vehicle
-    K, dc, meas = _digital_pair(vehicle, controller, fs, method, prewarp_hz)
+    K, dc, meas = _digital_pair(vehicle, controller, fs, method, prewarp_hz, digital, realisation)
     fs = dc.fs if dc is not None else float(fs)
     P = vehicle.state_space()
     iw = [P.input_index(x) for x in vehicle.signal_names("disturbances")]
@@ -249,7 +255,7 @@ def _edges(lo: float, hi: float, poles: np.ndarray, delays: np.ndarray) -> np.nd
 _NARROW_HZ = 0.02
 
 
-def _rms(loop: SampledSideView, evaluator: SideViewEvaluator) -> tuple[np.ndarray, float]:
+def floor_rms(loop: SampledSideView, evaluator: SideViewEvaluator) -> tuple[np.ndarray, float]:
     """(σ of the four floor accelerations [m/s²] and of the two forces [N], the accelerations' error bound)."""
     lo, hi = EXACT_BAND_HZ
     # from 0: a force read from a velocity is not zero at DC (the body follows the track), unlike an acceleration
@@ -345,7 +351,7 @@ def sampled_side_view_metrics(evaluator: SideViewEvaluator, controller: Any, fs:
         return out
     out["min_damping_pct"] = discrete_min_damping_pct(loop.poles(), loop.fs)
     if "rq" in only:
-        sigma, err = _rms(loop, evaluator)
+        sigma, err = floor_rms(loop, evaluator)
         out.update({k: to_pct_g(float(s)) for k, s in zip(_RQ_KEYS, sigma[:4])})
         out["ride_quality_abs_error_pct_g"] = to_pct_g(err)
         out["actuator_force_rms_front_kn"], out["actuator_force_rms_rear_kn"] = (float(s) / 1e3 for s in sigma[4:])
