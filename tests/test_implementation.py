@@ -353,3 +353,21 @@ def test_sampled_n_mv_tends_to_the_continuous(quarter_car_designs):
     coarse = sampled_metrics(qc, ctrl, 100.0, only=("n_mv",))["n_mv"]
     assert fine == pytest.approx(cont, rel=1e-3)
     assert abs(coarse - cont) > abs(fine - cont)
+
+
+def test_sampled_loop_metrics_tend_to_the_continuous(quarter_car_designs):
+    """The margins, ‖T‖∞ and ‖K S‖∞ of the sampled quarter car's L = K(z) z^{−d} P_d(z) (``loop``) are within
+    2e-3 of the continuous evaluator's at 5 kHz and further at 200 Hz with a delay; ``railtune assess`` has them."""
+    from railtune.implementation.sampled import assess_sampled, sampled_metrics
+    from railtune.lti.loop import RESPONSE_LOOP_KEYS
+    from railtune.metrics.quarter_car_evaluator import VerticalEvaluator
+
+    qc, ctrl, _ = quarter_car_designs
+    cont = VerticalEvaluator(qc).assess(ctrl, only=frozenset(RESPONSE_LOOP_KEYS)).as_dict()
+    fine = sampled_metrics(qc, ctrl, 5000.0, only=("loop",))
+    coarse = sampled_metrics(qc, ctrl, 200.0, delay=1, only=("loop",))
+    for k in RESPONSE_LOOP_KEYS:
+        assert fine[k] == pytest.approx(cont[k], rel=2e-3), k
+        assert abs(coarse[k] - cont[k]) > abs(fine[k] - cont[k]), k
+    out = assess_sampled(VerticalEvaluator(qc), ctrl, 5000.0).as_dict()
+    assert all(out[k] == pytest.approx(fine[k], rel=1e-12) for k in RESPONSE_LOOP_KEYS)

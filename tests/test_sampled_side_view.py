@@ -15,7 +15,14 @@ from railtune.cli.main import main
 from railtune.controllers.registry import make_controller
 from railtune.errors import ParameterError
 from railtune.implementation.digital import SampleRateWarning
-from railtune.implementation.harmonic import HybridLoop, harmonic_power, output_psd, sampled_n_mv, tau_nodes
+from railtune.implementation.harmonic import (
+    HybridLoop,
+    harmonic_power,
+    hold_rule,
+    output_psd,
+    sampled_n_mv,
+    tau_nodes,
+)
 from railtune.implementation.sampled import (
     gauss_legendre_01,
     hold_gain,
@@ -70,11 +77,15 @@ def _lyapunov_rms(loop, S0: float, order: int = 24) -> np.ndarray:
     ("skyhook", {"c_t": 1.9e5}, 100.0, 1, 0.0),
     ("self-zero-skyhook", {"c_t": 79.61e3, "w_fc": 1.59}, 200.0, 0, 60.0),
     ("modal", {}, 50.0, 0, 0.0),
+    # f_s divides the band's top: a slow Oustaloup pole's alias peaks right there (the force's tail must not
+    # read it as the envelope: it did, +2e-3)
+    ("fo-skyhook", {"approx": "oustaloup"}, 100.0, 0, 0.0),
 ])
 def test_alias_sum_matches_the_time_domain_lyapunov_solution(family, params, fs, delay, aa_hz):
     """With the wheelset delays set to 0 (one white input) the ride quality at the three floor points, the bending
     part and the forces' r.m.s. from the closed-form alias sum equal the discrete-Lyapunov solution to 1e-7
-    relative (the quadrature's stated error is ~1e-8 %g), and the stated error covers the difference."""
+    relative (the quadrature's stated error is ~1e-8 %g; the forces 5e-7), and the stated error covers the
+    difference."""
     ev = SideViewEvaluator()
     ev.delays = np.zeros(4)
     ctrl = ModalSkyhook() if family == "modal" else make_controller(family, params)
@@ -82,7 +93,10 @@ def test_alias_sum_matches_the_time_domain_lyapunov_solution(family, params, fs,
     assert loop.stable()
     sigma, err = floor_rms(loop, ev)
     ref = _lyapunov_rms(loop, ev.psd_level)
-    assert sigma == pytest.approx(ref, rel=1e-7)
+    assert sigma[:4] == pytest.approx(ref[:4], rel=1e-7)
+    # the forces 5e-7: above the band a slow controller pole's aliases (narrow peaks at l f_s) lie outside the
+    # tail's f⁻⁴ envelope (tpCsky at 100 Hz: 1.8e-7 measured; 1e-9 for the others)
+    assert sigma[4:] == pytest.approx(ref[4:], rel=5e-7)
     assert np.max(np.abs(sigma[:3] - ref[:3])) <= err + 1e-12
 
 
@@ -210,8 +224,9 @@ def test_hold_interval_nodes_are_enough():
     ev = SideViewEvaluator()
     loop = sampled_side_view_loop(ev, make_controller("skyhook", {"c_t": 1.9e5}), 50.0, aa_hz=20.0)
     f = np.linspace(0.1, 200.0, 97)
-    nodes = tau_nodes(50.0, 200.0)
-    assert _powers(loop, None, f, 2 * nodes) == pytest.approx(_powers(loop, None, f, nodes), rel=1e-12)
+    nodes = tau_nodes(50.0, 200.0, loop.A)
+    assert _powers(loop, None, f, hold_rule(loop.hybrid, 2 * nodes)) == pytest.approx(
+        _powers(loop, None, f, hold_rule(loop.hybrid, nodes)), rel=1e-12)
 
 
 def test_modal_skyhook_with_matched_gains_is_local_skyhook_sampled_too():
@@ -286,3 +301,48 @@ def test_sampled_n_mv_tends_to_the_continuous_and_its_aliases_suffice():
     base = sampled_n_mv(hybrid, direction, ev.irregularity.velocity_psd)[0]
     more = sampled_n_mv(hybrid, direction, ev.irregularity.velocity_psd, aliases=1 + 2 + 2)[0]
     assert more == pytest.approx(base, rel=1e-6)
+
+
+def test_an_undamped_pole_on_the_grid_is_no_trouble():
+    """The active quarter car's plant has an undamped pole (no passive damper): with k_s = m (2π · 1 Hz)² it
+    sits on the N_MV grid. Within NEAR_POLE of it the harmonic response comes from the block exponential: the power
+    there joins the resolvent form's from just outside it (1e-6), and N_MV is finite and within 1e-3 of the
+    continuous evaluator's at 5 kHz (the resolvent form raised LinAlgError there)."""
+    from railtune.implementation.sampled import sampled_metrics
+    from railtune.metrics.quarter_car_evaluator import VerticalEvaluator
+
+    qc = QuarterCar(k_s=30e3 * (2 * math.pi) ** 2)
+    ctrl = make_controller("skyhook", {"c_t": 79.61e3})
+    loop = sampled_loop(qc, ctrl, 200.0)
+    hybrid = HybridLoop(loop.A, loop.Bu, loop.Abig, loop.F[None], loop.Cz[:1], loop.Dzu[:1], 200.0)
+    w0 = float(np.max(np.abs(np.linalg.eigvals(qc.state_space().A).imag)))
+    w = w0 * np.array([1.0, 1.0 + 1e-8, 1.0 + 3e-6])               # on it, inside NEAR_POLE, just outside
+    b = np.broadcast_to(loop.Bw[:, 0].astype(complex), (3, loop.A.shape[0]))
+    p = harmonic_power(hybrid, w, b, 16)[0][:, 0]
+    assert np.all(np.isfinite(p)) and p[:2] == pytest.approx(p[2], rel=1e-5)
+    nmv = sampled_metrics(qc, ctrl, 5000.0, only=("n_mv",))["n_mv"]
+    assert nmv == pytest.approx(VerticalEvaluator(qc).assess(ctrl, only=frozenset({"n_mv"})).n_mv, rel=1e-3)
+
+
+def test_a_coloured_track_and_a_rate_dividing_the_grid_give_a_finite_n_mv():
+    """ν = l f_s on the N_MV grid makes an input at 0 Hz, where a coloured spectrum (FRA) is infinite: it carries
+    no floor acceleration and is left out — N_MV finite at 50 Hz on the FRA class-4 track."""
+    ev = SideViewEvaluator(scenario=SideViewScenario(track="fra-class-4"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SampleRateWarning)
+        out = sampled_side_view_metrics(ev, make_controller("skyhook", {"c_t": 1.9e5}), 50.0, only=("comfort",))
+    assert all(math.isfinite(out[k]) and out[k] > 0 for k in SIDE_VIEW_COMFORT_KEYS)
+
+
+def test_more_bad_input_is_named():
+    """Modal skyhook's static gain is exact at any rate, but the rate is still checked; the duration and the
+    groups too."""
+    ev = SideViewEvaluator()
+    for fs, fragment in ((0.0, "fs=0"), (float("nan"), "fs=nan"), (-5.0, "fs=-5"), (float("inf"), "fs=inf")):
+        with pytest.raises(ParameterError, match=fragment):
+            sampled_side_view_metrics(ev, ModalSkyhook(), fs)
+    ctrl = make_controller("skyhook", {"c_t": 1.9e5})
+    with pytest.raises(ParameterError, match="duration_s"):
+        sampled_side_view_metrics(ev, ctrl, 200.0, duration_s=-1.0)
+    with pytest.raises(ParameterError, match="only='ride'"):
+        sampled_side_view_metrics(ev, ctrl, 200.0, only=("ride",))

@@ -18,7 +18,10 @@ fundamental-harmonic approximation:
 * **Deflection on the gradient**: the hybrid loop stepped exactly on a sub-grid of ``substeps`` points per sample
   (u held, the track velocity linear between sub-grid points: exact when the gradient's knots lie on the grid).
 * **‖S‖∞**: S = 1/(1 + K_d P_d) on the unit circle, P_d the sampled plant u_k → y_k (ZOH, the sampling convention
-  and the delay included), on 4 000 log-spaced frequencies up to Nyquist.
+  and the delay included), on 4 000 log-spaced frequencies up to Nyquist; the gain / phase / disk margins, ‖T‖∞ and
+  ‖K S‖∞ of the same L = K_d P_d (``loop``: :data:`railtune.lti.loop.RESPONSE_LOOP_KEYS`, as the continuous
+  evaluator's);
+* **N_MV** (``n_mv``, when asked): :func:`railtune.implementation.harmonic.sampled_n_mv`.
 
 An anti-aliasing filter (``aa_hz``, ``aa_order``: an analog Butterworth between the measurement and the sampler,
 :func:`antialias_filter`) joins the plant as further states, so every metric above includes it exactly.
@@ -41,8 +44,9 @@ from railtune._scipy_lazy import butter, expm, matrix_balance, solve_discrete_ly
 from railtune.comfort.ride_quality import to_pct_g
 from railtune.errors import ParameterError, check_int, check_positive
 from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
-from railtune.implementation.harmonic import HybridLoop, gauss_legendre_01, sampled_n_mv
+from railtune.implementation.harmonic import HybridLoop, gauss_legendre_01, hold_gain, sampled_n_mv
 from railtune.lti.c2d import C2D_METHODS
+from railtune.lti.loop import RESPONSE_LOOP_KEYS, response_loop_metrics
 from railtune.lti.statespace import StateSpace
 from railtune.lti.timeresp import foh_matrices, zoh_matrices
 from railtune.params import Param
@@ -230,21 +234,6 @@ def discrete_min_damping_pct(z: np.ndarray, fs: float) -> float:
     return float(100.0 * np.min(-osc.real / np.abs(osc))) if osc.size else 100.0
 
 
-def hold_gain(fs: float) -> Callable[[np.ndarray], np.ndarray]:
-    """ν ↦ H₀(jν)/T = (1 − e^{−jνT})/(jνT) [-], the zero-order hold's response over T = 1/``fs`` (its limit 1 at
-    ν = 0): u_k = U e^{jωkT} held has the components H₀(jν_l)/T · U e^{jν_l t} at ν_l = ω + l ω_s."""
-    T = 1.0 / fs
-
-    def h0(nu: np.ndarray) -> np.ndarray:
-        x = 1j * np.asarray(nu, float) * T
-        out = np.ones_like(x)
-        nz = np.abs(x) > 1e-12
-        out[nz] = (1.0 - np.exp(-x[nz])) / x[nz]
-        return out
-
-    return h0
-
-
 def white_track(vehicle: Any, irregularity: VerticalIrregularity | None) -> VerticalIrregularity:
     """The track of a sampled-data ride quality: ``irregularity`` (default: the white track at the vehicle's
     speed), which must be white (the Lyapunov form takes white track velocity)."""
@@ -333,8 +322,8 @@ def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tus
     ‖S‖∞ and stability of the sampled-data loop (module docstring); ``None`` metrics when unstable; ``only``
     the metrics asked for."""
     for key in only:
-        if key not in (*SAMPLED_METRICS, "n_mv"):
-            raise ParameterError("only", key, "names among " + ", ".join((*SAMPLED_METRICS, "n_mv")))
+        if key not in (*SAMPLED_METRICS, "n_mv", "loop"):
+            raise ParameterError("only", key, "names among " + ", ".join((*SAMPLED_METRICS, "n_mv", "loop")))
     irregularity = white_track(vehicle, irregularity)
     gradient = GradientProfile() if gradient is None else gradient
     loop = sampled_loop(vehicle, controller, fs, method, delay, prewarp_hz, aa_hz, aa_order)
@@ -342,7 +331,8 @@ def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tus
                            "aa_hz": aa_hz}
     if not out["stable"]:
         return {**out, "ride_quality_pct_g": None, "ride_quality_abs_error_pct_g": None, "max_deflection_mm": None,
-                "min_damping_pct": None, "sensitivity_peak": None, "n_mv": None}
+                "min_damping_pct": None, "sensitivity_peak": None, "n_mv": None,
+                **dict.fromkeys(RESPONSE_LOOP_KEYS)}
     if "ride_quality_pct_g" in only:
         W = irregularity.velocity_psd_level / 2.0
         rq = to_pct_g(math.sqrt(max(ride_variance(loop, W, order), 0.0)))
@@ -355,6 +345,8 @@ def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tus
         out["min_damping_pct"] = discrete_min_damping_pct(loop.poles(), loop.digital.fs)
     if "sensitivity_peak" in only:
         out["sensitivity_peak"] = _sensitivity_peak(loop)
+    if "loop" in only:
+        out.update(_loop_metrics(loop))
     if "n_mv" in only:                     # the body acceleration's N_MV (harmonic.sampled_n_mv)
         hybrid = HybridLoop(loop.A, loop.Bu, loop.Abig, loop.F[None], loop.Cz[:1], loop.Dzu[:1], loop.digital.fs)
         b = loop.Bw[:, 0].astype(complex)
@@ -403,6 +395,24 @@ def _sensitivity_peak(loop: SampledLoop) -> float:
     return float(np.max(np.abs(1.0 / (1.0 + loop.digital.freqresp(w) * Pd))))
 
 
+def _loop_metrics(loop: SampledLoop) -> dict[str, float]:
+    """Gain / phase / disk margins, ‖T‖∞ and ‖K S‖∞ [kN per unit measured signal, as the continuous evaluator] of
+    L = K(z) z^{−d} P_d(z) on the unit circle (:func:`railtune.lti.loop.response_loop_metrics`), 4 000 frequencies
+    up to just below Nyquist; beyond it the value at Nyquist (the limit ω → ∞ of a discrete loop)."""
+    fs = loop.digital.fs
+    w = np.geomspace(1e-3, 0.9999 * math.pi * fs, 4000)
+
+    def K(x: np.ndarray) -> np.ndarray:
+        x = np.minimum(np.asarray(x, float), math.pi * fs)
+        return loop.digital.freqresp(x) * np.exp(-1j * x / fs) ** loop.delay
+
+    def L(x: np.ndarray) -> np.ndarray:
+        x = np.minimum(np.asarray(x, float), math.pi * fs)
+        return K(x) * sampled_plant_response(loop.Phi, loop.Gam, loop.Cy, loop.Dyu, np.exp(1j * x / fs))
+
+    return response_loop_metrics(L, w, lambda x: K(x) / 1e3)
+
+
 def sampled_plant_response(Phi: np.ndarray, Gam: np.ndarray, C: np.ndarray, D: float, z: np.ndarray) -> np.ndarray:
     """P_d(z) = C (zI − Φ)⁻¹ Γ + D z⁻¹ of a ZOH-sampled SISO plant (Φ = e^{AT}, Γ = ∫₀ᵀ e^{Aτ}dτ B) at the points
     ``z``: the measurement is taken just before the update, so a feedthrough reads the previous command — the
@@ -439,10 +449,12 @@ class SampledMetrics:
 
     def as_dict(self) -> dict[str, Any]:
         """The contract keys of ``railtune assess`` (:data:`railtune.metrics.METRIC_KEYS`), then ``n_mv`` (``None``
-        unless asked), the sample rate, method, delay and the quadrature error."""
+        unless asked) and the loop metrics (:data:`railtune.lti.loop.RESPONSE_LOOP_KEYS`), the sample rate, method,
+        delay and the quadrature error."""
         v = self.values
         keys = ("ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak", "stable")
-        return {**{k: v.get(k) for k in keys}, "n_mv": v.get("n_mv"), "fs_hz": v["fs_hz"], "c2d": v["method"],
+        return {**{k: v.get(k) for k in keys}, "n_mv": v.get("n_mv"), **{k: v.get(k) for k in RESPONSE_LOOP_KEYS},
+                "fs_hz": v["fs_hz"], "c2d": v["method"],
                 "delay": v["delay"], "ride_quality_abs_error_pct_g": v.get("ride_quality_abs_error_pct_g"),
                 "aa_hz": v.get("aa_hz", 0.0)}
 
@@ -458,4 +470,4 @@ def assess_sampled(evaluator: Any, controller: Any, fs: float, c2d: str = "tusti
         raise ParameterError("fs", fs, "0 for the passive vehicle (it has no digital controller)")
     return SampledMetrics(sampled_metrics(evaluator.vehicle, controller, fs, c2d, delay, evaluator.irregularity,
                                           evaluator.gradient, prewarp_hz or None, aa_hz=aa_hz, aa_order=aa_order,
-                                          only=(*SAMPLED_METRICS, "n_mv") if comfort else SAMPLED_METRICS))
+                                          only=(*SAMPLED_METRICS, "loop", *(("n_mv",) if comfort else ()))))

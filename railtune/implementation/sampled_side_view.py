@@ -45,9 +45,9 @@ import numpy as np
 from railtune._scipy_lazy import sos2zpk
 from railtune.comfort.ride_quality import to_pct_g
 from railtune.comfort.weighting import weighting_filter
-from railtune.errors import ParameterError, check_int
+from railtune.errors import ParameterError, check_int, check_positive
 from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
-from railtune.implementation.harmonic import HybridLoop, harmonic_power, sampled_n_mv, tau_nodes
+from railtune.implementation.harmonic import HoldRule, HybridLoop, harmonic_power, hold_rule, sampled_n_mv, tau_nodes
 from railtune.implementation.sampled import (
     STANDARD_RATES_HZ,
     antialias_filter,
@@ -77,6 +77,8 @@ __all__ = ["SampledSideView", "sampled_side_view_loop", "sampled_side_view_metri
 _Z_OUTPUTS = ("accel_centre", "accel_front", "accel_rear", "accel_centre_bending")
 _RQ_KEYS = ("ride_quality_pct_g", "ride_quality_front_pct_g", "ride_quality_rear_pct_g",
             "ride_quality_bending_pct_g")
+#: The groups of metrics :func:`sampled_side_view_metrics` computes (``only``).
+_GROUPS = ("rq", "deflection", "loop", "comfort")
 #: The metrics of the key ride-quality search (:func:`lowest_side_view_rate`).
 SIDE_VIEW_SAMPLED_KEYS = _RQ_KEYS[:3]
 
@@ -153,6 +155,9 @@ def _digital_pair(vehicle: Any, controller: Any, fs: float, method: str, prewarp
     digital controller instead of discretising ``controller``, ``realisation``: its K(z) as this state space."""
     mimo = getattr(controller, "mimo_state_space", None)
     if callable(mimo):
+        fs = check_positive("fs", fs, "Hz")             # a SISO family's rate is checked by digital_controller
+        if not math.isfinite(fs):
+            raise ParameterError("fs", fs, "a finite sample rate in Hz")
         Km = mimo()
         if Km.nstates:
             raise ParameterError("controller", type(controller).__name__, "a static two-input controller (modal "
@@ -194,6 +199,10 @@ def sampled_side_view_loop(evaluator: SideViewEvaluator, controller: Any, fs: fl
     iy = [P.output_index(x) for x in meas]
     if np.any(P.D[np.ix_(iy, iw)] != 0.0):
         raise ParameterError("measured", meas, "measurements without direct feedthrough from the track input")
+    iz0 = [P.output_index(x) for x in _Z_OUTPUTS]
+    if np.any(P.D[np.ix_(iz0, iw)] != 0.0):             # white track velocity straight into z: infinite variance
+        raise ParameterError("vehicle", vehicle.title, "floor accelerations without direct feedthrough from the "
+                             "track input (the sampled-data ride quality takes a white track velocity)")
     iz = [P.output_index(x) for x in _Z_OUTPUTS]
     weighting = evaluator.scenario.weighting if weighting is None else weighting
     W = None if weighting == "none" else weighting_filter(weighting)
@@ -223,12 +232,12 @@ def _integrand_poles(loop: SampledSideView, hi_hz: float) -> np.ndarray:
     return (sd[:, None] + 2j * math.pi * loop.fs * np.concatenate([k, -k[1:]])[None, :]).ravel()
 
 
-def _powers(loop: SampledSideView, shaping: Any, f_hz: np.ndarray, nodes: int) -> np.ndarray:
+def _powers(loop: SampledSideView, shaping: Any, f_hz: np.ndarray, rule: HoldRule) -> np.ndarray:
     """The integrand per output and actuator (len(f), 6): Σ_l |H_l|² of the four floor accelerations, |U|² of the
     two forces, per unit white track velocity (times |H_track|² for a coloured track)."""
     w = 2 * np.pi * f_hz
     b = np.exp(-1j * w[:, None] * loop.delays[None, :]) @ loop.Bw.T          # the four wheelsets, delays exact
-    pz, pu = harmonic_power(loop.hybrid, w, b, nodes)
+    pz, pu = harmonic_power(loop.hybrid, w, b, 0, rule)
     out = np.concatenate([pz, pu], axis=1)
     if shaping is not None:
         out = out * np.abs(shaping.freqresp(w)[:, 0, 0])[:, None] ** 2
@@ -260,19 +269,28 @@ def floor_rms(loop: SampledSideView, evaluator: SideViewEvaluator) -> tuple[np.n
     lo, hi = EXACT_BAND_HZ
     # from 0: a force read from a velocity is not zero at DC (the body follows the track), unlike an acceleration
     edges = np.concatenate([[0.0], _edges(lo, hi, _integrand_poles(loop, hi), loop.delays)])
-    nodes = tau_nodes(loop.fs, hi)
+    rule = hold_rule(loop.hybrid, tau_nodes(loop.fs, hi, loop.A))
     S0 = evaluator.psd_level
     totals = []
     for order in (20, 10):
         f, wq = gauss_legendre_panels(edges, order)
         total = 0.0
         for part in np.array_split(np.arange(f.size), max(1, f.size // 4000)):
-            total = total + np.sum(wq[part, None] * _powers(loop, evaluator.shaping, f[part], nodes), axis=0)
+            total = total + np.sum(wq[part, None] * _powers(loop, evaluator.shaping, f[part], rule), axis=0)
         totals.append(total * S0)
-    tail = _powers(loop, evaluator.shaping, np.array([hi]), nodes)[0] * S0 * hi / 3.0   # the f⁻⁴ asymptote
+    tail = _tail(loop, evaluator, hi, rule) * S0
     sigma = np.sqrt(np.maximum(totals[0] + tail, 0.0))
     err = (np.abs(totals[0] - totals[1]) + tail) / np.maximum(2.0 * sigma, 1e-300)
     return sigma, float(np.max(err[:3]))
+
+
+def _tail(loop: SampledSideView, evaluator: SideViewEvaluator, hi: float, rule: HoldRule) -> np.ndarray:
+    """∫_hi^∞ of the integrand by its f⁻⁴ asymptote, P(hi) hi/3, P(hi) read as the median of (f/hi)⁴ P(f) over
+    one alias period [hi, hi + min(f_s, hi)) (16 points): an alias of a slow controller pole (a narrow peak at
+    l f_s, e.g. hi itself when f_s divides it) is not taken for the envelope."""
+    f = hi + min(loop.fs, hi) * np.arange(16) / 16.0
+    P = _powers(loop, evaluator.shaping, f, rule) * (f / hi)[:, None] ** 4
+    return np.median(P, axis=0) * hi / 3.0
 
 
 def _deflection_peaks(loop: SampledSideView, evaluator: SideViewEvaluator, substeps: int,
@@ -344,6 +362,12 @@ def sampled_side_view_metrics(evaluator: SideViewEvaluator, controller: Any, fs:
         raise ParameterError("rq_band", evaluator.scenario.rq_band, "no band for the sampled-data ride quality "
                              "(the alias sum is per input frequency)")
     substeps = check_int("substeps", substeps, 1)
+    duration_s = check_positive("duration_s", duration_s, "s")
+    if not math.isfinite(duration_s):
+        raise ParameterError("duration_s", duration_s, "a finite duration in s")
+    for group in only:
+        if group not in _GROUPS:
+            raise ParameterError("only", group, "groups among " + ", ".join(_GROUPS))
     loop = sampled_side_view_loop(evaluator, controller, fs, method, delay, prewarp_hz, aa_hz, aa_order)
     out: dict[str, Any] = {"stable": loop.stable(), "fs_hz": loop.fs, "method": method, "delay": delay,
                            "aa_hz": aa_hz}

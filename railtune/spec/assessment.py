@@ -30,9 +30,7 @@ from typing import Any
 from railtune.controllers.family import Family
 from railtune.controllers.registry import FAMILIES
 from railtune.errors import ParameterError, ParameterTypeError
-from railtune.implementation.sampled import IMPLEMENTATION_PARAMS, assess_sampled
-from railtune.implementation.sampled_side_view import assess_sampled_side_view
-from railtune.implementation.sampled_tilt import assess_sampled_tilt
+from railtune.implementation.sampled import IMPLEMENTATION_PARAMS
 from railtune.metrics.registry import COMFORT_KEYS, Evaluation, evaluation_of
 from railtune.models.base import Vehicle
 from railtune.models.registry import vehicle_class
@@ -170,6 +168,11 @@ class Assessment:
         evaluator = self.evaluator() if evaluator is None else evaluator
         fs = self.implementation.get("fs", 0.0)
         if fs:
+            # here, not at the top: the sampled-data modules (~50 ms of imports) serve only fs > 0
+            from railtune.implementation.sampled import assess_sampled
+            from railtune.implementation.sampled_side_view import assess_sampled_side_view
+            from railtune.implementation.sampled_tilt import assess_sampled_tilt
+
             imp = self.implementation
             sampled = {"vertical": assess_sampled, "tilt": assess_sampled_tilt,
                        "side-view": assess_sampled_side_view}.get(self.evaluation.name)
