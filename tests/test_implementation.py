@@ -371,3 +371,24 @@ def test_sampled_loop_metrics_tend_to_the_continuous(quarter_car_designs):
         assert abs(coarse[k] - cont[k]) > abs(fine[k] - cont[k]), k
     out = assess_sampled(VerticalEvaluator(qc), ctrl, 5000.0).as_dict()
     assert all(out[k] == pytest.approx(fine[k], rel=1e-12) for k in RESPONSE_LOOP_KEYS)
+
+
+def test_held_loop_outputs_are_exact_wherever_the_knots_fall(quarter_car_designs):
+    """The deflection of the sampled loop on the gradient (superposition: the track's part exact at every knot)
+    is the same at common times on sub-grids of 4 and 12 points per sample, at 333 Hz where the gradient's knot
+    (1.1 s) falls between sub-grid points — to 1e-10 relative (a sub-grid with the track linear between its points
+    moved it by 1e-7)."""
+    from railtune.implementation.sampled import held_loop_outputs, sampled_loop
+    from railtune.track import GradientProfile
+
+    qc, ctrl, _ = quarter_car_designs
+    loop = sampled_loop(qc, ctrl, 333.0)
+    knots = GradientProfile().velocity_knots()
+    assert (knots[0][1] * 333.0 * 12) % 1 > 1e-6                   # the knot is off both sub-grids
+
+    def run(substeps: int) -> np.ndarray:
+        return held_loop_outputs(loop.A, loop.Bw, loop.Bu, loop.Cz[1:2], loop.Dzu[1:2], loop.Abig, loop.F[None],
+                                 loop.Phi, loop.Gam, loop.T, substeps, 1500, *knots)[:, 0]
+
+    coarse, fine = run(4), run(12)
+    np.testing.assert_allclose(fine[::3], coarse, rtol=1e-10, atol=1e-12 * np.max(np.abs(coarse)))

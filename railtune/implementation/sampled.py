@@ -15,8 +15,9 @@ fundamental-harmonic approximation:
   Q_d = ∫₀ᵀ e^{Aτ} B_w W B_wᵀ e^{Aᵀτ} dτ (Van Loan), then (1/T)∫₀ᵀ [M(τ) Σ M(τ)ᵀ + C_z Q(τ) C_zᵀ] dτ over one
   interval by Gauss–Legendre in τ (the integrand is analytic), the error estimated from a rule with half the
   nodes (``ride_quality_abs_error_pct_g``).
-* **Deflection on the gradient**: the hybrid loop stepped exactly on a sub-grid of ``substeps`` points per sample
-  (u held, the track velocity linear between sub-grid points: exact when the gradient's knots lie on the grid).
+* **Deflection on the gradient**: on a sub-grid of ``substeps`` points per sample, by superposition
+  (:func:`held_loop_outputs`): the track's open-loop response exact at every point (every knot a stepping point,
+  on the grid or not) plus the held commands' response stepped exactly (ZOH).
 * **‖S‖∞**: S = 1/(1 + K_d P_d) on the unit circle, P_d the sampled plant u_k → y_k (ZOH, the sampling convention
   and the delay included), on 4 000 log-spaced frequencies up to Nyquist; the gain / phase / disk margins, ‖T‖∞ and
   ‖K S‖∞ of the same L = K_d P_d (``loop``: :data:`railtune.lti.loop.RESPONSE_LOOP_KEYS`, as the continuous
@@ -48,7 +49,7 @@ from railtune.implementation.harmonic import HybridLoop, gauss_legendre_01, hold
 from railtune.lti.c2d import C2D_METHODS
 from railtune.lti.loop import RESPONSE_LOOP_KEYS, response_loop_metrics
 from railtune.lti.statespace import StateSpace
-from railtune.lti.timeresp import foh_matrices, zoh_matrices
+from railtune.lti.timeresp import pwl_response, zoh_matrices
 from railtune.params import Param
 from railtune.track import GradientProfile, VerticalIrregularity
 
@@ -56,7 +57,8 @@ __all__ = ["SampledLoop", "sampled_loop", "interval_gramian", "lifted_loop", "ri
            "gauss_legendre_01",
            "antialias_filter", "with_antialias", "sampled_metrics", "descending_rates", "lowest_sample_rate",
            "SAMPLED_METRICS", "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics", "assess_sampled",
-           "sampled_plant_response", "steady_covariance", "hold_average", "discrete_min_damping_pct", "hold_gain"]
+           "sampled_plant_response", "steady_covariance", "hold_average", "discrete_min_damping_pct", "hold_gain",
+           "held_loop_outputs"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -283,28 +285,44 @@ def hold_average(loop: SampledLoop, Sigma: np.ndarray, F: np.ndarray, order: int
 
 
 def _deflection_peak(loop: SampledLoop, gradient: GradientProfile, substeps: int, t_end: float) -> float:
-    """max |deflection| of the hybrid loop on the gradient (sub-grid h = T/substeps, u held, ż_r linear in h)."""
-    T, n, h = loop.T, loop.n, loop.T / substeps
-    # u held (its first-order-hold column unused), ż_r linear over each sub-step
-    Ph, G1, G2 = foh_matrices(loop.A, np.hstack([loop.Bu, loop.Bw]), h)
-    Gu, Gw0, Gw1 = G1[:, 0], G1[:, 1], G2[:, 1] * h     # Gw1 · (w_{i+1} − w_i)/h: the ramp part
-    steps = int(math.ceil(t_end / T))
-    tk = np.arange(steps * substeps + 1) * h
-    wv = gradient.velocity(tk)
-    xi = np.zeros(loop.Abig.shape[0])
-    x = np.zeros(n)
-    cd, dd = loop.Cz[1], float(loop.Dzu[1, 0])
-    peak = 0.0
+    """max |deflection| of the hybrid loop on the gradient (:func:`held_loop_outputs`, ``substeps`` per sample)."""
+    steps = int(math.ceil(t_end / loop.T))
+    y = held_loop_outputs(loop.A, loop.Bw, loop.Bu, loop.Cz[1:2], loop.Dzu[1:2], loop.Abig, loop.F[None],
+                          loop.Phi, loop.Gam, loop.T, substeps, steps, *gradient.velocity_knots())
+    return float(np.max(np.abs(y)))
+
+
+def held_loop_outputs(A: np.ndarray, Bw: np.ndarray, Bu: np.ndarray, Co: np.ndarray, Do: np.ndarray,
+                      Abig: np.ndarray, F: np.ndarray, Phi: np.ndarray, Gam: np.ndarray, T: float, substeps: int,
+                      steps: int, t_knots: np.ndarray, u_knots: np.ndarray) -> np.ndarray:
+    """Outputs C_o x + D_o u (``steps`` · ``substeps``, p) of the sampled-data loop (𝔸, F: :func:`lifted_loop`
+    on the plant A, B_u held over T; the plant's state first in ξ) at t = i T/substeps from rest, driven at B_w by
+    the piecewise-linear input through (``t_knots``, ``u_knots``) (held after the last knot), by superposition:
+    the open-loop response to the input exact on the sub-grid (:func:`railtune.lti.pwl_response`: every knot a
+    stepping point, wherever it falls), plus the response to the held commands stepped exactly (ZOH), the
+    controller updated from the total state at each instant."""
+    n, h = A.shape[0], T / substeps
+    grid = np.arange(steps * substeps) * h
+    track_y, track_x = pwl_response(StateSpace(A, Bw, Co, np.zeros((Co.shape[0], Bw.shape[1]))), t_knots, u_knots,
+                                    grid)
+    Ph, Gh = zoh_matrices(A, Bu, h)
+    m = Bu.shape[1]
+    Ms, Ns = np.empty((substeps, Co.shape[0], n)), np.empty((substeps, Co.shape[0], m))
+    P, G = np.eye(n), np.zeros((n, m))
+    for i in range(substeps):                            # the outputs at t_k + i h from x_k and the held u_k
+        Ms[i], Ns[i] = Co @ P, Co @ G + Do
+        P, G = Ph @ P, Ph @ G + Gh
+    out = track_y.copy()
+    xi = np.zeros(Abig.shape[0])
+    x = np.zeros(n)                                      # the held commands' part of the plant state
     for k in range(steps):
-        u = float(loop.F @ xi)
-        for j in range(substeps):
-            i = k * substeps + j
-            x = Ph @ x + Gu * u + Gw0 * wv[i] + Gw1 * (wv[i + 1] - wv[i]) / h
-            peak = max(peak, abs(float(cd @ x + dd * u)))
-        nxt = loop.Abig @ xi                            # the controller part of ξ from the instant's values
-        nxt[:n] = x
-        xi = nxt
-    return peak
+        j = k * substeps
+        xi[:n] = x + track_x[j]                          # the instant's total state: what the controller samples
+        u = F @ xi
+        out[j:j + substeps] += Ms @ x + Ns @ u
+        xi = Abig @ xi
+        x = Phi @ x + Gam @ u
+    return out
 
 
 #: The metrics of :func:`sampled_metrics` (the vertical evaluation's keys).

@@ -53,10 +53,11 @@ from railtune.implementation.sampled import (
     antialias_filter,
     descending_rates,
     discrete_min_damping_pct,
+    held_loop_outputs,
     lifted_loop,
     with_antialias,
 )
-from railtune.lti import StateSpace, pwl_response
+from railtune.lti import StateSpace
 from railtune.lti.delayed import delayed_knots
 from railtune.lti.loop import closed_loop_peak
 from railtune.lti.margins import multiloop_disk_margin
@@ -295,32 +296,13 @@ def _tail(loop: SampledSideView, evaluator: SideViewEvaluator, hi: float, rule: 
 
 def _deflection_peaks(loop: SampledSideView, evaluator: SideViewEvaluator, substeps: int,
                       duration_s: float) -> np.ndarray:
-    """max |deflection| [m] (front, rear) on the gradient entry (module docstring)."""
-    T, h = loop.T, loop.T / substeps
+    """max |deflection| [m] (front, rear) on the gradient entry, the four wheelset velocities delayed exactly
+    (:func:`railtune.implementation.sampled.held_loop_outputs`: superposition, the delayed knots stepping points)."""
     tk, uk = delayed_knots(*evaluator.scenario.gradient_profile().velocity_knots(), loop.delays)
-    steps = int(math.ceil((duration_s + float(np.max(loop.delays))) / T))
-    grid = np.arange(steps * substeps + 1) * h
-    C = np.vstack([loop.Cd, loop.Cy])
-    y = pwl_response(StateSpace(loop.A, loop.Bw, C, np.zeros((4, 4))), tk, uk, grid)[0]   # the track, u = 0
-    n = loop.A.shape[0]
-    Ph, Gh = zoh_matrices(loop.A, loop.Bu, h)
-    Ms, Ns = np.empty((substeps, 2, n)), np.empty((substeps, 2, 2))
-    P, G = np.eye(n), np.zeros((n, 2))
-    for i in range(substeps):                            # the deflections at t_k + i h from x_k and the held u_k
-        Ms[i], Ns[i] = loop.Cd @ P, loop.Cd @ G
-        P, G = Ph @ P, Ph @ G + Gh
-    Ka, Kb, Kc, Kd = loop.K.A, loop.K.B, loop.K.C, loop.K.D
-    x, xc, u, y_prev = np.zeros(n), np.zeros(loop.K.nstates), np.zeros(2), np.zeros(2)
-    for k in range(steps):
-        j = k * substeps
-        y_k = y[j, 2:] + loop.Cy @ x + loop.Dyu @ u       # sampled just before the update (u: the last command)
-        y_in = y_prev if loop.delay else y_k
-        u = -(Kc @ xc + Kd @ y_in)
-        xc = Ka @ xc + Kb @ y_in
-        y_prev = y_k
-        y[j:j + substeps, :2] += Ms @ x + Ns @ u
-        x = loop.Phi @ x + loop.Gam @ u
-    return np.max(np.abs(y[:steps * substeps, :2]), axis=0)
+    steps = int(math.ceil((duration_s + float(np.max(loop.delays))) / loop.T))
+    y = held_loop_outputs(loop.A, loop.Bw, loop.Bu, loop.Cd, np.zeros((2, 2)), loop.Abig, loop.F, loop.Phi,
+                          loop.Gam, loop.T, substeps, steps, tk, uk)
+    return np.max(np.abs(y), axis=0)
 
 
 def _loop_metrics(loop: SampledSideView) -> dict[str, float]:
