@@ -392,3 +392,15 @@ def test_held_loop_outputs_are_exact_wherever_the_knots_fall(quarter_car_designs
 
     coarse, fine = run(4), run(12)
     np.testing.assert_allclose(fine[::3], coarse, rtol=1e-10, atol=1e-12 * np.max(np.abs(coarse)))
+
+
+@pytest.mark.parametrize("options, fragment", [({"substeps": 0}, "substeps=0"), ({"duration_s": -1.0}, "duration_s=-1"),
+                                               ({"duration_s": float("nan")}, "duration_s=nan"),
+                                               ({"order": 1}, "order=1")])
+def test_sampled_metrics_options_are_checked(quarter_car_designs, options, fragment):
+    from railtune.errors import ParameterError
+    from railtune.implementation.sampled import sampled_metrics
+
+    qc, ctrl, _ = quarter_car_designs
+    with pytest.raises(ParameterError, match=fragment):
+        sampled_metrics(qc, ctrl, 200.0, **options)

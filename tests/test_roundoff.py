@@ -251,3 +251,31 @@ def test_cli_export_fixed_on_the_side_view_reports_all_three_positions(tmp_path,
     finer = side_view_fixed_point_ride_quality(SideViewEvaluator(), ctrl, dc, fixed_point(dc, 20, 5.0))
     for k in ("ride_quality_roundoff_pct_g", "ride_quality_front_roundoff_pct_g"):
         assert finer[k] == pytest.approx(got[k] / 16.0, rel=0.05), k
+
+
+def test_export_takes_the_studys_track_and_refuses_what_it_would_ignore(tmp_path, capsys):
+    """`export c --study FILE --fixed W` on a side-view study uses the study's speed and track (not the defaults),
+    and `export … --set` refuses implementation values and a ride-quality band it would not use, by name."""
+    import json
+    from pathlib import Path
+
+    from railtune.cli.main import main
+
+    src = (Path(__file__).parents[1] / "examples" / "studies" / "side-view-self-zero-skyhook.toml").read_text()
+    for speed in ("55.0", "30.0"):
+        text = src.replace("speed = 55.0", f"speed = {speed}").replace('name = "side-view-self-zero-skyhook"',
+                                                                      f'name = "sv{speed[:2]}"')
+        (tmp_path / f"sv{speed[:2]}.toml").write_text(text)
+        assert main(["export", "c", "--study", str(tmp_path / f"sv{speed[:2]}.toml"), "--fs", "200", "--fixed",
+                     "20", "--full-scale", "5", "--out", str(tmp_path / f"out{speed[:2]}")]) == 0
+    capsys.readouterr()
+    got = [json.loads((tmp_path / f"out{s}" / "manifest.json").read_text())["config"]["fixed"]
+           ["sampled_ride_quality"]["ride_quality_pct_g"] for s in ("55", "30")]
+    assert abs(got[1] / got[0] - 1.0) > 0.05
+    base = ["export", "c", "--model", "side-view", "--controller", "skyhook", "--fs", "200", "--fixed", "20",
+            "--out", str(tmp_path / "never")]
+    for extra, fragment in ((["--set", "delay=1"], "delay=1 is invalid: expected no implementation values"),
+                            (["--set", "rq_band=0.5:20"], "rq_band=")):
+        assert main([*base, *extra]) == 2
+        err = capsys.readouterr().err
+        assert fragment in err, err

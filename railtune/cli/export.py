@@ -35,6 +35,7 @@ from railtune.report import atomic_output_dir, build_manifest, write_manifest
 from railtune.spec import assessment
 from railtune.studies.files import load_study
 from railtune.studies.files.kinds import study_kind_for
+from railtune.studies.files.vertical_run import study_setting
 
 __all__ = ["export_command", "TARGETS"]
 
@@ -50,13 +51,15 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
     if args.study is not None:
         if args.controller is not None or params:
             raise ParameterError("--study", args.study, "either --study FILE [--name NAME] or --controller/--set")
-        controller, vehicle, design = _from_study(args.study, args.name)
+        controller, vehicle, design, scenario = _from_study(args.study, args.name)
         source = {"study": str(args.study), "name": args.name}
-        scenario = None
     else:
         if args.controller is None:
             raise ParameterError("--controller", None, "a controller family, or --study FILE")
         a = assessment(args.model, args.controller, params, source="cli")
+        a.refuse_implementation("no implementation values in --set for an export (the rate and method are --fs, "
+                                "--method, --prewarp-hz; the ride quality with the rounding noise is at delay 0 "
+                                "without an anti-aliasing filter)")
         controller, vehicle, scenario = a.controller, a.vehicle, a.scenario
         design = f"{a.kind} / {a.family.name}: {a.family.describe(a.controller_params)}"
         source = {"model": a.kind, "controller": a.family.name, "parameters": params}
@@ -76,6 +79,10 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
                      f"({100.0 * fixed.error_bound / fixed.output_range:.3g} % of its worst-case range "
                      f"{fixed.output_range:.4g}), rounding noise r.m.s. {fixed.noise_rms:.4g}")
         evaluation = evaluation_of(vehicle).name
+        band = getattr(scenario, "rq_band", None)
+        if evaluation in ("vertical", "side-view") and band is not None:
+            raise ParameterError("rq_band", band, "no band for the fixed-point ride quality (the sampled-data ride "
+                                 "quality is unbounded: exact)")
         if evaluation in ("vertical", "side-view"):            # what the rounding noise does to ride quality
             if evaluation == "vertical":
                 irregularity = scenario.irregularity() if scenario is not None else None
@@ -125,8 +132,9 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
     return sorted(final / n for n in written), [str(w.message) for w in caught], notes
 
 
-def _from_study(path: str, name: str | None) -> tuple[Any, Any, str]:
-    """(controller, vehicle, description) of controller ``name`` of a study file (the only one if not named)."""
+def _from_study(path: str, name: str | None) -> tuple[Any, Any, str, Any]:
+    """(controller, vehicle, description, scenario) of controller ``name`` of a study file (the only one if not
+    named); the scenario (speed, track, band) of a vertical or side-view study, else None."""
     study = load_study(path)
     kind = study_kind_for(study.kind) if study.kind != "paper" else None
     if kind is None or kind.controllers is None:
@@ -141,4 +149,6 @@ def _from_study(path: str, name: str | None) -> tuple[Any, Any, str]:
     if name not in built:
         raise ParameterError("--name", name, "one of " + ", ".join(built))
     controller, vehicle = built[name]
-    return controller, vehicle, f"study {study.name} ({study.kind}), controller {name}"
+    scenario = study_setting(study.config, study.kind)[1] if evaluation_of(vehicle).name in (
+        "vertical", "side-view") else None
+    return controller, vehicle, f"study {study.name} ({study.kind}), controller {name}", scenario

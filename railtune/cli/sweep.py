@@ -8,7 +8,6 @@ import numpy as np
 
 from railtune.design.sweep import columns_to_csv, evaluate_grid_columns, parse_grid
 from railtune.errors import ParameterError
-from railtune.implementation.sampled import IMPLEMENTATION_PARAMS
 from railtune.metrics import METRIC_KEYS
 from railtune.models.registry import vehicle_class
 from railtune.progress import bar
@@ -42,12 +41,8 @@ def sweep_command(model: str, controller: str, grids: list[str], params: dict, o
     if a.evaluation.name not in ("vertical", "side-view"):
         raise ParameterError("model", model, "a vehicle of the vertical or side-view evaluation for a sweep "
                              "(quarter-car, side-view)")
-    defaults = {p.name: p.default for p in IMPLEMENTATION_PARAMS}
-    for name, value in a.implementation.items():        # a sweep evaluates the continuous design points
-        if value != defaults[name]:
-            raise ParameterError(name, value, "no implementation values in a sweep (it evaluates the continuous "
-                                 "design; `railtune assess … fs=` for one point, a study's [implementation] for its "
-                                 "schemes)")
+    a.refuse_implementation("no implementation values in a sweep (it evaluates the continuous design; "
+                            "`railtune assess … fs=` for one point, a study's [implementation] for its schemes)")
     other = a.evaluation.name != "vertical"
     swept = {ax.name for ax in axes}
     fixed = {k: v for k, v in a.controller_params.items() if k not in swept}

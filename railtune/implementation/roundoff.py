@@ -173,6 +173,9 @@ def side_view_fixed_point_ride_quality(evaluator: Any, controller: Any, digital:
     the rounding noise, ``…_quantised_pct_g`` the quantised coefficients only, ``…_roundoff_pct_g`` the noise's
     part alone (the track's part by :func:`railtune.implementation.sampled_side_view.floor_rms`, delays exact);
     ``stable`` False (and None values) when the quantised loop is unstable."""
+    if evaluator.scenario.rq_band is not None:
+        raise ParameterError("rq_band", evaluator.scenario.rq_band, "no band for the fixed-point ride quality (the "
+                             "sampled-data ride quality is unbounded: exact)")
     quantised = dataclasses.replace(digital, sos=fixed.sos, discrete=None)
     K, E, F = section_cascade(fixed.sos)
     loop = sampled_side_view_loop(evaluator, controller, digital.fs, digital.method, delay, digital.prewarp_hz,

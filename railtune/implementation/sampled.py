@@ -339,6 +339,11 @@ def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tus
     """Ride quality [%g] (with its quadrature error), max deflection on the gradient [mm], min damping [%],
     ‖S‖∞ and stability of the sampled-data loop (module docstring); ``None`` metrics when unstable; ``only``
     the metrics asked for."""
+    substeps = check_int("substeps", substeps, 1)
+    order = check_int("order", order, 2)
+    duration_s = check_positive("duration_s", duration_s, "s")
+    if not math.isfinite(duration_s):
+        raise ParameterError("duration_s", duration_s, "a finite duration in s")
     for key in only:
         if key not in (*SAMPLED_METRICS, "n_mv", "loop"):
             raise ParameterError("only", key, "names among " + ", ".join((*SAMPLED_METRICS, "n_mv", "loop")))

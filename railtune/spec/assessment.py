@@ -188,6 +188,15 @@ class Assessment:
             return evaluator.assess(self.controller)
         return evaluator.assess(self.controller, only=keys)
 
+    def refuse_implementation(self, expected: str) -> None:
+        """A :class:`ParameterError` naming the first implementation value (``fs``, ``delay``, …) that differs from
+        its default, ``expected`` the valid alternative: for front ends whose work is not the sampled-data loop
+        (sweeps, exports), so that a value they would not use is never ignored silently."""
+        defaults = {p.name: p.default for p in IMPLEMENTATION_PARAMS}
+        for name, value in self.implementation.items():
+            if value != defaults[name]:
+                raise ParameterError(name, value, expected)
+
     def replace(self, **controller_params: Any) -> Assessment:
         """The same vehicle and scenario with other controller parameters."""
         values = {**self.controller_params, **controller_params}
