@@ -12,7 +12,6 @@ A sample rate below twice the fastest controller pole (|p|/2π) is allowed with 
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -21,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from railtune._scipy_lazy import sosfilt
-from railtune.errors import ParameterError, check_positive
+from railtune.errors import check_positive
 from railtune.lti.c2d import C2D_METHODS, c2d_zpk, max_pole_hz, sos_response, zpk_sos
 from railtune.lti.minimal import minimal_zpk
 from railtune.models.base import controller_realisation
@@ -76,8 +75,6 @@ def digital_controller(controller: Any, fs: float, method: str = "tustin", prewa
     """``controller`` discretised at ``fs`` [Hz] by ``method`` (``"tustin"``, ``"zoh"``, ``"matched"``);
     ``legacy``: the sign convention of a bare StateSpace (:func:`railtune.models.base.controller_realisation`)."""
     fs = check_positive("fs", fs, "Hz")
-    if not math.isfinite(fs):
-        raise ParameterError("fs", fs, "a finite sample rate in Hz")
     K = controller_realisation(controller, legacy)
     z, p, k = minimal_zpk(K)
     fastest = max_pole_hz(p)

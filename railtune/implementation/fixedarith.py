@@ -216,8 +216,6 @@ def fixed_point(dc: DigitalController, word_bits: int, full_scale: float = 1.0,
         raise ParameterError("word_bits", word_bits, f"an integer in [{FIXED_WORD_BITS[0]}, {FIXED_WORD_BITS[1]}] "
                              "(fixed-point C: int32_t words, int64_t accumulators)")
     full_scale = check_positive("full_scale", full_scale)
-    if not math.isfinite(full_scale):
-        raise ParameterError("full_scale", full_scale, "a finite measurement range")
     q = quantise(dc, w)
     if not q.stable:
         raise ParameterError("word_bits", w, "a word whose quantised poles stay inside the unit circle")

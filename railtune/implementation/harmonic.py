@@ -34,6 +34,7 @@ import numpy as np
 from railtune._scipy_lazy import expm
 from railtune.comfort.en12299 import N_MV_GRID_HZ, n_mv_from_psd
 from railtune.comfort.weighting import weighting_filter
+from railtune.lti.freqresp import freqresp
 from railtune.lti.timeresp import zoh_matrices
 
 __all__ = ["HybridLoop", "HoldRule", "hold_rule", "gauss_legendre_01", "hold_gain", "harmonic_power",
@@ -205,9 +206,7 @@ def output_psd(loop: HybridLoop, f_hz: np.ndarray, direction: Callable[[np.ndarr
     far = np.nonzero(~near)[0]
     for part in np.array_split(far, max(1, far.size // chunk)):
         if part.size:
-            R = np.linalg.solve(1j * nu[part, None, None] * np.eye(n)[None] - loop.A[None],
-                                np.broadcast_to(loop.Bu.astype(complex), (part.size, *loop.Bu.shape)))
-            gain[part] = (loop.Cz @ R + loop.Dz) * hold_gain(fs)(nu[part])[:, None, None]
+            gain[part] = freqresp(loop.A, loop.Bu, loop.Cz, loop.Dz, nu[part]) * hold_gain(fs)(nu[part])[:, None, None]
     for l in range(-aliases, aliases + 1):
         fin = f - l * fs
         src = np.abs(fin)

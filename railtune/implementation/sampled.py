@@ -58,7 +58,7 @@ __all__ = ["SampledLoop", "sampled_loop", "interval_gramian", "lifted_loop", "ri
            "antialias_filter", "with_antialias", "sampled_metrics", "descending_rates", "lowest_sample_rate",
            "SAMPLED_METRICS", "STANDARD_RATES_HZ", "IMPLEMENTATION_PARAMS", "SampledMetrics", "assess_sampled",
            "sampled_plant_response", "steady_covariance", "hold_average", "discrete_min_damping_pct", "hold_gain",
-           "held_loop_outputs"]
+           "held_loop_outputs", "stepping_options"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,8 +114,6 @@ def antialias_filter(aa_hz: float, order: int = 2) -> StateSpace:
     """The analog anti-aliasing filter before the sampler: Butterworth of ``order`` (1–8) with its −3 dB cut-off at
     ``aa_hz`` [Hz] (:func:`scipy.signal.butter`, analog), unit DC gain."""
     aa_hz = check_positive("aa_hz", aa_hz, "Hz")
-    if not math.isfinite(aa_hz):
-        raise ParameterError("aa_hz", aa_hz, "a finite cut-off frequency in Hz")
     order = check_int("aa_order", order, 1)
     if order > 8:
         raise ParameterError("aa_order", order, "an integer in [1, 8]")
@@ -292,6 +290,11 @@ def _deflection_peak(loop: SampledLoop, gradient: GradientProfile, substeps: int
     return float(np.max(np.abs(y)))
 
 
+def stepping_options(substeps: int, duration_s: float) -> tuple[int, float]:
+    """The checked sub-grid points per sample (≥ 1) and run length [s] (finite, > 0) of the gradient's stepping."""
+    return check_int("substeps", substeps, 1), check_positive("duration_s", duration_s, "s")
+
+
 def held_loop_outputs(A: np.ndarray, Bw: np.ndarray, Bu: np.ndarray, Co: np.ndarray, Do: np.ndarray,
                       Abig: np.ndarray, F: np.ndarray, Phi: np.ndarray, Gam: np.ndarray, T: float, substeps: int,
                       steps: int, t_knots: np.ndarray, u_knots: np.ndarray) -> np.ndarray:
@@ -339,11 +342,8 @@ def sampled_metrics(vehicle: Any, controller: Any, fs: float, method: str = "tus
     """Ride quality [%g] (with its quadrature error), max deflection on the gradient [mm], min damping [%],
     ‖S‖∞ and stability of the sampled-data loop (module docstring); ``None`` metrics when unstable; ``only``
     the metrics asked for."""
-    substeps = check_int("substeps", substeps, 1)
+    substeps, duration_s = stepping_options(substeps, duration_s)
     order = check_int("order", order, 2)
-    duration_s = check_positive("duration_s", duration_s, "s")
-    if not math.isfinite(duration_s):
-        raise ParameterError("duration_s", duration_s, "a finite duration in s")
     for key in only:
         if key not in (*SAMPLED_METRICS, "n_mv", "loop"):
             raise ParameterError("only", key, "names among " + ", ".join((*SAMPLED_METRICS, "n_mv", "loop")))
@@ -436,12 +436,16 @@ def _loop_metrics(loop: SampledLoop) -> dict[str, float]:
     return response_loop_metrics(L, w, lambda x: K(x) / 1e3)
 
 
-def sampled_plant_response(Phi: np.ndarray, Gam: np.ndarray, C: np.ndarray, D: float, z: np.ndarray) -> np.ndarray:
-    """P_d(z) = C (zI − Φ)⁻¹ Γ + D z⁻¹ of a ZOH-sampled SISO plant (Φ = e^{AT}, Γ = ∫₀ᵀ e^{Aτ}dτ B) at the points
-    ``z``: the measurement is taken just before the update, so a feedthrough reads the previous command — the
-    convention of the loop at the instants (:func:`lifted_loop`)."""
+def sampled_plant_response(Phi: np.ndarray, Gam: np.ndarray, C: np.ndarray, D: Any, z: np.ndarray) -> np.ndarray:
+    """P_d(z) = C (zI − Φ)⁻¹ Γ + D z⁻¹ of a ZOH-sampled plant (Φ = e^{AT}, Γ = ∫₀ᵀ e^{Aτ}dτ B) at the points ``z``:
+    the measurement is taken just before the update, so a feedthrough reads the previous command — the convention
+    of the loop at the instants (:func:`lifted_loop`). SISO: ``C`` (n,), ``D`` a number, (len(z),); MIMO: ``C``
+    (p, n), ``D`` (p, m), ``Gam`` (n, m), (len(z), p, m)."""
     n = Phi.shape[0]
     R = z[:, None, None] * np.eye(n)[None] - Phi[None]
+    if np.ndim(C) == 2:
+        X = np.linalg.solve(R, np.broadcast_to(Gam.astype(complex), (len(z), *Gam.shape)))
+        return np.einsum("pn,wnm->wpm", C, X) + np.asarray(D)[None] / z[:, None, None]
     X = np.linalg.solve(R, np.broadcast_to(Gam.astype(complex), (len(z), n, 1)))[:, :, 0]
     return X @ C + D / z
 

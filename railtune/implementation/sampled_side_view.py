@@ -55,6 +55,8 @@ from railtune.implementation.sampled import (
     discrete_min_damping_pct,
     held_loop_outputs,
     lifted_loop,
+    sampled_plant_response,
+    stepping_options,
     with_antialias,
 )
 from railtune.lti import StateSpace
@@ -62,6 +64,7 @@ from railtune.lti.delayed import delayed_knots
 from railtune.lti.loop import closed_loop_peak
 from railtune.lti.margins import multiloop_disk_margin
 from railtune.lti.quadrature import gauss_legendre_panels
+from railtune.lti.statespace import block_diag
 from railtune.lti.timeresp import zoh_matrices
 from railtune.metrics.side_view import (
     SIDE_VIEW_COMFORT_KEYS,
@@ -124,7 +127,7 @@ class SampledSideView:
     # ------------------------------------------------------------------ responses on the unit circle
     def plant_d(self, z: np.ndarray) -> np.ndarray:
         """P_d(z) (len(z), 2, 2) = C_y (zI − Φ)⁻¹ Γ + D_yu z⁻¹ (the before-update convention of the instants)."""
-        return np.einsum("pn,wnm->wpm", self.Cy, _resolvent(self.Phi, self.Gam, z)) + self.Dyu[None] / z[:, None, None]
+        return sampled_plant_response(self.Phi, self.Gam, self.Cy, self.Dyu, z)
 
     def controller_d(self, w: np.ndarray) -> np.ndarray:
         """K̃(e^{jωT}) = K(z) z^{−d} (len(ω), 2, 2)."""
@@ -157,8 +160,6 @@ def _digital_pair(vehicle: Any, controller: Any, fs: float, method: str, prewarp
     mimo = getattr(controller, "mimo_state_space", None)
     if callable(mimo):
         fs = check_positive("fs", fs, "Hz")             # a SISO family's rate is checked by digital_controller
-        if not math.isfinite(fs):
-            raise ParameterError("fs", fs, "a finite sample rate in Hz")
         Km = mimo()
         if Km.nstates:
             raise ParameterError("controller", type(controller).__name__, "a static two-input controller (modal "
@@ -170,13 +171,8 @@ def _digital_pair(vehicle: Any, controller: Any, fs: float, method: str, prewarp
                              "its own bogie)")
     dc = digital or digital_controller(controller, fs, method, prewarp_hz, legacy=vehicle.legacy_sign_convention)
     k1 = realisation or StateSpace.from_zpk(*(dc.discrete if dc.discrete is not None else sos2zpk(dc.sos)))
-    nk = k1.nstates
-    A = np.zeros((2 * nk, 2 * nk))
-    B, C, D = np.zeros((2 * nk, 2)), np.zeros((2, 2 * nk)), np.eye(2) * float(k1.D[0, 0])
-    for i in range(2):                                   # one copy per bogie, block-diagonal
-        s = slice(i * nk, (i + 1) * nk)
-        A[s, s], B[s, i], C[i, s] = k1.A, k1.B[:, 0], k1.C[0]
-    return StateSpace(A, B, C, D), dc, [f"{sig}_front", f"{sig}_rear"]
+    pair = (block_diag(m, m) for m in (k1.A, k1.B, k1.C, k1.D))   # one copy per bogie
+    return StateSpace(*pair), dc, [f"{sig}_front", f"{sig}_rear"]
 
 
 def sampled_side_view_loop(evaluator: SideViewEvaluator, controller: Any, fs: float, method: str = "tustin",
@@ -343,10 +339,7 @@ def sampled_side_view_metrics(evaluator: SideViewEvaluator, controller: Any, fs:
     if evaluator.scenario.rq_band is not None:
         raise ParameterError("rq_band", evaluator.scenario.rq_band, "no band for the sampled-data ride quality "
                              "(the alias sum is per input frequency)")
-    substeps = check_int("substeps", substeps, 1)
-    duration_s = check_positive("duration_s", duration_s, "s")
-    if not math.isfinite(duration_s):
-        raise ParameterError("duration_s", duration_s, "a finite duration in s")
+    substeps, duration_s = stepping_options(substeps, duration_s)
     for group in only:
         if group not in _GROUPS:
             raise ParameterError("only", group, "groups among " + ", ".join(_GROUPS))

@@ -14,7 +14,7 @@ import numpy as np
 
 from railtune.errors import ParameterError
 
-__all__ = ["StateSpace", "connect", "series", "feedback", "parallel"]
+__all__ = ["StateSpace", "connect", "series", "feedback", "parallel", "block_diag"]
 
 
 def _names(prefix: str, n: int) -> tuple[str, ...]:
@@ -246,7 +246,8 @@ class StateSpace:
                    tuple(inputs), tuple(outputs))
 
 
-def _block_diag(*mats: np.ndarray) -> np.ndarray:
+def block_diag(*mats: np.ndarray) -> np.ndarray:
+    """The matrices on the diagonal of one zero matrix (any shapes)."""
     rows = sum(m.shape[0] for m in mats)
     cols = sum(m.shape[1] for m in mats)
     out = np.zeros((rows, cols))
@@ -277,10 +278,10 @@ def connect(systems: Sequence[StateSpace], inputs: Sequence[str], outputs: Seque
     outputs = [outputs] if isinstance(outputs, str) else list(outputs)
     if not systems:
         raise ParameterError("systems", systems, "at least one StateSpace")
-    A = _block_diag(*(s.A for s in systems))
-    B = _block_diag(*(s.B for s in systems))
-    C = _block_diag(*(s.C for s in systems))
-    D = _block_diag(*(s.D for s in systems))
+    A = block_diag(*(s.A for s in systems))
+    B = block_diag(*(s.B for s in systems))
+    C = block_diag(*(s.C for s in systems))
+    D = block_diag(*(s.D for s in systems))
     in_names = [n for s in systems for n in s.inputs]
     out_names = [n for s in systems for n in s.outputs]
     states: list[str] = []
@@ -356,7 +357,7 @@ def parallel(a: StateSpace, b: StateSpace) -> StateSpace:
     """y = a(u) + b(u)."""
     if (a.ninputs, a.noutputs) != (b.ninputs, b.noutputs):
         raise ParameterError("b", repr(b), f"{a.ninputs} inputs and {a.noutputs} outputs (like a)")
-    A = _block_diag(a.A, b.A)
+    A = block_diag(a.A, b.A)
     return StateSpace(A, np.vstack([a.B, b.B]), np.hstack([a.C, b.C]), a.D + b.D, a.inputs, a.outputs)
 
 
