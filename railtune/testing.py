@@ -24,7 +24,7 @@ import numpy as np
 from railtune.controllers.family import Family
 from railtune.errors import ParameterError, ParameterTypeError
 from railtune.lti.statespace import StateSpace
-from railtune.models.base import SIGN_CONVENTIONS, Vehicle, controller_realisation
+from railtune.models.base import SIGN_CONVENTIONS, Vehicle, controller_matrix, controller_realisation
 from railtune.params import REQUIRED, Param
 
 __all__ = ["check_vehicle", "check_family", "check_param", "VERTICAL_SIGNALS"]
@@ -182,9 +182,8 @@ def check_family(fam: Family, vehicle: Vehicle | None = None, point: dict[str, A
     convention = getattr(ctrl, "sign_convention", None)
     if convention is not None and convention not in SIGN_CONVENTIONS:
         _fail(what, f"sign_convention {convention!r} is not one of {SIGN_CONVENTIONS}")
-    mimo = getattr(ctrl, "mimo_state_space", None)
-    if callable(mimo):
-        K = mimo()
+    K = controller_matrix(ctrl)
+    if K is not None:
         names = set(vehicle.signal_names("measurements"))
         if not isinstance(K, StateSpace) or not set(K.inputs) <= names or \
                 tuple(K.outputs) != vehicle.signal_names("actuators"):

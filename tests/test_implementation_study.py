@@ -125,3 +125,21 @@ def test_side_view_study_implementation(tmp_path):
             assert row[k] == pytest.approx(direct[k], rel=1e-9), k
     lowest, _ = lowest_side_view_rate(ev, ctrl, ev.assess(ctrl).as_dict())
     assert set(table["lowest fs within 1 % [Hz]"]) == {lowest} and lowest is not None
+
+
+def test_side_view_study_implementation_of_modal_skyhook(tmp_path):
+    """Modal skyhook (a 2 × 2 gain) in a side-view study: the smallest word is the largest of its entries'
+    smallest words (each entry's |K| within the tolerance), at least the 18 bits its 1.3e5 N s/m direct gain needs
+    (17 integer bits and the sign)."""
+    from railtune.implementation.digital_mimo import digital_matrix
+    from railtune.implementation.fixedpoint import smallest_word
+
+    text = SIDE_VIEW.replace('family = "skyhook"\nc_t = 1.9e5', 'family = "modal-skyhook"\nc_z = 3e5\nc_theta = 2e7')
+    files = run_study(parse_study(text.replace("fs = [50, 200]\nsmallest_word = false", "fs = [250]"), "m.toml"),
+                      tmp_path)
+    table = pd.read_csv(next(f for f in files if f.name == "implementation.csv"))
+    lowest = table["lowest fs within 1 % [Hz]"].iloc[0]
+    word = table["smallest word at that fs [bits]"].iloc[0]
+    dm = digital_matrix(make_controller("modal-skyhook", {"c_z": 3e5, "c_theta": 2e7}), lowest)
+    assert dm.gain_matrix()[0, 0] == pytest.approx(3e5 / 4 + 2e7 / (4 * 9.5**2), rel=1e-12)   # c_z/4 + c_θ/(4 l_c²)
+    assert word == max(smallest_word(dc, 0.01).word_bits for _, _, dc in dm.entries) >= 18

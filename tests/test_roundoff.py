@@ -168,27 +168,34 @@ def test_smallest_arithmetic_word_is_the_smallest(design):
     assert smallest_arithmetic_word(qc, ctrl, dc, 5.0, floating, 1e-12) == (None, None)
 
 
-def _side_view_noise_by_frequency(loop, E, F, variances, points: int = 4000) -> np.ndarray:
+def _side_view_noise_by_frequency(loop, E, F=None, variances=None, points: int = 4000) -> np.ndarray:
     """The floor accelerations' rounding variance the frequency-domain way: per source j a harmonic e_k = z^k, the
     loop's steady response Ξ = (zI − 𝔸)⁻¹ b_j, the held command U = F_loop Ξ + g_j, the output over the hold
     interval r(τ) = C_z (e^{Aτ} X + Γ(τ) U) + D_z U; the variance (T/2π)∫ (1/T)∫₀ᵀ |r|² dτ dω over the Nyquist
-    band, summed over the sources — nothing shared with the time-domain Lyapunov form but the loop matrices."""
+    band, summed over the sources — nothing shared with the time-domain Lyapunov form but the loop matrices.
+    ``E`` a list of blocks (output i, input j, E, F, variances): a controller matrix's entries, the input
+    sample's rounding (source 0) one source per measurement, shared by the entries reading it."""
     from railtune.implementation.harmonic import gauss_legendre_01
     from railtune.lti.quadrature import gauss_legendre_panels
     from railtune.lti.timeresp import zoh_matrices
 
     n, N, T = loop.A.shape[0], loop.Abig.shape[0], loop.T
-    nc, ns = E.shape
-    sources = []
-    for i in range(2):
-        for j in range(ns):
-            b = np.zeros(N)
-            g = np.zeros(2)
-            g[i] = -F[j]
-            b[:n] = loop.Gam @ g
-            b[n:n + 2] = g
-            b[n + 2 + i * nc:n + 2 + (i + 1) * nc] += E[:, j]
-            sources.append((b, g, variances[j]))
+    blocks = E if isinstance(E, list) else [(i, i, E, F, variances) for i in range(2)]
+    sources: dict = {}
+    at = n + 2
+    for b_index, (i, j, Eb, Fb, vb) in enumerate(blocks):
+        nc = Eb.shape[0]
+        for k in range(Eb.shape[1]):
+            key = ("input", j) if k == 0 else (b_index, k)
+            b, g, _ = sources.get(key, (np.zeros(N), np.zeros(2), 0.0))
+            g[i] -= Fb[k]
+            b[at:at + nc] += Eb[:, k]
+            sources[key] = (b, g, vb[k])
+        at += nc
+    for b, g, _ in sources.values():
+        b[:n] = loop.Gam @ g
+        b[n:n + 2] = g
+    sources = list(sources.values())
     edges = np.unique(np.concatenate([np.geomspace(1e-6, np.pi / T, points // 4), np.linspace(0, np.pi / T, points)]))
     w, wq = gauss_legendre_panels(edges, 8)
     z = np.exp(1j * w * T)
@@ -225,6 +232,33 @@ def test_side_view_rounding_variance_against_the_frequency_domain(fs, delay, wor
     ours = side_view_roundoff_variance(loop, E, F, node_variances(fp))
     ref = _side_view_noise_by_frequency(loop, E, F, node_variances(fp))
     assert ours[:3] == pytest.approx(ref[:3], rel=1e-7)
+
+
+@pytest.mark.parametrize("word, delay", [(20, 0), (24, 1)])
+def test_modal_skyhook_rounding_variance_against_the_frequency_domain(word, delay):
+    """Modal skyhook with cross gains (c_θ ≠ c_z l_c²) as four fixed-point entries: the Lyapunov form with the
+    measurements' roundings shared by the two entries reading each equals the frequency-domain form to 1e-7;
+    the quantised loop's track part is the floating loop's to 1e-5 (the gains moved by < 1 LSB)."""
+    from railtune.implementation.digital_mimo import digital_matrix, fixed_point_matrix
+    from railtune.implementation.roundoff import matrix_cascade, side_view_roundoff_variance
+    from railtune.implementation.sampled_side_view import floor_rms, sampled_side_view_loop
+    from railtune.metrics.side_view import SideViewEvaluator
+
+    ctrl = make_controller("modal-skyhook", {"c_z": 3.0e5, "c_theta": 2.0e7})
+    dm = digital_matrix(ctrl, 200.0)
+    assert len(dm.entries) == 4
+    fp = fixed_point_matrix(dm, word, 0.5)
+    K, blocks = matrix_cascade(fp)
+    ev = SideViewEvaluator()
+    loop = sampled_side_view_loop(ev, ctrl, 200.0, delay=delay, realisation=K)
+    ours = side_view_roundoff_variance(loop, blocks)
+    ref = _side_view_noise_by_frequency(loop, blocks)
+    assert ours[:3] == pytest.approx(ref[:3], rel=1e-7)
+    # the same sources taken as independent (each entry its own rounding of y_j) give another variance (~10 %)
+    alone = _side_view_noise_by_frequency(loop, [(i, 2 + n, E, F, v) for n, (i, _, E, F, v) in enumerate(blocks)])
+    assert np.all(np.abs(alone[:3] / ref[:3] - 1.0) > 1e-2)
+    floating = floor_rms(sampled_side_view_loop(ev, ctrl, 200.0, delay=delay), ev)[0][:3]
+    assert floor_rms(loop, ev)[0][:3] == pytest.approx(floating, rel=1e-5)
 
 
 def test_cli_export_fixed_on_the_side_view_reports_all_three_positions(tmp_path, capsys):

@@ -5,11 +5,16 @@
         --fs 200 --method tustin --prewarp-hz 5 --out build/iCsky
     railtune export c --study examples/studies/tilt-precedence.toml --name cf8 --fs 500 --out build/cf8
     railtune export fmu --model quarter-car --controller skyhook --set c_t=80e3 --fs 200 --out build/sky-fmu
+    railtune export c --model side-view --controller modal-skyhook --set c_theta=2e7 --fs 200 --out build/modal
 
 The command parses and hands over: :func:`railtune.spec.assessment` builds the controller exactly as
 ``railtune assess`` does (same names, ranges and errors), :func:`railtune.implementation.digital.digital_controller`
 discretises it, :func:`railtune.implementation.ccode.c_sources` writes the files; the folder (``controller.h``,
 ``controller.c``, ``controller_check.c``, ``test_vectors.csv``, ``manifest.json``) is written atomically.
+A multi-channel controller (the side view's modal skyhook: both body velocities into both forces) is discretised
+entry by entry (:func:`railtune.implementation.digital_mimo.digital_matrix`) and written by
+:func:`railtune.implementation.ccode_mimo.matrix_c_sources`: one C controller per nonzero entry
+(``<prefix>_k<i>_<j>.h``/``.c``) joined by ``<prefix>_step(&s, y, u)``.
 ``export fmu`` writes ``<prefix>.fmu`` (:func:`railtune.implementation.fmu.export_fmu`: FMI 2.0 co-simulation,
 built from the same C for this platform, the sources inside), ``test_vectors.csv`` and ``manifest.json``.
 """
@@ -25,8 +30,10 @@ from typing import Any
 from railtune.cli.args import parse_assignments
 from railtune.errors import ParameterError
 from railtune.implementation.ccode import c_sources
+from railtune.implementation.ccode_mimo import matrix_c_sources
 from railtune.implementation.digital import SampleRateWarning, digital_controller
-from railtune.implementation.fixedarith import fixed_point
+from railtune.implementation.digital_mimo import digital_matrix, fixed_point_matrix, is_multichannel
+from railtune.implementation.fixedarith import FixedPointController, fixed_point
 from railtune.implementation.fmu import export_fmu
 from railtune.implementation.roundoff import fixed_point_ride_quality, side_view_fixed_point_ride_quality
 from railtune.metrics.registry import evaluation_of
@@ -61,23 +68,34 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
                                 "--method, --prewarp-hz; the ride quality with the rounding noise is at delay 0 "
                                 "without an anti-aliasing filter)")
         controller, vehicle, scenario = a.controller, a.vehicle, a.scenario
-        design = f"{a.kind} / {a.family.name}: {a.family.describe(a.controller_params)}"
+        design = f"{a.kind} / {a.family.name}: {a.family.describe(a.family.values(a.controller_params))}"
         source = {"model": a.kind, "controller": a.family.name, "parameters": params}
     if controller is None:
         raise ParameterError("--controller", args.controller, "a family with a controller (not the passive vehicle)")
     notes: list[str] = []
+    multichannel = is_multichannel(controller)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SampleRateWarning)
-        dc = digital_controller(controller, args.fs, args.method, args.prewarp_hz,
-                                legacy=vehicle.legacy_sign_convention, provenance={"railtune design": design})
+        if multichannel:                                 # a transfer matrix (modal skyhook): entry by entry
+            dc: Any = digital_matrix(controller, args.fs, args.method, args.prewarp_hz,
+                                     provenance={"railtune design": design})
+        else:
+            dc = digital_controller(controller, args.fs, args.method, args.prewarp_hz,
+                                    legacy=vehicle.legacy_sign_convention, provenance={"railtune design": design})
     meta = {"design": design, "vehicle": vehicle.title}
-    fixed = None
+    fixed: Any = None
     rounding: dict[str, Any] | None = None
     if args.fixed is not None:
-        fixed = fixed_point(dc, args.fixed, args.full_scale, args.horizon_s)
-        notes.append(f"fixed point {args.fixed} bits: error bound {fixed.error_bound:.4g} on the command "
-                     f"({100.0 * fixed.error_bound / fixed.output_range:.3g} % of its worst-case range "
-                     f"{fixed.output_range:.4g}), rounding noise r.m.s. {fixed.noise_rms:.4g}")
+        if multichannel:
+            fixed = fixed_point_matrix(dc, args.fixed, args.full_scale, args.horizon_s)
+            notes += [f"fixed point {args.fixed} bits: error bound {b:.4g} on the command {name} ({100.0 * b / r:.3g} "
+                      f"% of its worst-case range {r:.4g}), rounding noise r.m.s. {e:.4g}" for name, b, r, e
+                      in zip(dc.outputs, fixed.error_bound, fixed.output_range, fixed.noise_rms)]
+        else:
+            fixed = fixed_point(dc, args.fixed, args.full_scale, args.horizon_s)
+            notes.append(f"fixed point {args.fixed} bits: error bound {fixed.error_bound:.4g} on the command "
+                         f"({100.0 * fixed.error_bound / fixed.output_range:.3g} % of its worst-case range "
+                         f"{fixed.output_range:.4g}), rounding noise r.m.s. {fixed.noise_rms:.4g}")
         evaluation = evaluation_of(vehicle).name
         band = getattr(scenario, "rq_band", None)
         if evaluation in ("vertical", "side-view") and band is not None:
@@ -105,18 +123,35 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
                              "longer word or another sample rate")
     elif args.full_scale != 1.0 or args.horizon_s is not None:
         raise ParameterError("--full-scale/--horizon-s", args.full_scale, "given together with --fixed W")
-    files = c_sources(dc, meta, args.prefix, fixed=fixed)
+    if multichannel:
+        files = matrix_c_sources(dc, meta, args.prefix, fixed=fixed)
+        notes.append(f"{len(dc.inputs)} measurements ({', '.join(dc.inputs)}) -> {len(dc.outputs)} commands "
+                     f"({', '.join(dc.outputs)}): {len(dc.entries)} nonzero entries, one C controller each "
+                     f"({args.prefix}_k<i>_<j>), joined by {args.prefix}_step(&s, y, u)")
+    else:
+        if evaluation_of(vehicle).name == "side-view":   # a local controller: the same K at each bogie
+            sig = vehicle.measured_signal(controller)
+            pairs = [f"y = {sig}_{side} -> u = {act}" for side, act in
+                     zip(("front", "rear"), vehicle.signal_names("actuators"))]
+            meta["channels"] = "one instance per bogie, " + "; ".join(pairs)
+            notes.append(f"the side view runs this controller once per bogie: {'; '.join(pairs)}")
+        files = c_sources(dc, meta, args.prefix, fixed=fixed)
     if args.target == "fmu":
         files = {"test_vectors.csv": files["test_vectors.csv"]}
     config = {"target": args.target, **source, "fs_hz": dc.fs, "method": dc.method, "prewarp_hz": dc.prewarp_hz,
-              "prefix": args.prefix, "sections": dc.sos.tolist()}
+              "prefix": args.prefix}
+    if multichannel:
+        config.update(inputs=list(dc.inputs), outputs=list(dc.outputs),
+                      entries=[{"output": i, "input": j, "sections": e.sos.tolist()} for i, j, e in dc.entries])
+    else:
+        config["sections"] = dc.sos.tolist()
     if fixed is not None:
-        config["fixed"] = {"word_bits": fixed.word_bits, "full_scale": fixed.full_scale, "horizon_s": args.horizon_s,
-                           "frac_in": fixed.frac_in, "frac_out": list(fixed.frac_out), "frac_s1": list(fixed.frac_s1),
-                           "frac_s2": list(fixed.frac_s2), "coefficients": fixed.coefficients.integers.tolist(),
-                           "coefficient_frac_bits": [list(f) for f in fixed.coefficients.frac_bits],
-                           "error_bound": fixed.error_bound, "noise_rms": fixed.noise_rms,
-                           "output_range": fixed.output_range}
+        config["fixed"] = (_fixed_config(fixed, args.horizon_s) if not multichannel else
+                           {"word_bits": fixed.word_bits, "full_scale": fixed.full_scale, "horizon_s": args.horizon_s,
+                            "error_bound": fixed.error_bound.tolist(), "noise_rms": fixed.noise_rms.tolist(),
+                            "output_range": fixed.output_range.tolist(),
+                            "entries": [{"output": i, "input": j, **_fixed_config(fp, args.horizon_s)}
+                                        for (i, j, _), fp in zip(dc.entries, fixed.entries)]})
         if rounding is not None:
             config["fixed"]["sampled_ride_quality"] = rounding
     final = Path(args.out)
@@ -130,6 +165,15 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
         write_manifest(tmp / "manifest.json", build_manifest(f"export-{args.target}", json.loads(json.dumps(config)),
                                                              0))
     return sorted(final / n for n in written), [str(w.message) for w in caught], notes
+
+
+def _fixed_config(fixed: FixedPointController, horizon_s: float | None) -> dict[str, Any]:
+    """The manifest's record of a SISO fixed-point realisation."""
+    return {"word_bits": fixed.word_bits, "full_scale": fixed.full_scale, "horizon_s": horizon_s,
+            "frac_in": fixed.frac_in, "frac_out": list(fixed.frac_out), "frac_s1": list(fixed.frac_s1),
+            "frac_s2": list(fixed.frac_s2), "coefficients": fixed.coefficients.integers.tolist(),
+            "coefficient_frac_bits": [list(f) for f in fixed.coefficients.frac_bits],
+            "error_bound": fixed.error_bound, "noise_rms": fixed.noise_rms, "output_range": fixed.output_range}
 
 
 def _from_study(path: str, name: str | None) -> tuple[Any, Any, str, Any]:

@@ -26,27 +26,43 @@ from railtune.implementation.ccode_fixed import fixed_declarations, fixed_header
 from railtune.implementation.digital import DigitalController
 from railtune.implementation.fixedarith import FixedPointController
 
-__all__ = ["c_sources", "test_vectors", "C_TOLERANCE"]
+__all__ = ["c_sources", "test_vectors", "test_input", "C_TOLERANCE", "c_literal", "check_prefix"]
 
 #: The check program's bound on the relative error of the float output (test vectors vs C).
 C_TOLERANCE = 1e-9
 
 
-def _lit(x: float) -> str:
+def c_literal(x: float) -> str:
+    """``x`` as a C double literal that reads back exactly (17 significant digits)."""
     s = f"{float(x):.17g}"
     return s if any(c in s for c in ".eEn") else s + ".0"
+
+
+def check_prefix(prefix: str, longest: int = 31) -> str:
+    """``prefix`` if it is a C identifier of at most ``longest`` characters (31: C99's significant length)."""
+    if not re.fullmatch(rf"[A-Za-z_][A-Za-z0-9_]{{0,{longest - 1}}}", prefix):
+        raise ParameterError("prefix", prefix, f"a C identifier of at most {longest} characters (letters, digits, "
+                             "_; not starting with a digit)")
+    return prefix
 
 
 def test_vectors(dc: DigitalController, n: int = 2000, seed: int = 0,
                  fixed: FixedPointController | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(y, u): a unit step for the first quarter, then seeded Gaussian noise; u = −K y from rest. Fixed point:
     half the full scale, then uniform noise over the full scale (no input saturates), u its fixed arithmetic."""
+    y = test_input(n, seed, None if fixed is None else fixed.full_scale)
+    if not y.size:
+        return y, y.copy()
+    return y, (dc if fixed is None else fixed).step_output(y)
+
+
+def test_input(n: int, seed: int, full_scale: float | None = None) -> np.ndarray:
+    """The test vectors' measurement: a unit step for the first quarter, then seeded Gaussian noise; with a
+    fixed-point ``full_scale``, half of it, then uniform noise over it (no input saturates)."""
     rng = np.random.default_rng(seed)
-    if fixed is not None:
-        y = fixed.full_scale * np.concatenate([np.full(n // 4, 0.5), rng.uniform(-1.0, 1.0, n - n // 4)])
-        return y, fixed.step_output(y)
-    y = np.concatenate([np.ones(n // 4), rng.standard_normal(n - n // 4)])
-    return y, dc.step_output(y)
+    if full_scale is not None:
+        return full_scale * np.concatenate([np.full(n // 4, 0.5), rng.uniform(-1.0, 1.0, n - n // 4)])
+    return np.concatenate([np.ones(n // 4), rng.standard_normal(n - n // 4)])
 
 
 def _header_block(dc: DigitalController, meta: Mapping[str, Any], extra: list[str] | None = None) -> str:
@@ -73,16 +89,15 @@ def c_sources(dc: DigitalController, meta: Mapping[str, Any] | None = None, pref
               n_vectors: int = 2000, seed: int = 0, fixed: FixedPointController | None = None) -> dict[str, str]:
     """File name → text of the C99 sources, the test vectors and the check program (module docstring);
     ``fixed``: the fixed-point arithmetic instead of doubles (:mod:`railtune.implementation.ccode_fixed`)."""
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]{0,30}", prefix):
-        raise ParameterError("prefix", prefix, "a C identifier (letters, digits, _; not starting with a digit)")
+    check_prefix(prefix)
     if not np.all(np.isfinite(dc.sos)):
         raise ParameterError("controller", "non-finite section coefficients", "a controller with finite K(z)")
     meta = {**dict(meta or {}), "prefix": prefix}
     n = dc.n_sections
     guard = prefix.upper() + "_H"
-    rows = ",\n".join("    {" + ", ".join(_lit(v) for v in (r[0], r[1], r[2], r[4], r[5])) + "}" for r in dc.sos)
+    rows = ",\n".join("    {" + ", ".join(c_literal(v) for v in (r[0], r[1], r[2], r[4], r[5])) + "}" for r in dc.sos)
     header = (_header_block(dc, meta) + f"#ifndef {guard}\n#define {guard}\n\n"
-              f"#define {prefix.upper()}_N_SECTIONS {n}\n#define {prefix.upper()}_FS_HZ {_lit(dc.fs)}\n\n"
+              f"#define {prefix.upper()}_N_SECTIONS {n}\n#define {prefix.upper()}_FS_HZ {c_literal(dc.fs)}\n\n"
               f"typedef struct {{\n    double w[{prefix.upper()}_N_SECTIONS][2];\n}} {prefix}_state;\n\n"
               f"void {prefix}_init({prefix}_state *s);\n"
               f"void {prefix}_reset({prefix}_state *s);\n"
@@ -90,7 +105,7 @@ def c_sources(dc: DigitalController, meta: Mapping[str, Any] | None = None, pref
     source = (f'#include "{prefix}.h"\n\n'
               f"/* b0, b1, b2, a1, a2 of each section (a0 = 1) */\n"
               f"static const double {prefix}_coef[{prefix.upper()}_N_SECTIONS][5] = {{\n{rows}\n}};\n"
-              f"static const double {prefix}_output_sign = {_lit(dc.output_sign)};\n\n"
+              f"static const double {prefix}_output_sign = {c_literal(dc.output_sign)};\n\n"
               f"void {prefix}_reset({prefix}_state *s)\n{{\n    int i;\n"
               f"    for (i = 0; i < {prefix.upper()}_N_SECTIONS; ++i) {{\n        s->w[i][0] = 0.0;\n"
               f"        s->w[i][1] = 0.0;\n    }}\n}}\n\n"
@@ -105,10 +120,10 @@ def c_sources(dc: DigitalController, meta: Mapping[str, Any] | None = None, pref
     if fixed is not None:
         header = (_header_block(dc, meta, fixed_header_lines(fixed)) + f"#ifndef {guard}\n#define {guard}\n\n"
                   + fixed_declarations(fixed, prefix) + "\n#endif\n")
-        source = fixed_source(fixed, prefix, _lit(dc.output_sign))
+        source = fixed_source(fixed, prefix, c_literal(dc.output_sign))
     tolerance = 0.0 if fixed is not None else C_TOLERANCE
     y, u = test_vectors(dc, n_vectors, seed, fixed)
-    vectors = "y,u\n" + "".join(f"{_lit(a)},{_lit(b)}\n" for a, b in zip(y, u))
+    vectors = "y,u\n" + "".join(f"{c_literal(a)},{c_literal(b)}\n" for a, b in zip(y, u))
     check = (f'#include <math.h>\n#include <stdio.h>\n#include "{prefix}.h"\n\n'
              f"/* reads test_vectors.csv (y,u), runs {prefix}_step, prints the largest relative error */\n"
              "int main(int argc, char **argv)\n{\n"

@@ -1,12 +1,15 @@
 """A digital controller as an FMI 2.0 co-simulation FMU, and the build of an FMU's C sources (issue 17, item 5).
 
-:func:`fmu_sources` lays out the FMU of a :class:`~railtune.implementation.digital.DigitalController`:
+:func:`fmu_sources` lays out the FMU of a :class:`~railtune.implementation.digital.DigitalController` or of a
+multi-channel :class:`~railtune.implementation.digital_mimo.DigitalMatrix`:
 
 * ``modelDescription.xml`` — FMI 2.0, co-simulation, model identifier = the C prefix; variables ``y`` (input,
   the measurement), ``u`` (output, the actuator command u = −K y, discrete) and ``sample_period`` (constant
-  [s]); the default experiment's step is one sample period; a deterministic GUID (a UUID-5 of the sections,
-  the sample rate and the prefix, so the same design gives the same FMU);
-* ``sources/`` — the C99 controller of :func:`railtune.implementation.ccode.c_sources` unchanged and the FMI
+  [s]) — a matrix's inputs and outputs by their names instead (:func:`fmu_variables`); the default
+  experiment's step is one sample period; a deterministic GUID (a UUID-5 of the sections, the sample rate and
+  the prefix, so the same design gives the same FMU);
+* ``sources/`` — the C99 controller of :func:`railtune.implementation.ccode.c_sources` (or
+  :func:`railtune.implementation.ccode_mimo.matrix_c_sources`) unchanged and the FMI
   wrapper ``fmi2_cs.c`` (its semantics are in its header comment: ``fmi2DoStep`` over a whole number of sample
   periods, the input held over the step, the state savable and serialisable).
 
@@ -27,26 +30,53 @@ from collections.abc import Mapping
 from importlib import metadata, resources
 from pathlib import Path
 from typing import Any
-from xml.sax.saxutils import escape, quoteattr
+from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
 from railtune.errors import ParameterError, ToolchainError
 from railtune.implementation.ccode import c_sources
+from railtune.implementation.ccode_mimo import matrix_c_sources
 from railtune.implementation.digital import DigitalController
+from railtune.implementation.digital_mimo import DigitalMatrix, FixedPointMatrix
 from railtune.implementation.fixedarith import FixedPointController
 
-__all__ = ["fmu_sources", "fmu_guid", "build_fmu", "export_fmu", "FMU_VARIABLES"]
+__all__ = ["fmu_sources", "fmu_guid", "build_fmu", "export_fmu", "FMU_VARIABLES", "fmu_variables"]
 
-#: The exported FMU's variables: name → (value reference, causality, description).
+#: The exported FMU's variables: name → (value reference, causality, description) — a SISO controller's; a
+#: multi-channel one's are :func:`fmu_variables`.
 FMU_VARIABLES = {"y": (0, "input", "the measurement the controller reads"),
                  "u": (1, "output", "the actuator command u = -K y"),
                  "sample_period": (2, "local", "the sample period [s]")}
 
+Controller = DigitalController | DigitalMatrix
 
-def fmu_guid(dc: DigitalController, prefix: str) -> str:
+
+def fmu_variables(dc: Controller) -> dict[str, tuple[int, str, str]]:
+    """The FMU's variables of ``dc``: the measurements (inputs, value references from 0), the commands (outputs,
+    next) and ``sample_period``; a SISO controller's are ``y``, ``u`` (:data:`FMU_VARIABLES`)."""
+    if isinstance(dc, DigitalController):
+        return dict(FMU_VARIABLES)
+    names = [*dc.inputs, *dc.outputs, "sample_period"]
+    if len(set(names)) != len(names):
+        raise ParameterError("controller", names, "distinct measurement and command names")
+    out = {name: (k, "input", f"measurement {k}, {name}") for k, name in enumerate(dc.inputs)}
+    out.update({name: (len(dc.inputs) + k, "output", f"command {k}, {name} (u = -K y)")
+                for k, name in enumerate(dc.outputs)})
+    out["sample_period"] = (len(names) - 1, "local", FMU_VARIABLES["sample_period"][2])
+    return out
+
+
+def _sections(dc: Controller) -> np.ndarray:
+    if isinstance(dc, DigitalController):
+        return np.asarray(dc.sos, float)
+    return np.vstack([np.r_[i, j, 0, 0, 0, 0][None] for i, j, _ in dc.entries]
+                     + [e.sos for _, _, e in dc.entries]).astype(float)
+
+
+def fmu_guid(dc: Controller, prefix: str) -> str:
     """A UUID-5 of the sections, the sample rate and the prefix, in braces (the same design, the same GUID)."""
-    text = prefix + ":" + repr(float(dc.fs)) + ":" + np.asarray(dc.sos, float).tobytes().hex()
+    text = prefix + ":" + repr(float(dc.fs)) + ":" + _sections(dc).tobytes().hex()
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "railtune:" + text)) + "}"
 
 
@@ -61,12 +91,33 @@ def _lit(x: float) -> str:
     return f"{float(x):.17g}"
 
 
-def model_description(dc: DigitalController, meta: Mapping[str, Any], prefix: str, guid: str) -> str:
-    """The FMI 2.0 co-simulation model description of the controller FMU (module docstring)."""
+def model_description(dc: Controller, meta: Mapping[str, Any], prefix: str, guid: str,
+                      sources: list[str] | None = None) -> str:
+    """The FMI 2.0 co-simulation model description of the controller FMU (module docstring); ``sources``: the C
+    files to compile (default the controller's and the wrapper)."""
     period = 1.0 / dc.fs
     about = "; ".join(f"{k}: {v}" for k, v in meta.items())
-    about += f"; {dc.method} at {dc.fs:g} Hz, {dc.n_sections} second-order sections"
-    var = {name: (ref, caus, escape(doc)) for name, (ref, caus, doc) in FMU_VARIABLES.items()}
+    sections = (dc.n_sections if isinstance(dc, DigitalController)
+                else sum(e.n_sections for _, _, e in dc.entries))
+    about += f"; {dc.method} at {dc.fs:g} Hz, {sections} second-order sections"
+    variables = fmu_variables(dc)
+    files = "".join(f'      <File name="{f}"/>\n' for f in (sources or [f"{prefix}.c", "fmi2_cs.c"]))
+    scalars, outputs = [], []
+    for index, (name, (ref, causality, doc)) in enumerate(variables.items(), start=1):
+        if causality == "input":
+            scalars.append(f'    <ScalarVariable name={quoteattr(name)} valueReference="{ref}" causality="input" '
+                           f'variability="continuous"\n      description={quoteattr(doc)}>\n'
+                           '      <Real start="0"/>\n    </ScalarVariable>\n')
+        elif causality == "output":
+            outputs.append(index)
+            scalars.append(f'    <ScalarVariable name={quoteattr(name)} valueReference="{ref}" causality="output" '
+                           f'variability="discrete"\n      initial="calculated" description={quoteattr(doc)}>\n'
+                           '      <Real/>\n    </ScalarVariable>\n')
+        else:
+            scalars.append(f'    <ScalarVariable name={quoteattr(name)} valueReference="{ref}" causality="local"\n'
+                           f'      variability="constant" initial="exact" description={quoteattr(doc)}>\n'
+                           f'      <Real start="{_lit(period)}"/>\n    </ScalarVariable>\n')
+    unknowns = "".join(f'      <Unknown index="{k}" dependencies=""/>\n' for k in outputs)
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(prefix)} guid="{guid}"\n'
@@ -74,38 +125,38 @@ def model_description(dc: DigitalController, meta: Mapping[str, Any], prefix: st
         f'  generationTool="railtune {_version()}" variableNamingConvention="flat" numberOfEventIndicators="0">\n'
         f'  <CoSimulation modelIdentifier="{prefix}" canHandleVariableCommunicationStepSize="false"\n'
         '    canGetAndSetFMUstate="true" canSerializeFMUstate="true">\n'
-        f'    <SourceFiles>\n      <File name="{prefix}.c"/>\n      <File name="fmi2_cs.c"/>\n    </SourceFiles>\n'
+        f'    <SourceFiles>\n{files}    </SourceFiles>\n'
         '  </CoSimulation>\n'
         f'  <DefaultExperiment startTime="0" stepSize="{_lit(period)}"/>\n'
-        '  <ModelVariables>\n'
-        f'    <ScalarVariable name="y" valueReference="{var["y"][0]}" causality="input" variability="continuous"\n'
-        f'      description="{var["y"][2]}">\n      <Real start="0"/>\n    </ScalarVariable>\n'
-        f'    <ScalarVariable name="u" valueReference="{var["u"][0]}" causality="output" variability="discrete"\n'
-        f'      initial="calculated" description="{var["u"][2]}">\n      <Real/>\n    </ScalarVariable>\n'
-        f'    <ScalarVariable name="sample_period" valueReference="{var["sample_period"][0]}" causality="local"\n'
-        f'      variability="constant" initial="exact" description="{var["sample_period"][2]}">\n'
-        f'      <Real start="{_lit(period)}"/>\n    </ScalarVariable>\n'
-        '  </ModelVariables>\n'
+        '  <ModelVariables>\n' + "".join(scalars) + '  </ModelVariables>\n'
         '  <ModelStructure>\n'
-        '    <Outputs>\n      <Unknown index="2" dependencies=""/>\n    </Outputs>\n'
-        '    <InitialUnknowns>\n      <Unknown index="2" dependencies=""/>\n    </InitialUnknowns>\n'
+        f'    <Outputs>\n{unknowns}    </Outputs>\n'
+        f'    <InitialUnknowns>\n{unknowns}    </InitialUnknowns>\n'
         '  </ModelStructure>\n'
         '</fmiModelDescription>\n')
 
 
-def fmu_sources(dc: DigitalController, meta: Mapping[str, Any] | None = None, prefix: str = "controller",
-                fixed: FixedPointController | None = None) -> dict[str, str]:
+def fmu_sources(dc: Controller, meta: Mapping[str, Any] | None = None, prefix: str = "controller",
+                fixed: FixedPointController | FixedPointMatrix | None = None) -> dict[str, str]:
     """Path inside the FMU → text: the model description and the C sources (module docstring); ``fixed``: the
     fixed-point C inside (its ``_step`` converts the double input and output)."""
     meta = dict(meta or {})
-    c = c_sources(dc, meta, prefix, fixed=fixed)      # checks the prefix and the coefficients
+    if isinstance(dc, DigitalController):
+        c = c_sources(dc, meta, prefix, fixed=fixed)      # checks the prefix and the coefficients
+        step = f"(u)[0] = {prefix}_step((s), (y)[0])"
+        n_in, n_out = 1, 1
+    else:
+        c = matrix_c_sources(dc, meta, prefix, n_vectors=0, fixed=fixed)
+        step = f"{prefix}_step((s), (y), (u))"
+        n_in, n_out = len(dc.inputs), len(dc.outputs)
+    code = sorted(name for name in c if name.endswith((".c", ".h")) and name != f"{prefix}_check.c")
     guid = fmu_guid(dc, prefix)
     wrapper = resources.files("railtune.implementation").joinpath("templates", "fmi2_cs.c").read_text("utf-8")
-    wrapper = (wrapper.replace("@PREFIX@", prefix).replace("@GUID@", guid)
-               .replace("@PERIOD@", _lit(1.0 / dc.fs)))
-    return {"modelDescription.xml": model_description(dc, meta, prefix, guid),
-            f"sources/{prefix}.h": c[f"{prefix}.h"], f"sources/{prefix}.c": c[f"{prefix}.c"],
-            "sources/fmi2_cs.c": wrapper}
+    wrapper = (wrapper.replace("@PREFIX@", prefix).replace("@GUID@", guid).replace("@STEP@", step)
+               .replace("@N_IN@", str(n_in)).replace("@N_OUT@", str(n_out)).replace("@PERIOD@", _lit(1.0 / dc.fs)))
+    sources = [f"{prefix}.c", *(n for n in code if n.endswith(".c") and n != f"{prefix}.c"), "fmi2_cs.c"]
+    return {"modelDescription.xml": model_description(dc, meta, prefix, guid, sources),
+            **{f"sources/{name}": c[name] for name in code}, "sources/fmi2_cs.c": wrapper}
 
 
 def _run(command: list[str], what: str) -> None:
@@ -140,8 +191,8 @@ def build_fmu(folder: str | Path, fmu_path: str | Path) -> Path:
     return fmu_path
 
 
-def export_fmu(dc: DigitalController, fmu_path: str | Path, meta: Mapping[str, Any] | None = None,
-               prefix: str = "controller", fixed: FixedPointController | None = None) -> Path:
+def export_fmu(dc: Controller, fmu_path: str | Path, meta: Mapping[str, Any] | None = None,
+               prefix: str = "controller", fixed: FixedPointController | FixedPointMatrix | None = None) -> Path:
     """Write the co-simulation FMU of ``dc`` to ``fmu_path`` (built for this platform; the sources inside)."""
     files = fmu_sources(dc, meta, prefix, fixed)
     with tempfile.TemporaryDirectory(prefix="railtune-fmu-src-") as tmp:

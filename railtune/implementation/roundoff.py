@@ -24,6 +24,7 @@ import numpy as np
 from railtune.comfort.ride_quality import to_pct_g
 from railtune.errors import ParameterError
 from railtune.implementation.digital import DigitalController
+from railtune.implementation.digital_mimo import DigitalMatrix, FixedPointMatrix
 from railtune.implementation.fixedarith import FixedPointController, fixed_point, node_variances
 from railtune.implementation.harmonic import gauss_legendre_01
 from railtune.implementation.sampled import (
@@ -40,7 +41,8 @@ from railtune.lti.timeresp import zoh_matrices
 from railtune.track import VerticalIrregularity
 
 __all__ = ["section_cascade", "roundoff_variance", "fixed_point_ride_quality",
-           "smallest_arithmetic_word", "side_view_roundoff_variance", "side_view_fixed_point_ride_quality"]
+           "smallest_arithmetic_word", "side_view_roundoff_variance", "side_view_fixed_point_ride_quality",
+           "matrix_cascade", "RoundingBlock"]
 
 
 def section_cascade(sos: np.ndarray) -> tuple[StateSpace, np.ndarray, np.ndarray]:
@@ -134,25 +136,69 @@ def smallest_arithmetic_word(vehicle: Any, controller: Any, digital: DigitalCont
     return None, None
 
 
-def side_view_roundoff_variance(loop: SampledSideView, E: np.ndarray, F: np.ndarray, variances: np.ndarray,
+#: One entry of a controller matrix realised for the rounding analysis: (output index, input index, E, F, the
+#: rounding variances) of its :func:`section_cascade`; the entries' states follow one another in this order.
+RoundingBlock = tuple[int, int, np.ndarray, np.ndarray, np.ndarray]
+
+
+def matrix_cascade(fixed: FixedPointController | FixedPointMatrix, n_inputs: int = 2
+                   ) -> tuple[StateSpace, list[RoundingBlock]]:
+    """K(z) (outputs × inputs) as the fixed-point code runs it and its rounding blocks: a SISO ``fixed`` copied
+    at each of ``n_inputs`` channels (one per bogie), or each entry of a :class:`FixedPointMatrix` — the entries'
+    :func:`section_cascade` side by side, entry (i, j) reading y_j and adding into u_i."""
+    if isinstance(fixed, FixedPointController):
+        K1, E, F = section_cascade(fixed.sos)
+        parts = [(i, i, K1, E, F, node_variances(fixed)) for i in range(n_inputs)]
+        shape = (n_inputs, n_inputs)
+    else:
+        parts = [(i, j, *section_cascade(fp.sos), node_variances(fp))
+                 for (i, j, _), fp in zip(fixed.matrix.entries, fixed.entries)]
+        shape = fixed.matrix.shape
+    nc = sum(K.nstates for _, _, K, _, _, _ in parts)
+    A, B, C, D = np.zeros((nc, nc)), np.zeros((nc, shape[1])), np.zeros((shape[0], nc)), np.zeros(shape)
+    at = 0
+    for i, j, K, _, _, _ in parts:
+        s = slice(at, at + K.nstates)
+        A[s, s], B[s, j], C[i, s] = K.A, K.B[:, 0], K.C[0]
+        D[i, j] += K.D[0, 0]
+        at += K.nstates
+    return StateSpace(A, B, C, D), [(i, j, E, F, v) for i, j, _, E, F, v in parts]
+
+
+def side_view_roundoff_variance(loop: SampledSideView, E: np.ndarray | list[RoundingBlock],
+                                F: np.ndarray | None = None, variances: np.ndarray | None = None,
                                 order: int = 24) -> np.ndarray:
     """The time-averaged variance of each floor acceleration of ``loop`` [(m/s²)²] (centre, front, rear, the
-    bending part) from rounding noise inside the two copies of the controller (one per bogie, each realised as
-    :func:`section_cascade`: ``E``, ``F`` and ``variances`` of one copy, the copies' sources independent): the
-    MIMO form of :func:`roundoff_variance` — steady covariance at the instants, then
-    (1/T)∫₀ᵀ [M(τ) Σ M(τ)ᵀ + g(τ) D g(τ)ᵀ] dτ by Gauss–Legendre, M(τ) = C_z [e^{Aτ}, 0] + g(τ) F_loop,
+    bending part) from rounding noise inside the controller: ``E``, ``F`` and ``variances`` of one SISO copy at
+    each bogie (each realised as :func:`section_cascade`, the copies' sources independent), or ``E`` the list of
+    :func:`matrix_cascade`'s blocks (entries reading the same measurement share its rounding, as the code rounds it
+    once per entry to the same format). The MIMO form of :func:`roundoff_variance` — steady covariance at the
+    instants, then (1/T)∫₀ᵀ [M(τ) Σ M(τ)ᵀ + g(τ) D g(τ)ᵀ] dτ by Gauss–Legendre, M(τ) = C_z [e^{Aτ}, 0] + g(τ) F_loop,
     g(τ) = C_z Γ(τ) + D_z, D the held commands' own noise covariance."""
+    blocks = E if isinstance(E, list) else [(i, i, E, F, variances) for i in range(2)]
     n, N, T = loop.A.shape[0], loop.Abig.shape[0], loop.T
-    nc, ns = E.shape
-    Ge = np.zeros((2, 2 * ns))                           # u_i = −(C_c x_c + D_c ỹ + F e_i)
-    B = np.zeros((N, 2 * ns))
-    for i in range(2):
-        cols = slice(i * ns, (i + 1) * ns)
-        Ge[i, cols] = -np.asarray(F, float)
-        B[n + 2 + i * nc:n + 2 + (i + 1) * nc, cols] = E   # ξ = [x, u_prev (2), x_c (copy 0, copy 1), …]
+    nu = loop.Bu.shape[1]
+    columns, shared, count = [], {}, 0
+    for _, j, Eb, _, _ in blocks:                        # source 0 of a cascade is its input sample's rounding
+        m = Eb.shape[1]
+        if j in shared:
+            columns.append([shared[j], *range(count, count + m - 1)])
+            count += m - 1
+        else:
+            shared[j] = count
+            columns.append(list(range(count, count + m)))
+            count += m
+    Ge = np.zeros((nu, count))                           # u_i = −Σ_j (C_ij x_ij + D_ij ỹ_j + F_ij e_ij)
+    B = np.zeros((N, count))
+    var = np.zeros(count)
+    at = n + nu                                          # ξ = [x, u_prev, the entries' states, …]
+    for (i, _, Eb, Fb, vb), cols in zip(blocks, columns):
+        Ge[i, cols] -= np.asarray(Fb, float)
+        B[at:at + Eb.shape[0], cols] += Eb
+        var[cols] = vb
+        at += Eb.shape[0]
     B[:n] = loop.Gam @ Ge                                # the commands through the hold, and as the held u
-    B[n:n + 2] = Ge
-    var = np.concatenate([variances, variances])
+    B[n:n + nu] = Ge
     Sigma = steady_covariance(loop.Abig, (B * var) @ B.T)
     D = (Ge * var) @ Ge.T
     x, w = gauss_legendre_01(order)
@@ -166,25 +212,33 @@ def side_view_roundoff_variance(loop: SampledSideView, E: np.ndarray, F: np.ndar
     return total
 
 
-def side_view_fixed_point_ride_quality(evaluator: Any, controller: Any, digital: DigitalController,
-                                       fixed: FixedPointController, delay: int = 0) -> dict[str, Any]:
-    """Ride quality [%g] at the body centre and over each bogie of a SISO family run as the fixed-point ``fixed``
-    (made from ``digital``) at each bogie of ``evaluator``'s side view: ``ride_quality{,_front,_rear}_pct_g`` with
-    the rounding noise, ``…_quantised_pct_g`` the quantised coefficients only, ``…_roundoff_pct_g`` the noise's
-    part alone (the track's part by :func:`railtune.implementation.sampled_side_view.floor_rms`, delays exact);
-    ``stable`` False (and None values) when the quantised loop is unstable."""
+def side_view_fixed_point_ride_quality(evaluator: Any, controller: Any, digital: DigitalController | DigitalMatrix,
+                                       fixed: FixedPointController | FixedPointMatrix, delay: int = 0
+                                       ) -> dict[str, Any]:
+    """Ride quality [%g] at the body centre and over each bogie of ``controller`` run as the fixed-point ``fixed``
+    (made from ``digital``): a SISO family at each bogie, or a controller matrix (modal skyhook) as
+    :func:`~railtune.implementation.digital_mimo.fixed_point_matrix` — ``ride_quality{,_front,_rear}_pct_g``
+    with the rounding noise, ``…_quantised_pct_g`` the quantised coefficients only, ``…_roundoff_pct_g`` the
+    noise's part alone (the track's part by :func:`railtune.implementation.sampled_side_view.floor_rms`, delays
+    exact); ``stable`` False (and None values) when the quantised loop is unstable."""
     if evaluator.scenario.rq_band is not None:
         raise ParameterError("rq_band", evaluator.scenario.rq_band, "no band for the fixed-point ride quality (the "
                              "sampled-data ride quality is unbounded: exact)")
-    quantised = dataclasses.replace(digital, sos=fixed.sos, discrete=None)
-    K, E, F = section_cascade(fixed.sos)
-    loop = sampled_side_view_loop(evaluator, controller, digital.fs, digital.method, delay, digital.prewarp_hz,
-                                  digital=quantised, realisation=K)
+    K, blocks = matrix_cascade(fixed)
+    if isinstance(fixed, FixedPointController):
+        quantised = dataclasses.replace(digital, sos=fixed.sos, discrete=None)
+        loop = sampled_side_view_loop(evaluator, controller, digital.fs, digital.method, delay, digital.prewarp_hz,
+                                      digital=quantised, realisation=section_cascade(fixed.sos)[0])
+        noise_args: tuple[Any, ...] = (blocks[0][2], blocks[0][3], blocks[0][4])
+    else:
+        loop = sampled_side_view_loop(evaluator, controller, digital.fs, digital.method, delay, digital.prewarp_hz,
+                                      realisation=K)
+        noise_args = (blocks,)
     names = [f"ride_quality{p}" for p in ("", "_front", "_rear")]
     if not loop.stable():
         return {"stable": False, **{f"{k}{s}_pct_g": None for k in names for s in ("", "_quantised", "_roundoff")}}
     track = floor_rms(loop, evaluator)[0][:3] ** 2
-    noise = side_view_roundoff_variance(loop, E, F, node_variances(fixed))[:3]
+    noise = side_view_roundoff_variance(loop, *noise_args)[:3]
     if not (np.all(track >= 0.0) and np.all(noise >= 0.0)):
         raise ParameterError("word_bits", fixed.word_bits, "a controller whose sampled loop has a steady covariance",
                              f"the rounding variances came out {noise.tolist()}")

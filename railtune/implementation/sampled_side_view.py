@@ -73,6 +73,7 @@ from railtune.metrics.side_view import (
     SideViewEvaluator,
 )
 from railtune.metrics.side_view_exact import EXACT_BAND_HZ, loop_set_metrics, panel_edges
+from railtune.models.base import controller_matrix
 
 __all__ = ["SampledSideView", "sampled_side_view_loop", "sampled_side_view_metrics", "assess_sampled_side_view",
            "SampledSideViewMetrics", "lowest_side_view_rate", "floor_rms",
@@ -156,14 +157,19 @@ def _digital_pair(vehicle: Any, controller: Any, fs: float, method: str, prewarp
                   digital: DigitalController | None = None, realisation: StateSpace | None = None
                   ) -> tuple[StateSpace, DigitalController | None, list[str]]:
     """(K(z) 2 → 2, the SISO digital controller or None, the two measurement names); ``digital``: this SISO
-    digital controller instead of discretising ``controller``, ``realisation``: its K(z) as this state space."""
-    mimo = getattr(controller, "mimo_state_space", None)
-    if callable(mimo):
+    digital controller instead of discretising ``controller``, ``realisation``: its K(z) as this state space (a
+    two-input controller's: the whole 2 × 2 K(z), e.g. its entries' fixed-point cascades)."""
+    Km = controller_matrix(controller)
+    if Km is not None:
         fs = check_positive("fs", fs, "Hz")             # a SISO family's rate is checked by digital_controller
-        Km = mimo()
         if Km.nstates:
             raise ParameterError("controller", type(controller).__name__, "a static two-input controller (modal "
                                  "skyhook) or a SISO family at each bogie for the sampled-data side view")
+        if realisation is not None:
+            if realisation.D.shape != Km.D.shape:
+                raise ParameterError("realisation", f"{realisation.noutputs} x {realisation.ninputs}",
+                                     f"a {Km.noutputs} x {Km.ninputs} K(z) for {type(controller).__name__}")
+            return realisation, None, list(Km.inputs)
         return StateSpace.gain(Km.D), None, list(Km.inputs)
     sig = vehicle.measured_signal(controller)
     if sig not in ("zm_ddot", "zm_dot"):

@@ -25,7 +25,7 @@ from railtune.lti.batched.modal import _take, min_damping_batch
 from railtune.lti.delayed import delayed_knots, delayed_variances
 from railtune.lti.shaping import shape_inputs
 from railtune.metrics.quarter_car_metrics import STABILITY_MARGIN_RAD_S
-from railtune.models.base import controller_realisation
+from railtune.models.base import controller_matrix, controller_realisation
 from railtune.models.side_view import SideView
 
 __all__ = ["assess_side_view_batch", "close_side_view_batch", "BATCH_OUTPUTS", "loop_deflections_mm"]
@@ -52,9 +52,8 @@ def _controller_arrays(controllers: list[Any], legacy: str) -> tuple[np.ndarray,
     mats = []
     singles = []
     for c in controllers:
-        mimo = getattr(c, "mimo_state_space", None)
-        if callable(mimo):
-            K = mimo()
+        K = controller_matrix(c)
+        if K is not None:
             mats.append((K.A, K.B, K.C, K.D, tuple(K.inputs)))
             singles.append(None)
             continue

@@ -177,6 +177,13 @@ class Vehicle:
                              f"{self.kind} {actuator} -> {measurement}")
 
 
+def controller_matrix(controller: Any) -> Any:
+    """K of a multi-channel controller — its ``mimo_state_space()``: a transfer matrix from named measurements to
+    the actuators, u = −K y (the side view's modal skyhook) — or ``None`` for a SISO K(s)."""
+    make = getattr(controller, "mimo_state_space", None)
+    return make() if callable(make) else None
+
+
 def controller_realisation(controller: Any, legacy: str = "K") -> StateSpace:
     """K(s) of ``controller`` as a SISO :class:`StateSpace` in the positive convention (u = −K y applied by
     the vehicle): from a SISO StateSpace (read with ``legacy``), a python-control or SciPy system (K itself;

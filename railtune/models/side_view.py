@@ -39,7 +39,7 @@ from railtune._scipy_lazy import eigh
 from railtune.errors import ParameterError, check_choice, check_in_range, check_positive
 from railtune.lti import StateSpace
 from railtune.lti.statespace import connect
-from railtune.models.base import Signal, Vehicle, controller_realisation
+from railtune.models.base import Signal, Vehicle, controller_matrix, controller_realisation
 from railtune.params import (
     VALIDITY_SPAN,
     Param,
@@ -390,9 +390,8 @@ class SideView(Vehicle):
         A two-input two-output controller (``mimo_state_space``) is one block reading its own measurements; a
         SISO controller K(s) is one copy per bogie, each reading its measured signal (``zm_ddot`` or ``zm_dot``)
         above its own bogie."""
-        mimo = getattr(controller, "mimo_state_space", None)
-        if callable(mimo):
-            K = mimo()
+        K = controller_matrix(controller)
+        if K is not None:
             block = StateSpace(K.A, K.B, sign * K.C, sign * K.D, tuple(f"_in{i}" for i in range(K.ninputs)),
                                tuple(f"_out{i}" for i in range(K.noutputs)), tuple(f"K.{s}" for s in K.states))
             return ([block], {f"_in{i}": f for i, f in enumerate(K.inputs)},

@@ -16,7 +16,8 @@ For every scheme with a feedback controller (the passive vehicle and command-dri
 every rate: the continuous metrics, the sampled-data metrics and their relative change
 (:mod:`railtune.implementation.sampled`, :mod:`railtune.implementation.sampled_tilt`), in
 ``tables/implementation.csv``. The key metrics of the searches: ride quality for a vertical vehicle (and the
-coefficient word by |K(e^{jωT})| within the tolerance, :func:`railtune.implementation.fixedpoint.smallest_word`);
+coefficient word by |K(e^{jωT})| within the tolerance, :func:`railtune.implementation.fixedpoint.smallest_word`;
+a controller matrix's — modal skyhook — every entry's);
 P_CT (standing) and ride quality for the tilt vehicle (the word by those metrics,
 :func:`railtune.implementation.sampled_tilt.smallest_tilt_word`).
 """
@@ -30,6 +31,7 @@ from typing import Any
 import pandas as pd
 
 from railtune.implementation.digital import C2D_METHODS, SampleRateWarning, digital_controller
+from railtune.implementation.digital_mimo import digital_matrix, is_multichannel
 from railtune.implementation.fixedpoint import smallest_word
 from railtune.implementation.sampled import assess_sampled, lowest_sample_rate
 from railtune.implementation.sampled_side_view import (
@@ -104,11 +106,14 @@ def _search(evaluation: str, ev: Any, ctrl: Any, cont: dict[str, Any], cfg: Mapp
         lowest, _ = lowest_sample_rate(ev.vehicle, ctrl, cont["ride_quality_pct_g"], tolerance=tol,
                                        irregularity=ev.irregularity, gradient=ev.gradient, **how)
     word = None
-    if lowest is not None and cfg["smallest_word"] and not callable(getattr(ctrl, "mimo_state_space", None)):
+    if lowest is not None and cfg["smallest_word"]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SampleRateWarning)
-            dc = digital_controller(ctrl, lowest, cfg["c2d"], legacy=ev.vehicle.legacy_sign_convention)
-        word = smallest_word(dc, tol).word_bits
+            if is_multichannel(ctrl):                   # a transfer matrix: every entry within the tolerance
+                entries = [dc for _, _, dc in digital_matrix(ctrl, lowest, cfg["c2d"]).entries]
+            else:
+                entries = [digital_controller(ctrl, lowest, cfg["c2d"], legacy=ev.vehicle.legacy_sign_convention)]
+        word = max(smallest_word(dc, tol).word_bits for dc in entries)
     return lowest, word
 
 
