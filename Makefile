@@ -9,7 +9,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: reproduce test lint bench clean tools report-shots
+.PHONY: reproduce test lint bench clean tools report-shots bytecode
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -18,7 +18,13 @@ $(STAMP): requirements.lock pyproject.toml
 	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
-reproduce: $(STAMP)
+# railtune's own bytecode, as a regular (non-editable) install has it: Python then compiles none of its ~200
+# modules at each start (0.1 s of every command, and of every test worker and subprocess, where
+# PYTHONDONTWRITEBYTECODE is set as on the project machine); a stale .pyc is recompiled in memory, never used
+bytecode: $(STAMP)
+	$(BIN)/python -m compileall -q railtune
+
+reproduce: $(STAMP) bytecode
 	$(BIN)/railtune reproduce all --out results
 
 # the tests compile the exported C controllers (issue 17): a C99 compiler from Debian when there is none;
@@ -28,7 +34,7 @@ tools:
 	@{ command -v chromium && command -v chromedriver; } >/dev/null 2>&1 || { apt-get update -qq && \
 		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null; }
 
-test: $(STAMP) tools
+test: $(STAMP) tools bytecode
 	$(BIN)/ruff check .
 	MPLBACKEND=Agg $(BIN)/python -m pytest
 
@@ -48,3 +54,4 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .ruff_cache .hypothesis
+	find railtune -name __pycache__ -type d -prune -exec rm -rf {} +

@@ -2,7 +2,8 @@
 
     .venv/bin/python benchmarks/bench_commands.py [--repeat 5] [--reproduce]
 
-Times (minimum wall time over ``--repeat`` runs of a fresh ``python -m railtune`` process):
+Times (minimum wall time over ``--repeat`` runs of a fresh ``python -m railtune`` process, railtune's bytecode
+compiled first as ``make`` does):
 
 (a) ``railtune assess quarter-car --controller self-zero-skyhook --set w_fc=1 --json`` (target ≤ 0.4 s);
 (b) ``railtune sweep quarter-car --controller self-zero-skyhook`` over c_t × ω_fc × ζ = 25 × 25 × 16 = 10⁴
@@ -53,6 +54,10 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--reproduce", action="store_true", help="also time `railtune reproduce all` once")
     args = ap.parse_args()
+    # railtune's bytecode as `make` leaves it (and as a regular install has it): where PYTHONDONTWRITEBYTECODE is
+    # set, an editable install would otherwise compile every module at each start
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(Path(__file__).parent.parent / "railtune")],
+                   check=True)
     start = command_time(["--version"], args.repeat)
     grad, irr = GradientProfile(), VerticalIrregularity()
     here = str(Path(__file__).parent)

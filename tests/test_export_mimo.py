@@ -147,3 +147,97 @@ def test_matrix_bad_input(modal, capsys):
         dm.step_output(np.zeros(10))
     with pytest.raises(ParameterError, match="word_bits=16"):       # 3e5 N s/m needs 19 integer bits
         fixed_point_matrix(dm, 16)
+
+
+def test_entries_that_are_zero_are_left_out():
+    """A decoupled dynamic 2 × 2 K (input j reaches only output j): its off-diagonal entries, though B and C are
+    nonzero, have a minimal K_ij = 0 and get no code; the fixed-point matrix of the rest warns of nothing."""
+    import warnings
+
+    from railtune.lti.statespace import StateSpace
+
+    class Decoupled:
+        def mimo_state_space(self):
+            return StateSpace(np.diag([-3.0, -3.0]), 3.0 * np.eye(2), 8e4 * np.eye(2), np.zeros((2, 2)),
+                              ("y0", "y1"), ("u0", "u1"))
+
+    dm = digital_matrix(Decoupled(), 200.0)
+    assert [(i, j) for i, j, _ in dm.entries] == [(0, 0), (1, 1)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fp = fixed_point_matrix(dm, 24, 1.0)
+    assert np.all(fp.error_bound > 0)
+
+
+@needs_cc
+def test_fmu_guid_tells_the_arithmetics_apart(tmp_path, modal):
+    """The float FMU and the fixed-point ones of one design (two words, two full scales) have four GUIDs; the
+    same export twice has one."""
+    from railtune.implementation.fmu import fmu_guid
+
+    _, dm = modal
+    guids = {fmu_guid(dm, "m"), fmu_guid(dm, "m", fixed_point_matrix(dm, 20, 0.5)),
+             fmu_guid(dm, "m", fixed_point_matrix(dm, 24, 0.5)), fmu_guid(dm, "m", fixed_point_matrix(dm, 24, 0.25))}
+    assert len(guids) == 4
+    assert fmu_guid(dm, "m", fixed_point_matrix(dm, 24, 0.5)) == fmu_guid(dm, "m", fixed_point_matrix(dm, 24, 0.5))
+
+
+@pytest.mark.parametrize("extra, fragment", [
+    (["--set", "c_z=1e-300", "c_theta=0", "--fixed", "24"],
+     "word_bits=24 is invalid: expected a word that resolves section 0's numerator (its largest coefficient "
+     "2.5e-301 rounds to 0"),
+    (["--set", "c_z=0", "c_theta=0"], "controller=ModalSkyhook(c_z=0.0, c_theta=0.0, l_c=9.5) is invalid: expected a "
+     "controller with a nonzero gain"),
+    (["--set", "c_z=3e5", "c_theta=2e7", "--fixed", "17"],
+     "word_bits=17 is invalid: expected at least 18 bits for section 0's coefficient 130402 (entry (0, 0): "
+     "f_a_front from zm_dot_front"),
+    (["--horizon-s", "2"], "--horizon-s=2.0 is invalid: expected given together with --fixed W"),
+    (["--full-scale", "3"], "--full-scale=3.0 is invalid: expected given together with --fixed W"),
+    (["--method", "zoh", "--prewarp-hz", "5"], "prewarp_hz=5.0 is invalid: expected no prewarp frequency unless "
+     "method='tustin'"),
+])
+def test_cli_export_modal_bad_input(tmp_path, capsys, extra, fragment):
+    argv = ["export", "c", "--model", "side-view", "--controller", "modal-skyhook", "--fs", "200",
+            "--out", str(tmp_path / "x"), *extra]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "x").exists()
+
+
+def test_cli_export_fixed_auto_finds_the_smallest_word(tmp_path, capsys):
+    """`--fixed auto`: the smallest arithmetic word whose ride quality at the centre and over both bogies (noise
+    included) is within 1 % of floating point — the word below it is not (side view, iCsky at 200 Hz, |y| ≤ 5
+    m/s²: 17 bits); the word and the tolerance in the manifest; the tilt vehicle and a tolerance without auto are
+    refused by name."""
+    from railtune.implementation.digital import digital_controller
+    from railtune.implementation.fixedarith import fixed_point
+    from railtune.implementation.roundoff import side_view_fixed_point_ride_quality
+    from railtune.implementation.sampled_side_view import sampled_side_view_metrics
+    from railtune.metrics.side_view import SideViewEvaluator
+    from railtune.models.side_view import SideView
+
+    argv = ["export", "c", "--model", "side-view", "--controller", "self-zero-skyhook", "--set", "c_t=79.61e3",
+            "w_fc=1.59", "--fs", "200", "--fixed", "auto", "--full-scale", "5", "--out", str(tmp_path / "a")]
+    assert main(argv) == 0
+    assert "rounding noise included): 17 bits" in capsys.readouterr().out
+    fixed = json.loads((tmp_path / "a" / "manifest.json").read_text())["config"]["fixed"]
+    assert fixed["word_bits"] == 17 and fixed["auto_tolerance"] == 0.01
+    ctrl = make_controller("self-zero-skyhook", {"c_t": 79.61e3, "w_fc": 1.59})
+    ev = SideViewEvaluator()
+    ref = sampled_side_view_metrics(ev, ctrl, 200.0, only=("rq",))
+    dc = digital_controller(ctrl, 200.0, legacy=SideView.legacy_sign_convention)
+    keys = ("ride_quality_pct_g", "ride_quality_front_pct_g", "ride_quality_rear_pct_g")
+    for word, within in ((17, True), (16, False)):
+        m = side_view_fixed_point_ride_quality(ev, ctrl, dc, fixed_point(dc, word, 5.0))
+        assert all(abs(m[k] / ref[k] - 1) <= 0.01 for k in keys) is within, word
+    for extra, fragment in ((["--model", "tilt", "--controller", "table4", "--set", "row=CF8", "--fixed", "auto"],
+                             "--fixed='auto' is invalid: expected a word W in [8, 32] for this vehicle"),
+                            (["--controller", "skyhook", "--tolerance", "0.1"],
+                             "--tolerance=0.1 is invalid: expected given together with --fixed auto"),
+                            (["--controller", "skyhook", "--fixed", "auto", "--tolerance", "2"],
+                             "--tolerance=2.0 is invalid: expected a relative tolerance in (0, 1)"),
+                            (["--controller", "skyhook", "--fixed", "16.5"],
+                             "--fixed='16.5' is invalid: expected an integer word length W in [8, 32], or auto")):
+        assert main(["export", "c", "--fs", "200", "--out", str(tmp_path / "x"), *extra]) == 2
+        assert fragment in capsys.readouterr().err

@@ -164,7 +164,8 @@ def test_cli_export_fixed_and_its_fmu(tmp_path, capsys):
 @pytest.mark.parametrize("argv, fragment", [
     (["--fixed", "7"], "word_bits=7 is invalid: expected an integer in [8, 32]"),
     (["--fixed", "24"], "horizon_s=None is invalid: expected a run length in seconds"),
-    (["--full-scale", "2"], "--full-scale/--horizon-s=2.0 is invalid: expected given together with --fixed W"),
+    (["--full-scale", "2"], "--full-scale=2.0 is invalid: expected given together with --fixed W"),
+    (["--horizon-s", "60"], "--horizon-s=60.0 is invalid: expected given together with --fixed W"),
 ])
 def test_cli_export_fixed_bad_input(tmp_path, capsys, argv, fragment):
     code = main(["export", "c", "--model", "tilt", "--controller", "table4", "--fs", "500", "--out",

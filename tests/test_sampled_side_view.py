@@ -346,3 +346,33 @@ def test_more_bad_input_is_named():
         sampled_side_view_metrics(ev, ctrl, 200.0, duration_s=-1.0)
     with pytest.raises(ParameterError, match="only='ride'"):
         sampled_side_view_metrics(ev, ctrl, 200.0, only=("ride",))
+
+
+def test_every_side_view_path_takes_the_channels_from_the_vehicle():
+    """A controller without a ``measured`` attribute whose realisation reads ``zm_dot``: the batched kernels read
+    the body velocity above each bogie as the continuous loop does (they used to assume ``zm_ddot``), and a
+    controller reading another signal is refused by name (SideView.local_measurements, the one place)."""
+    from railtune.errors import ParameterError
+    from railtune.lti import StateSpace
+    from railtune.metrics.batch_side_view import assess_side_view_batch
+    from railtune.models.side_view import SideView
+
+    class VelocityGain:
+        sign_convention = "K"
+
+        def state_space(self):
+            return StateSpace.gain(1.5e5, inputs=("zm_dot",), outputs=("f_a",))
+
+    ev = SideViewEvaluator()
+    single = ev.assess(VelocityGain()).as_dict()
+    keys = ("ride_quality_pct_g", "ride_quality_front_pct_g", "actuator_force_rms_kn", "stable")
+    batch = assess_side_view_batch([ev.vehicle], [VelocityGain()], ev.scenario, keys)
+    for k in keys[:3]:
+        assert batch[k][0] == pytest.approx(single[k], rel=1e-9), k
+    assert SideView().local_measurements(VelocityGain()) == ("zm_dot_front", "zm_dot_rear")
+
+    class DeflectionGain(VelocityGain):
+        measured = "zm_dot_front"          # a measurement, but one bogie's: not a local controller's signal
+
+    with pytest.raises(ParameterError, match="measured='zm_dot_front' is invalid: expected zm_ddot or zm_dot"):
+        SideView().local_measurements(DeflectionGain())

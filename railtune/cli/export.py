@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import warnings
 from pathlib import Path
 from typing import Any
@@ -35,7 +36,14 @@ from railtune.implementation.digital import SampleRateWarning, digital_controlle
 from railtune.implementation.digital_mimo import digital_matrix, fixed_point_matrix, is_multichannel
 from railtune.implementation.fixedarith import FixedPointController, fixed_point
 from railtune.implementation.fmu import export_fmu
-from railtune.implementation.roundoff import fixed_point_ride_quality, side_view_fixed_point_ride_quality
+from railtune.implementation.roundoff import (
+    fixed_point_ride_quality,
+    side_view_fixed_point_ride_quality,
+    smallest_arithmetic_word,
+    smallest_side_view_arithmetic_word,
+)
+from railtune.implementation.sampled import sampled_metrics
+from railtune.implementation.sampled_side_view import sampled_side_view_metrics
 from railtune.metrics.registry import evaluation_of
 from railtune.metrics.side_view import SideViewEvaluator
 from railtune.report import atomic_output_dir, build_manifest, write_manifest
@@ -85,6 +93,8 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
     meta = {"design": design, "vehicle": vehicle.title}
     fixed: Any = None
     rounding: dict[str, Any] | None = None
+    auto = args.fixed == "auto"
+    args.fixed = _word_bits(args, vehicle, controller, dc, scenario, notes)
     if args.fixed is not None:
         if multichannel:
             fixed = fixed_point_matrix(dc, args.fixed, args.full_scale, args.horizon_s)
@@ -121,8 +131,10 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
                 notes.append(f"with these quantised coefficients the sampled loop at {dc.fs:g} Hz is not "
                              "asymptotically stable (a pole on or outside the unit circle): no ride quality; a "
                              "longer word or another sample rate")
-    elif args.full_scale != 1.0 or args.horizon_s is not None:
-        raise ParameterError("--full-scale/--horizon-s", args.full_scale, "given together with --fixed W")
+    elif args.full_scale != 1.0:
+        raise ParameterError("--full-scale", args.full_scale, "given together with --fixed W")
+    elif args.horizon_s is not None:
+        raise ParameterError("--horizon-s", args.horizon_s, "given together with --fixed W")
     if multichannel:
         files = matrix_c_sources(dc, meta, args.prefix, fixed=fixed)
         notes.append(f"{len(dc.inputs)} measurements ({', '.join(dc.inputs)}) -> {len(dc.outputs)} commands "
@@ -130,9 +142,8 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
                      f"({args.prefix}_k<i>_<j>), joined by {args.prefix}_step(&s, y, u)")
     else:
         if evaluation_of(vehicle).name == "side-view":   # a local controller: the same K at each bogie
-            sig = vehicle.measured_signal(controller)
-            pairs = [f"y = {sig}_{side} -> u = {act}" for side, act in
-                     zip(("front", "rear"), vehicle.signal_names("actuators"))]
+            pairs = [f"y = {y} -> u = {force}" for y, force in
+                     zip(vehicle.local_measurements(controller), vehicle.signal_names("actuators"))]
             meta["channels"] = "one instance per bogie, " + "; ".join(pairs)
             notes.append(f"the side view runs this controller once per bogie: {'; '.join(pairs)}")
         files = c_sources(dc, meta, args.prefix, fixed=fixed)
@@ -154,6 +165,8 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
                                         for (i, j, _), fp in zip(dc.entries, fixed.entries)]})
         if rounding is not None:
             config["fixed"]["sampled_ride_quality"] = rounding
+        if auto:                                         # how the word was chosen
+            config["fixed"]["auto_tolerance"] = 0.01 if args.tolerance is None else args.tolerance
     final = Path(args.out)
     written = [*files, "manifest.json"]
     with atomic_output_dir(final) as tmp:
@@ -165,6 +178,52 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
         write_manifest(tmp / "manifest.json", build_manifest(f"export-{args.target}", json.loads(json.dumps(config)),
                                                              0))
     return sorted(final / n for n in written), [str(w.message) for w in caught], notes
+
+
+def _word_bits(args: argparse.Namespace, vehicle: Any, controller: Any, dc: Any, scenario: Any,
+               notes: list[str]) -> int | None:
+    """``--fixed``: the word W, or with ``auto`` the smallest arithmetic word in [8, 32] keeping the sampled ride
+    quality (every position of the side view) within ``--tolerance`` of floating point, rounding noise included
+    (:func:`~railtune.implementation.roundoff.smallest_arithmetic_word`, its side-view twin); None without it."""
+    tolerance = args.tolerance
+    if args.fixed != "auto":
+        if tolerance is not None:
+            raise ParameterError("--tolerance", tolerance, "given together with --fixed auto")
+        if args.fixed is None:
+            return None
+        try:
+            return int(args.fixed)
+        except ValueError:
+            raise ParameterError("--fixed", args.fixed, "an integer word length W in [8, 32], or auto") from None
+    tolerance = 0.01 if tolerance is None else tolerance
+    if not (math.isfinite(tolerance) and 0.0 < tolerance < 1.0):
+        raise ParameterError("--tolerance", tolerance, "a relative tolerance in (0, 1), e.g. 0.01")
+    evaluation = evaluation_of(vehicle).name
+    if evaluation == "vertical":
+        irregularity = scenario.irregularity() if scenario is not None else None
+        reference = sampled_metrics(vehicle, controller, dc.fs, dc.method, 0, irregularity, prewarp_hz=dc.prewarp_hz,
+                                    only=("ride_quality_pct_g",))
+        word, _ = smallest_arithmetic_word(vehicle, controller, dc, args.full_scale, reference["ride_quality_pct_g"],
+                                           tolerance, irregularity)
+    elif evaluation == "side-view":
+        ev = SideViewEvaluator(vehicle, scenario)
+        reference = sampled_side_view_metrics(ev, controller, dc.fs, dc.method, 0, dc.prewarp_hz, only=("rq",))
+        word, _ = smallest_side_view_arithmetic_word(ev, controller, dc, args.full_scale, tuple(
+            reference[k] for k in ("ride_quality_pct_g", "ride_quality_front_pct_g", "ride_quality_rear_pct_g")),
+            tolerance)
+    else:
+        raise ParameterError("--fixed", "auto", "a word W in [8, 32] for this vehicle (the smallest word is searched "
+                             "by the ride quality with the rounding noise: the vertical vehicles and the side view)")
+    if not reference.get("stable", True):
+        raise ParameterError("--fs", dc.fs, "a rate at which the floating-point sampled loop is stable (the "
+                             "reference of --fixed auto)")
+    if word is None:
+        raise ParameterError("--fixed", "auto", f"a word in [8, 32] keeping the ride quality within "
+                             f"{100 * tolerance:g} % at {dc.fs:g} Hz for |y| <= {args.full_scale:g}: none does "
+                             "(another full scale, rate or tolerance)")
+    notes.append(f"smallest arithmetic word keeping the ride quality within {100 * tolerance:g} % of floating point "
+                 f"at {dc.fs:g} Hz (rounding noise included): {word} bits")
+    return word
 
 
 def _fixed_config(fixed: FixedPointController, horizon_s: float | None) -> dict[str, Any]:

@@ -132,8 +132,11 @@ def add_export_parser(sub) -> None:
     e.add_argument("--prewarp-hz", type=float, default=None, help="Tustin prewarp frequency [Hz] (default none)")
     e.add_argument("--prefix", default="controller", help="C identifier prefix and file stem; the FMU's model "
                    "identifier (default controller)")
-    e.add_argument("--fixed", type=int, default=None, metavar="W", help="fixed-point C: W-bit words (8-32), l1-scaled"
-                   " Q formats per section, 64-bit accumulators, the error bound in the header (default: double)")
+    e.add_argument("--fixed", default=None, metavar="W", help="fixed-point C: W-bit words (8-32), l1-scaled"
+                   " Q formats per section, 64-bit accumulators, the error bound in the header (default: double);"
+                   " auto: the smallest W keeping the ride quality with the rounding noise within --tolerance")
+    e.add_argument("--tolerance", type=float, default=None, help="with --fixed auto: the relative tolerance on the "
+                   "ride quality (default 0.01)")
     e.add_argument("--full-scale", type=float, default=1.0, metavar="Y", help="with --fixed: the measurement's range"
                    " |y| <= Y in its unit (default 1)")
     e.add_argument("--horizon-s", type=float, default=None, metavar="T", help="with --fixed: the longest run [s] the"

@@ -69,6 +69,8 @@ def sweep_command(model: str, controller: str, grids: list[str], params: dict, o
 
 def _figure(columns: dict[str, np.ndarray], axes, path: Path) -> None:
     # here, not at the top: matplotlib (~0.17 s) is loaded only when a sweep of 2 or 3 axes draws its map
+    # (railtune.report loads its figure helpers on first use; a background import was tried and lost: the
+    # grid's kernels hold the GIL between NumPy calls, and the two threads took longer than one after the other)
     from railtune.report.figures import mark_regions, new_figure, save_figure
 
     a, b = axes[0], axes[1]

@@ -148,9 +148,13 @@ def digital_matrix(controller: Any, fs: float, method: str = "tustin", prewarp_h
             sub = StateSpace(K.A, K.B[:, j:j + 1], K.C[i:i + 1], K.D[i:i + 1, j:j + 1])
             if not (abs(sub.D[0, 0]) > floor or (np.any(sub.B) and np.any(sub.C))):
                 continue                                 # K_ij ≡ 0 (to the mixing's rounding): no code, no term
-            entries.append((i, j, digital_controller(sub, fs, method, prewarp_hz, match_hz, legacy="K")))
+            dc = digital_controller(sub, fs, method, prewarp_hz, match_hz, legacy="K")
+            if dc.continuous[2] == 0.0:                  # input j does not reach output i (a minimal K_ij = 0)
+                continue
+            entries.append((i, j, dc))
     if not entries:
-        raise ParameterError("controller", type(controller).__name__, "a controller with a nonzero gain")
+        raise ParameterError("controller", controller, "a controller with a nonzero gain (every entry of its "
+                             "transfer matrix is 0)")
     first = entries[0][2]
     return DigitalMatrix(tuple(entries), tuple(K.inputs), tuple(K.outputs), first.fs, first.method,
                          first.prewarp_hz, dict(provenance or {}))
@@ -160,4 +164,11 @@ def fixed_point_matrix(dm: DigitalMatrix, word_bits: int, full_scale: float = 1.
                        horizon_s: float | None = None) -> FixedPointMatrix:
     """Every entry of ``dm`` in ``word_bits``-bit fixed point for measurements |y_j| ≤ ``full_scale``
     (:func:`~railtune.implementation.fixedarith.fixed_point`, its checks and errors)."""
-    return FixedPointMatrix(dm, tuple(fixed_point(dc, word_bits, full_scale, horizon_s) for _, _, dc in dm.entries))
+    fixed = []
+    for i, j, dc in dm.entries:
+        try:
+            fixed.append(fixed_point(dc, word_bits, full_scale, horizon_s))
+        except ParameterError as exc:                    # say which entry could not be realised
+            raise ParameterError(exc.name, exc.value, exc.valid, f"entry ({i}, {j}): {dm.outputs[i]} from "
+                                 f"{dm.inputs[j]}, K = {dc.continuous[2]:.6g}") from None
+    return FixedPointMatrix(dm, tuple(fixed))

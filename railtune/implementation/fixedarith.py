@@ -220,6 +220,12 @@ def fixed_point(dc: DigitalController, word_bits: int, full_scale: float = 1.0,
     if not q.stable:
         raise ParameterError("word_bits", w, "a word whose quantised poles stay inside the unit circle")
     sos = q.sos
+    lost = np.all(sos[:, :3] == 0.0, axis=1) & np.any(dc.sos[:, :3] != 0.0, axis=1)
+    if np.any(lost):
+        i = int(np.argmax(lost))
+        raise ParameterError("word_bits", w, f"a word that resolves section {i}'s numerator (its largest coefficient "
+                             f"{float(np.max(np.abs(dc.sos[i, :3]))):.6g} rounds to 0: a longer word, or the "
+                             "controller in other units)")
     if horizon_s is None and _radius(sos) >= 1.0 - 1e-9 > _radius(dc.sos):
         raise ParameterError("word_bits", w, "a longer word: quantised to it, a pole moves onto the unit circle "
                              f"(|z| = {_radius(sos):.12g}, from {_radius(dc.sos):.12g})")

@@ -6,8 +6,8 @@ multi-channel :class:`~railtune.implementation.digital_mimo.DigitalMatrix`:
 * ``modelDescription.xml`` — FMI 2.0, co-simulation, model identifier = the C prefix; variables ``y`` (input,
   the measurement), ``u`` (output, the actuator command u = −K y, discrete) and ``sample_period`` (constant
   [s]) — a matrix's inputs and outputs by their names instead (:func:`fmu_variables`); the default
-  experiment's step is one sample period; a deterministic GUID (a UUID-5 of the sections, the sample rate and
-  the prefix, so the same design gives the same FMU);
+  experiment's step is one sample period; a deterministic GUID (a UUID-5 of the sections, the sample rate, the
+  prefix and the fixed-point realisation, so the same design in the same arithmetic gives the same FMU);
 * ``sources/`` — the C99 controller of :func:`railtune.implementation.ccode.c_sources` (or
   :func:`railtune.implementation.ccode_mimo.matrix_c_sources`) unchanged and the FMI
   wrapper ``fmi2_cs.c`` (its semantics are in its header comment: ``fmi2DoStep`` over a whole number of sample
@@ -74,9 +74,16 @@ def _sections(dc: Controller) -> np.ndarray:
                      + [e.sos for _, _, e in dc.entries]).astype(float)
 
 
-def fmu_guid(dc: Controller, prefix: str) -> str:
-    """A UUID-5 of the sections, the sample rate and the prefix, in braces (the same design, the same GUID)."""
+def fmu_guid(dc: Controller, prefix: str, fixed: FixedPointController | FixedPointMatrix | None = None) -> str:
+    """A UUID-5 of the sections, the sample rate, the prefix and the fixed-point realisation (its words, formats
+    and integer coefficients), in braces: the same design, the same GUID; another arithmetic, another."""
     text = prefix + ":" + repr(float(dc.fs)) + ":" + _sections(dc).tobytes().hex()
+    if fixed is not None:
+        parts = fixed.entries if isinstance(fixed, FixedPointMatrix) else (fixed,)
+        text += ":fixed:" + ";".join(
+            repr((fp.word_bits, float(fp.full_scale), fp.frac_in, fp.frac_out, fp.frac_s1, fp.frac_s2,
+                  fp.coefficients.frac_bits, fp.horizon_samples)) + np.asarray(fp.coefficients.integers).tobytes().hex()
+            for fp in parts)
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "railtune:" + text)) + "}"
 
 
@@ -145,14 +152,17 @@ def fmu_sources(dc: Controller, meta: Mapping[str, Any] | None = None, prefix: s
         c = c_sources(dc, meta, prefix, fixed=fixed)      # checks the prefix and the coefficients
         step = f"(u)[0] = {prefix}_step((s), (y)[0])"
         n_in, n_out = 1, 1
+        inputs = "y (value reference 0)"
     else:
         c = matrix_c_sources(dc, meta, prefix, n_vectors=0, fixed=fixed)
         step = f"{prefix}_step((s), (y), (u))"
         n_in, n_out = len(dc.inputs), len(dc.outputs)
+        inputs = ", ".join(f"{name} ({k})" for k, name in enumerate(dc.inputs)) + " (value references)"
     code = sorted(name for name in c if name.endswith((".c", ".h")) and name != f"{prefix}_check.c")
-    guid = fmu_guid(dc, prefix)
+    guid = fmu_guid(dc, prefix, fixed)
     wrapper = resources.files("railtune.implementation").joinpath("templates", "fmi2_cs.c").read_text("utf-8")
     wrapper = (wrapper.replace("@PREFIX@", prefix).replace("@GUID@", guid).replace("@STEP@", step)
+               .replace("@INPUTS@", inputs.replace('"', "'"))
                .replace("@N_IN@", str(n_in)).replace("@N_OUT@", str(n_out)).replace("@PERIOD@", _lit(1.0 / dc.fs)))
     sources = [f"{prefix}.c", *(n for n in code if n.endswith(".c") and n != f"{prefix}.c"), "fmi2_cs.c"]
     return {"modelDescription.xml": model_description(dc, meta, prefix, guid, sources),

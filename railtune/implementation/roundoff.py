@@ -24,7 +24,7 @@ import numpy as np
 from railtune.comfort.ride_quality import to_pct_g
 from railtune.errors import ParameterError
 from railtune.implementation.digital import DigitalController
-from railtune.implementation.digital_mimo import DigitalMatrix, FixedPointMatrix
+from railtune.implementation.digital_mimo import DigitalMatrix, FixedPointMatrix, fixed_point_matrix
 from railtune.implementation.fixedarith import FixedPointController, fixed_point, node_variances
 from railtune.implementation.harmonic import gauss_legendre_01
 from railtune.implementation.sampled import (
@@ -42,7 +42,7 @@ from railtune.track import VerticalIrregularity
 
 __all__ = ["section_cascade", "roundoff_variance", "fixed_point_ride_quality",
            "smallest_arithmetic_word", "side_view_roundoff_variance", "side_view_fixed_point_ride_quality",
-           "matrix_cascade", "RoundingBlock"]
+           "matrix_cascade", "RoundingBlock", "smallest_side_view_arithmetic_word"]
 
 
 def section_cascade(sos: np.ndarray) -> tuple[StateSpace, np.ndarray, np.ndarray]:
@@ -247,3 +247,25 @@ def side_view_fixed_point_ride_quality(evaluator: Any, controller: Any, digital:
         out[f"{k}_pct_g"], out[f"{k}_quantised_pct_g"] = to_pct_g(math.sqrt(t + e)), to_pct_g(math.sqrt(t))
         out[f"{k}_roundoff_pct_g"] = to_pct_g(math.sqrt(e))
     return out
+
+
+def smallest_side_view_arithmetic_word(evaluator: Any, controller: Any, digital: DigitalController | DigitalMatrix,
+                                       full_scale: float, reference: tuple[float, float, float],
+                                       tolerance: float = 0.01, words: range = range(8, 33)
+                                       ) -> tuple[int | None, dict[str, Any] | None]:
+    """The side view's :func:`smallest_arithmetic_word`: the smallest word of ``words`` whose fixed-point
+    controller (a SISO family at each bogie, or a controller matrix entry by entry, for measurements
+    |y| ≤ ``full_scale``) keeps the ride quality at the centre and over both bogies, rounding noise and quantised
+    coefficients included, within ``tolerance`` of ``reference`` (the floating-point sampled values [%g], in that
+    order), with :func:`side_view_fixed_point_ride_quality`'s values; ``(None, None)`` when none qualifies."""
+    realise = fixed_point_matrix if isinstance(digital, DigitalMatrix) else fixed_point
+    keys = ("ride_quality_pct_g", "ride_quality_front_pct_g", "ride_quality_rear_pct_g")
+    for word in words:
+        try:
+            fixed = realise(digital, word, full_scale)
+        except ParameterError:
+            continue
+        m = side_view_fixed_point_ride_quality(evaluator, controller, digital, fixed)
+        if m["stable"] and all(abs(m[k] / r - 1.0) <= tolerance for k, r in zip(keys, reference)):
+            return word, m
+    return None, None

@@ -46,7 +46,7 @@ from railtune.comfort.ride_quality import to_pct_g
 from railtune.errors import ParameterError, check_int, check_positive
 from railtune.implementation.digital import DigitalController, SampleRateWarning, digital_controller
 from railtune.implementation.harmonic import HybridLoop, gauss_legendre_01, hold_gain, sampled_n_mv
-from railtune.lti.c2d import C2D_METHODS
+from railtune.lti.c2d import C2D_METHODS, at_most_nyquist
 from railtune.lti.loop import RESPONSE_LOOP_KEYS, response_loop_metrics
 from railtune.lti.statespace import StateSpace
 from railtune.lti.timeresp import pwl_response, zoh_matrices
@@ -426,11 +426,11 @@ def _loop_metrics(loop: SampledLoop) -> dict[str, float]:
     w = np.geomspace(1e-3, 0.9999 * math.pi * fs, 4000)
 
     def K(x: np.ndarray) -> np.ndarray:
-        x = np.minimum(np.asarray(x, float), math.pi * fs)
+        x = at_most_nyquist(x, fs)
         return loop.digital.freqresp(x) * np.exp(-1j * x / fs) ** loop.delay
 
     def L(x: np.ndarray) -> np.ndarray:
-        x = np.minimum(np.asarray(x, float), math.pi * fs)
+        x = at_most_nyquist(x, fs)
         return K(x) * sampled_plant_response(loop.Phi, loop.Gam, loop.Cy, loop.Dyu, np.exp(1j * x / fs))
 
     return response_loop_metrics(L, w, lambda x: K(x) / 1e3)

@@ -60,6 +60,7 @@ from railtune.implementation.sampled import (
     with_antialias,
 )
 from railtune.lti import StateSpace
+from railtune.lti.c2d import at_most_nyquist
 from railtune.lti.delayed import delayed_knots
 from railtune.lti.loop import closed_loop_peak
 from railtune.lti.margins import multiloop_disk_margin
@@ -142,7 +143,7 @@ class SampledSideView:
     def loop_d(self, w: np.ndarray) -> np.ndarray:
         """L(e^{jωT}) = K̃ P_d (len(ω), 2, 2), broken at both actuators (u = −L v); ω beyond Nyquist reads the value
         at Nyquist (the limit ω → ∞ of the margins' searches)."""
-        w = np.minimum(np.asarray(w, float), math.pi * self.fs)
+        w = at_most_nyquist(w, self.fs)
         return self.controller_d(w) @ self.plant_d(np.exp(1j * w * self.T))
 
 
@@ -171,14 +172,11 @@ def _digital_pair(vehicle: Any, controller: Any, fs: float, method: str, prewarp
                                      f"a {Km.noutputs} x {Km.ninputs} K(z) for {type(controller).__name__}")
             return realisation, None, list(Km.inputs)
         return StateSpace.gain(Km.D), None, list(Km.inputs)
-    sig = vehicle.measured_signal(controller)
-    if sig not in ("zm_ddot", "zm_dot"):
-        raise ParameterError("measured", sig, "zm_ddot or zm_dot (a local controller reads the body motion above "
-                             "its own bogie)")
+    measured = list(vehicle.local_measurements(controller))
     dc = digital or digital_controller(controller, fs, method, prewarp_hz, legacy=vehicle.legacy_sign_convention)
     k1 = realisation or StateSpace.from_zpk(*(dc.discrete if dc.discrete is not None else sos2zpk(dc.sos)))
     pair = (block_diag(m, m) for m in (k1.A, k1.B, k1.C, k1.D))   # one copy per bogie
-    return StateSpace(*pair), dc, [f"{sig}_front", f"{sig}_rear"]
+    return StateSpace(*pair), dc, measured
 
 
 def sampled_side_view_loop(evaluator: SideViewEvaluator, controller: Any, fs: float, method: str = "tustin",

@@ -31,7 +31,7 @@ from railtune.lti.minimal import minimal_zpk
 from railtune.lti.statespace import StateSpace
 from railtune.lti.timeresp import foh_matrices
 
-__all__ = ["C2D_METHODS", "c2d_zpk", "zpk_sos", "sos_response", "max_pole_hz"]
+__all__ = ["C2D_METHODS", "c2d_zpk", "zpk_sos", "sos_response", "max_pole_hz", "at_most_nyquist"]
 
 C2D_METHODS = ("tustin", "zoh", "matched")
 
@@ -54,6 +54,12 @@ def c2d_zpk(zeros: Sequence[complex], poles: Sequence[complex], gain: float, fs:
     ``match_hz`` (matched) in (0, fs/2)."""
     fs = check_positive("fs", fs, "Hz")
     method = check_choice("method", method, C2D_METHODS)
+    if prewarp_hz is not None and method != "tustin":
+        raise ParameterError("prewarp_hz", prewarp_hz, "no prewarp frequency unless method='tustin' (ZOH and "
+                             f"matched pole-zero have none; method={method!r})")
+    if match_hz is not None and method != "matched":
+        raise ParameterError("match_hz", match_hz, "no matching frequency unless method='matched' "
+                             f"(method={method!r})")
     z = np.asarray(zeros, complex).ravel()
     p = np.asarray(poles, complex).ravel()
     k = float(gain)
@@ -94,6 +100,13 @@ def c2d_zpk(zeros: Sequence[complex], poles: Sequence[complex], gain: float, fs:
     # a real gain: the magnitude matched, the sign of the real part kept (the phases differ off DC)
     kd = float(abs(ratio) * (1.0 if ratio.real >= 0 else -1.0))
     return zd, pd, kd
+
+
+def at_most_nyquist(w: np.ndarray, fs: float) -> np.ndarray:
+    """``w`` [rad/s] clamped to the Nyquist frequency π f_s: where a discrete loop's margin and peak searches,
+    which range over all ω > 0, read its response (beyond Nyquist the limit ω → ∞ of a discrete loop is taken
+    as its value at Nyquist)."""
+    return np.minimum(np.asarray(w, float), math.pi * fs)
 
 
 def zpk_sos(zeros: Sequence[complex], poles: Sequence[complex], gain: float) -> np.ndarray:

@@ -46,7 +46,7 @@ def loop_deflections_mm(loop: Any, scenario: Any, delays: np.ndarray) -> np.ndar
     return pk.peak * 1e3
 
 
-def _controller_arrays(controllers: list[Any], legacy: str) -> tuple[np.ndarray, ...] | None:
+def _controller_arrays(controllers: list[Any], vehicle: SideView) -> tuple[np.ndarray, ...] | None:
     """(Ak, Bk, Ck, Dk) of 2-bogie controllers, stacked: (N, nk, nk), (N, nk, 2), (N, 2, nk), (N, 2, 2) and the
     two measured signals; ``None`` when the points' realisations differ in size (the caller goes point by point)."""
     mats = []
@@ -57,9 +57,8 @@ def _controller_arrays(controllers: list[Any], legacy: str) -> tuple[np.ndarray,
             mats.append((K.A, K.B, K.C, K.D, tuple(K.inputs)))
             singles.append(None)
             continue
-        sig = getattr(c, "measured", "zm_ddot")
-        singles.append(controller_realisation(c, legacy))
-        mats.append((singles[-1].A, None, None, None, (f"{sig}_front", f"{sig}_rear")))
+        singles.append(controller_realisation(c, vehicle.legacy_sign_convention))
+        mats.append((singles[-1].A, None, None, None, vehicle.local_measurements(c)))
     if len({(m[0].shape, m[4]) for m in mats}) != 1 or len({s is None for s in singles}) != 1:
         return None
     if singles[0] is None:
@@ -190,7 +189,7 @@ def assess_side_view_batch(vehicles: list[SideView], controllers: list[Any], sce
     active = [c is not None for c in controllers]
     if not all(active):
         return None
-    arrays = _controller_arrays(controllers, SideView.legacy_sign_convention)
+    arrays = _controller_arrays(controllers, vehicles[0])
     if arrays is None:
         return None
     Ak, Bk, Ck, Dk, measured, local = arrays

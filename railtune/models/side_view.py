@@ -396,18 +396,26 @@ class SideView(Vehicle):
                                tuple(f"_out{i}" for i in range(K.noutputs)), tuple(f"K.{s}" for s in K.states))
             return ([block], {f"_in{i}": f for i, f in enumerate(K.inputs)},
                     {a: f"_out{i}" for i, a in enumerate(self.signal_names("actuators"))})
+        measured = self.local_measurements(controller)
+        K = controller_realisation(controller, self.legacy_sign_convention)
+        blocks, feeds, ports = [], {}, {}
+        for side, y, force in zip(("front", "rear"), measured, self.signal_names("actuators")):
+            blocks.append(StateSpace(K.A, K.B, sign * K.C, sign * K.D, (f"_in_{side}",), (f"_out_{side}",),
+                                     tuple(f"K_{side}.{x}" for x in K.states)))
+            feeds[f"_in_{side}"] = y
+            ports[force] = f"_out_{side}"
+        return blocks, feeds, ports
+
+    def local_measurements(self, controller: Any) -> tuple[str, str]:
+        """What a SISO controller run once per bogie reads: its measured signal (``zm_ddot`` or ``zm_dot``)
+        above the front and the rear bogie, feeding the actuator of that bogie (``f_a_front``, ``f_a_rear``, in
+        this order); a clear error for any other signal. The one place every side-view path (the continuous
+        loop, the batched kernels, the sampled-data loop, the C export) takes the two channels from."""
         sig = self.measured_signal(controller)
         if sig not in ("zm_ddot", "zm_dot"):
             raise ParameterError("measured", sig, "zm_ddot or zm_dot (a local controller reads the body motion "
                                  "above its own bogie)")
-        K = controller_realisation(controller, self.legacy_sign_convention)
-        blocks, feeds, ports = [], {}, {}
-        for side in ("front", "rear"):
-            blocks.append(StateSpace(K.A, K.B, sign * K.C, sign * K.D, (f"_in_{side}",), (f"_out_{side}",),
-                                     tuple(f"K_{side}.{x}" for x in K.states)))
-            feeds[f"_in_{side}"] = f"{sig}_{side}"
-            ports[f"f_a_{side}"] = f"_out_{side}"
-        return blocks, feeds, ports
+        return f"{sig}_front", f"{sig}_rear"
 
     # ------------------------------------------------------------------ modes
     def modes(self) -> list[dict[str, float]]:

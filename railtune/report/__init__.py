@@ -11,8 +11,14 @@ This layer knows nothing of physics: it takes numbers, tables and figures and wr
         save_figure(fig, out / "psd.png")
         write_report(out / "report.html", "Study", [Section("Scorecard", [ScorecardBlock(rows, "")])])
 
-Importing :mod:`railtune.report.figures` (done here) selects matplotlib's Agg backend.
+The figure helpers (``new_figure``, ``save_figure``, ``style``) and ``write_reports`` (which draws the headline
+figure) are loaded on first use: importing this package does not load matplotlib (~0.2 s of a command's
+start-up of a command that draws nothing). Importing
+:mod:`railtune.report.figures` selects matplotlib's Agg backend.
 """
+
+import importlib
+from typing import Any
 
 from railtune.report.blocks import (
     CodeBlock,
@@ -23,12 +29,10 @@ from railtune.report.blocks import (
     Section,
     TableBlock,
 )
-from railtune.report.figures import new_figure, save_figure, style
 from railtune.report.html import STATUS_COLOURS, render_html, write_report
 from railtune.report.manifest import NONDETERMINISTIC_KEY, build_manifest, git_info, manifest_json, write_manifest
 from railtune.report.markdown import render_markdown, write_markdown
 from railtune.report.output import atomic_output_dir, clean_stale_temporaries, write_bytes_atomic, write_text_atomic
-from railtune.report.publish import write_reports
 from railtune.report.scorecard import COLUMNS, STATUSES, Scorecard, ScoreRow, compare, printed_tolerance
 
 __all__ = [
@@ -64,3 +68,16 @@ __all__ = [
     "write_markdown",
     "write_reports",
 ]
+
+#: Names loaded on first use, and the module each comes from (module docstring).
+_LAZY = {"new_figure": "railtune.report.figures", "save_figure": "railtune.report.figures",
+         "style": "railtune.report.figures", "write_reports": "railtune.report.publish"}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value

@@ -161,7 +161,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     size_t k;
     for (k = 0; k < nvr; ++k) {
         if (vr[k] >= N_IN) {
-            logf_(i, fmi2Error, "fmi2SetReal: only the inputs y (value references 0 .. N_IN - 1) can be set");
+            logf_(i, fmi2Error, "fmi2SetReal: only the input(s) @INPUTS@ can be set");
             return fmi2Error;
         }
         i->v.y[vr[k]] = value[k];
