@@ -50,9 +50,15 @@ def test_two_runs_into_one_folder_never_mix(tmp_path: Path) -> None:
     out = tmp_path / "shared"
     for _ in range(3):
         procs = [_railtune("run", str(f), "--out", str(out)) for f in files]
-        for p in procs:
-            _, err = p.communicate(timeout=300)
-            assert p.returncode == 0, err
+        try:
+            for p in procs:
+                _, err = p.communicate(timeout=300)
+                assert p.returncode == 0, err
+        finally:                                      # a failed run leaves no process behind for later tests
+            for p in procs:
+                if p.poll() is None:
+                    p.kill()
+                    p.communicate()
         final = _tree(out / "concurrent", out)
         match = [k for k, a in enumerate(alone) if a == final]
         assert match, "the shared folder mixes the two runs"

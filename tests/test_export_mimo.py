@@ -241,3 +241,28 @@ def test_cli_export_fixed_auto_finds_the_smallest_word(tmp_path, capsys):
                              "--fixed='16.5' is invalid: expected an integer word length W in [8, 32], or auto")):
         assert main(["export", "c", "--fs", "200", "--out", str(tmp_path / "x"), *extra]) == 2
         assert fragment in capsys.readouterr().err
+
+
+@needs_cc
+def test_cli_export_both_bogies_as_one_controller(tmp_path, capsys):
+    """`--both-bogies`: the side view's local iCsky as one two-channel controller (the SISO K on the diagonal):
+    its C runs its vectors exactly, each channel is the per-bogie export's K, and the fixed-point ride quality is
+    the per-bogie export's (the same two copies, each rounding its own measurement); refused on modal skyhook and
+    on the quarter car."""
+    base = ["export", "c", "--model", "side-view", "--controller", "self-zero-skyhook", "--set", "c_t=79.61e3",
+            "w_fc=1.59", "--fs", "200", "--fixed", "18", "--full-scale", "5"]
+    assert main([*base, "--both-bogies", "--out", str(tmp_path / "both")]) == 0
+    assert main([*base, "--out", str(tmp_path / "one")]) == 0
+    capsys.readouterr()
+    assert float(_compile_and_run(tmp_path / "both", {}).split()[0]) == 0.0
+    both = json.loads((tmp_path / "both" / "manifest.json").read_text())["config"]
+    one = json.loads((tmp_path / "one" / "manifest.json").read_text())["config"]
+    assert [(e["output"], e["input"]) for e in both["entries"]] == [(0, 0), (1, 1)]
+    assert all(e["sections"] == one["sections"] for e in both["entries"])
+    assert both["inputs"] == ["zm_ddot_front", "zm_ddot_rear"] and both["outputs"] == ["f_a_front", "f_a_rear"]
+    assert both["fixed"]["sampled_ride_quality"] == one["fixed"]["sampled_ride_quality"]
+    assert [e["coefficients"] for e in both["fixed"]["entries"]] == [one["fixed"]["coefficients"]] * 2
+    for extra in (["--model", "side-view", "--controller", "modal-skyhook"], ["--controller", "skyhook"]):
+        assert main(["export", "c", "--fs", "200", "--both-bogies", "--out", str(tmp_path / "x"), *extra]) == 2
+        assert "--both-bogies=True is invalid: expected a local (SISO) controller on the side view" in \
+            capsys.readouterr().err

@@ -188,6 +188,34 @@ def test_swap_failure_restores_previous(tmp_path: Path, monkeypatch: pytest.Monk
     assert _snapshot(final) == before and _siblings(final) == []
 
 
+def test_a_concurrent_writer_inside_the_swap_window(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Another process puts its whole result in place between our two renames (the interleaving that made two
+    concurrent `railtune run`s into one folder fail with ENOTEMPTY): the swap moves that result aside too and
+    tries again; ours ends in place, whole, and nothing is left beside it."""
+    import shutil
+
+    final = tmp_path / "study"
+    _previous(final)
+    real_rename = os.rename
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "theirs.txt").write_text("theirs")
+    raced = []
+
+    def racing_rename(src, dst):
+        if Path(src).name.startswith(".study.tmp-") and not raced:   # the other writer slips in first
+            raced.append(True)
+            shutil.move(str(other), str(final))
+        return real_rename(src, dst)
+
+    monkeypatch.setattr(os, "rename", racing_rename)
+    with atomic_output_dir(final) as out:
+        (out / "ours.txt").write_text("ours")
+    monkeypatch.undo()
+    assert raced and sorted(p.name for p in final.iterdir()) == ["ours.txt"]
+    assert _siblings(final) == []
+
+
 def test_write_text_and_bytes_atomic(tmp_path: Path) -> None:
     path = tmp_path / "deep" / "a.txt"
     assert write_text_atomic(path, "héllo\nworld\n") == path

@@ -33,7 +33,12 @@ from railtune.errors import ParameterError
 from railtune.implementation.ccode import c_sources
 from railtune.implementation.ccode_mimo import matrix_c_sources
 from railtune.implementation.digital import SampleRateWarning, digital_controller
-from railtune.implementation.digital_mimo import digital_matrix, fixed_point_matrix, is_multichannel
+from railtune.implementation.digital_mimo import (
+    digital_matrix,
+    fixed_point_matrix,
+    is_multichannel,
+    per_channel_matrix,
+)
 from railtune.implementation.fixedarith import FixedPointController, fixed_point
 from railtune.implementation.fmu import export_fmu
 from railtune.implementation.roundoff import (
@@ -48,9 +53,6 @@ from railtune.metrics.registry import evaluation_of
 from railtune.metrics.side_view import SideViewEvaluator
 from railtune.report import atomic_output_dir, build_manifest, write_manifest
 from railtune.spec import assessment
-from railtune.studies.files import load_study
-from railtune.studies.files.kinds import study_kind_for
-from railtune.studies.files.vertical_run import study_setting
 
 __all__ = ["export_command", "TARGETS"]
 
@@ -90,11 +92,18 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
         else:
             dc = digital_controller(controller, args.fs, args.method, args.prewarp_hz,
                                     legacy=vehicle.legacy_sign_convention, provenance={"railtune design": design})
+    siso = None                                          # --both-bogies: the SISO K on both channels
+    if args.both_bogies:
+        if multichannel or evaluation_of(vehicle).name != "side-view":
+            raise ParameterError("--both-bogies", True, "a local (SISO) controller on the side view (modal skyhook "
+                                 "is a two-channel controller already)")
+        siso, multichannel = dc, True
+        dc = per_channel_matrix(dc, vehicle.local_measurements(controller), vehicle.signal_names("actuators"))
     meta = {"design": design, "vehicle": vehicle.title}
     fixed: Any = None
     rounding: dict[str, Any] | None = None
     auto = args.fixed == "auto"
-    args.fixed = _word_bits(args, vehicle, controller, dc, scenario, notes)
+    args.fixed = _word_bits(args, vehicle, controller, dc if siso is None else siso, scenario, notes)
     if args.fixed is not None:
         if multichannel:
             fixed = fixed_point_matrix(dc, args.fixed, args.full_scale, args.horizon_s)
@@ -118,7 +127,9 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
                 where = [("", "")]
             else:
                 ev = SideViewEvaluator(vehicle, scenario)
-                rounding = side_view_fixed_point_ride_quality(ev, controller, dc, fixed)
+                # both bogies in one code: the same two copies, each rounding its own measurement
+                rounding = (side_view_fixed_point_ride_quality(ev, controller, dc, fixed) if siso is None else
+                            side_view_fixed_point_ride_quality(ev, controller, siso, fixed.entries[0]))
                 where = [("", " at the centre"), ("_front", " over the front bogie"), ("_rear", " over the rear bogie")]
             if rounding["stable"]:
                 for key, at in where:
@@ -238,6 +249,12 @@ def _fixed_config(fixed: FixedPointController, horizon_s: float | None) -> dict[
 def _from_study(path: str, name: str | None) -> tuple[Any, Any, str, Any]:
     """(controller, vehicle, description, scenario) of controller ``name`` of a study file (the only one if not
     named); the scenario (speed, track, band) of a vertical or side-view study, else None."""
+    # here, not at the top: the study-file machinery (with the report's matplotlib) costs ~0.6 s of start-up, and
+    # only --study needs it
+    from railtune.studies.files import load_study
+    from railtune.studies.files.kinds import study_kind_for
+    from railtune.studies.files.vertical_run import study_setting
+
     study = load_study(path)
     kind = study_kind_for(study.kind) if study.kind != "paper" else None
     if kind is None or kind.controllers is None:

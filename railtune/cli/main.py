@@ -135,6 +135,8 @@ def add_export_parser(sub) -> None:
     e.add_argument("--fixed", default=None, metavar="W", help="fixed-point C: W-bit words (8-32), l1-scaled"
                    " Q formats per section, 64-bit accumulators, the error bound in the header (default: double);"
                    " auto: the smallest W keeping the ride quality with the rounding noise within --tolerance")
+    e.add_argument("--both-bogies", action="store_true", help="side view, a local controller: one two-channel "
+                   "controller for both bogies (y[2] -> u[2]) instead of one SISO controller run once per bogie")
     e.add_argument("--tolerance", type=float, default=None, help="with --fixed auto: the relative tolerance on the "
                    "ride quality (default 0.01)")
     e.add_argument("--full-scale", type=float, default=1.0, metavar="Y", help="with --fixed: the measurement's range"

@@ -40,7 +40,8 @@ from railtune.models.base import controller_matrix
 #: c_θ = c_z l_c², local skyhook exactly: its cross gains come out ~1e-17 of the direct ones) and is left out.
 NEGLIGIBLE = 1e-14
 
-__all__ = ["NEGLIGIBLE", "DigitalMatrix", "FixedPointMatrix", "digital_matrix", "fixed_point_matrix", "is_multichannel"]
+__all__ = ["NEGLIGIBLE", "DigitalMatrix", "FixedPointMatrix", "digital_matrix", "fixed_point_matrix", "is_multichannel",
+           "per_channel_matrix"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,6 +159,15 @@ def digital_matrix(controller: Any, fs: float, method: str = "tustin", prewarp_h
     first = entries[0][2]
     return DigitalMatrix(tuple(entries), tuple(K.inputs), tuple(K.outputs), first.fs, first.method,
                          first.prewarp_hz, dict(provenance or {}))
+
+
+def per_channel_matrix(dc: DigitalController, inputs: tuple[str, ...], outputs: tuple[str, ...]) -> DigitalMatrix:
+    """One SISO ``dc`` on each channel, u_i = −K y_i (a diagonal matrix: the side view's local controller at both
+    bogies as one two-channel controller)."""
+    if len(inputs) != len(outputs):
+        raise ParameterError("inputs", list(inputs), f"one measurement per command ({len(outputs)})")
+    return DigitalMatrix(tuple((i, i, dc) for i in range(len(inputs))), tuple(inputs), tuple(outputs), dc.fs,
+                         dc.method, dc.prewarp_hz, dict(dc.provenance))
 
 
 def fixed_point_matrix(dm: DigitalMatrix, word_bits: int, full_scale: float = 1.0,

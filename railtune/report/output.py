@@ -43,6 +43,8 @@ __all__ = ["atomic_output_dir", "write_text_atomic", "write_bytes_atomic", "clea
 
 _TMP = "tmp"
 _OLD = "old"
+#: Tries of the swap when concurrent writers of one folder interleave their renames (:func:`_swap_into_place`).
+_SWAP_ATTEMPTS = 20
 
 
 def _target(path: str | os.PathLike[str], name: str = "path") -> Path:
@@ -203,24 +205,36 @@ def _swap_into_place(tmp: Path, final: Path) -> None:
     """Replace ``final`` by ``tmp``: rename the old ``final`` aside, rename ``tmp`` in, delete the old one.
 
     Between the two renames ``final`` does not exist (a window of two system calls, with SIGINT and
-    SIGTERM held back). A reader looking exactly then sees no result; a process killed exactly then
+    SIGTERM held back). Another process writing ``final`` at the same time may put its result in place inside
+    that window; the rename in then fails, and the swap moves that result aside too and tries again (the last
+    writer wins, every result stays whole). A reader looking exactly then sees no result; a process killed exactly then
     (SIGKILL, power cut) leaves the previous result as ``.<name>.old-<pid>-*``, which the next write
     of ``final`` renames back (see :func:`clean_stale_temporaries`).
     """
-    old: Path | None = None
+    olds: list[Path] = []
     try:
-        if os.path.lexists(final):
-            aside = _temp_name(final, _OLD)
-            os.rename(final, aside)
-            old = aside
-        os.rename(tmp, final)
+        for attempt in range(_SWAP_ATTEMPTS):
+            if os.path.lexists(final):
+                aside = _temp_name(final, _OLD)
+                try:
+                    os.rename(final, aside)
+                    olds.append(aside)
+                except FileNotFoundError:               # another writer moved it aside first
+                    pass
+            try:
+                os.rename(tmp, final)
+                break
+            except OSError as error:
+                # another writer of ``final`` put its result in place between our two renames: move that one
+                # aside too and try again (the last writer wins; each result is whole)
+                if error.errno not in (errno.ENOTEMPTY, errno.EEXIST) or attempt == _SWAP_ATTEMPTS - 1:
+                    raise
     except BaseException:
-        if old is not None and not os.path.lexists(final):
-            os.rename(old, final)
-            old = None
+        if olds and not os.path.lexists(final):
+            os.rename(olds.pop(), final)
         raise
     finally:
-        if old is not None:
+        for old in olds:
             _remove(old)
 
 
