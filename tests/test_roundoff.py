@@ -252,10 +252,10 @@ def test_modal_skyhook_rounding_variance_against_the_frequency_domain(word, dela
     ev = SideViewEvaluator()
     loop = sampled_side_view_loop(ev, ctrl, 200.0, delay=delay, realisation=K)
     ours = side_view_roundoff_variance(loop, blocks)
-    ref = _side_view_noise_by_frequency(loop, blocks)
+    ref = _side_view_noise_by_frequency(loop, blocks, points=1000)     # measured 6e-11 apart at 500 to 4000 points
     assert ours[:3] == pytest.approx(ref[:3], rel=1e-7)
     # the same sources taken as independent (each entry its own rounding of y_j) give another variance (~10 %)
-    alone = _side_view_noise_by_frequency(loop, [(i, 2 + n, E, F, v) for n, (i, _, E, F, v) in enumerate(blocks)])
+    alone = side_view_roundoff_variance(loop, [(i, 2 + n, E, F, v) for n, (i, _, E, F, v) in enumerate(blocks)])
     assert np.all(np.abs(alone[:3] / ref[:3] - 1.0) > 1e-2)
     floating = floor_rms(sampled_side_view_loop(ev, ctrl, 200.0, delay=delay), ev)[0][:3]
     assert floor_rms(loop, ev)[0][:3] == pytest.approx(floating, rel=1e-5)
