@@ -92,30 +92,28 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
         else:
             dc = digital_controller(controller, args.fs, args.method, args.prewarp_hz,
                                     legacy=vehicle.legacy_sign_convention, provenance={"railtune design": design})
-    siso = None                                          # --both-bogies: the SISO K on both channels
-    if args.both_bogies:
-        if multichannel or evaluation_of(vehicle).name != "side-view":
+    evaluation = evaluation_of(vehicle).name
+    if args.both_bogies:                                 # the SISO K on both channels, one controller
+        if multichannel or evaluation != "side-view":
             raise ParameterError("--both-bogies", True, "a local (SISO) controller on the side view (modal skyhook "
                                  "is a two-channel controller already)")
-        siso, multichannel = dc, True
+        multichannel = True
         dc = per_channel_matrix(dc, vehicle.local_measurements(controller), vehicle.signal_names("actuators"))
     meta = {"design": design, "vehicle": vehicle.title}
     fixed: Any = None
     rounding: dict[str, Any] | None = None
     auto = args.fixed == "auto"
-    args.fixed = _word_bits(args, vehicle, controller, dc if siso is None else siso, scenario, notes)
+    args.fixed = _word_bits(args, evaluation, vehicle, controller, dc, scenario, notes)
     if args.fixed is not None:
         if multichannel:
             fixed = fixed_point_matrix(dc, args.fixed, args.full_scale, args.horizon_s)
-            notes += [f"fixed point {args.fixed} bits: error bound {b:.4g} on the command {name} ({100.0 * b / r:.3g} "
-                      f"% of its worst-case range {r:.4g}), rounding noise r.m.s. {e:.4g}" for name, b, r, e
-                      in zip(dc.outputs, fixed.error_bound, fixed.output_range, fixed.noise_rms)]
+            per_command: Any = zip([f" {n}" for n in dc.outputs], fixed.error_bound, fixed.output_range,
+                                   fixed.noise_rms)
         else:
             fixed = fixed_point(dc, args.fixed, args.full_scale, args.horizon_s)
-            notes.append(f"fixed point {args.fixed} bits: error bound {fixed.error_bound:.4g} on the command "
-                         f"({100.0 * fixed.error_bound / fixed.output_range:.3g} % of its worst-case range "
-                         f"{fixed.output_range:.4g}), rounding noise r.m.s. {fixed.noise_rms:.4g}")
-        evaluation = evaluation_of(vehicle).name
+            per_command = [("", fixed.error_bound, fixed.output_range, fixed.noise_rms)]
+        notes += [f"fixed point {args.fixed} bits: error bound {b:.4g} on the command{name} ({100.0 * b / r:.3g} % "
+                  f"of its worst-case range {r:.4g}), rounding noise r.m.s. {e:.4g}" for name, b, r, e in per_command]
         band = getattr(scenario, "rq_band", None)
         if evaluation in ("vertical", "side-view") and band is not None:
             raise ParameterError("rq_band", band, "no band for the fixed-point ride quality (the sampled-data ride "
@@ -127,9 +125,7 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
                 where = [("", "")]
             else:
                 ev = SideViewEvaluator(vehicle, scenario)
-                # both bogies in one code: the same two copies, each rounding its own measurement
-                rounding = (side_view_fixed_point_ride_quality(ev, controller, dc, fixed) if siso is None else
-                            side_view_fixed_point_ride_quality(ev, controller, siso, fixed.entries[0]))
+                rounding = side_view_fixed_point_ride_quality(ev, controller, dc, fixed)
                 where = [("", " at the centre"), ("_front", " over the front bogie"), ("_rear", " over the rear bogie")]
             if rounding["stable"]:
                 for key, at in where:
@@ -152,7 +148,7 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
                      f"({', '.join(dc.outputs)}): {len(dc.entries)} nonzero entries, one C controller each "
                      f"({args.prefix}_k<i>_<j>), joined by {args.prefix}_step(&s, y, u)")
     else:
-        if evaluation_of(vehicle).name == "side-view":   # a local controller: the same K at each bogie
+        if evaluation == "side-view":                    # a local controller: the same K at each bogie
             pairs = [f"y = {y} -> u = {force}" for y, force in
                      zip(vehicle.local_measurements(controller), vehicle.signal_names("actuators"))]
             meta["channels"] = "one instance per bogie, " + "; ".join(pairs)
@@ -191,7 +187,7 @@ def export_command(args: argparse.Namespace) -> tuple[list[Path], list[str], lis
     return sorted(final / n for n in written), [str(w.message) for w in caught], notes
 
 
-def _word_bits(args: argparse.Namespace, vehicle: Any, controller: Any, dc: Any, scenario: Any,
+def _word_bits(args: argparse.Namespace, evaluation: str, vehicle: Any, controller: Any, dc: Any, scenario: Any,
                notes: list[str]) -> int | None:
     """``--fixed``: the word W, or with ``auto`` the smallest arithmetic word in [8, 32] keeping the sampled ride
     quality (every position of the side view) within ``--tolerance`` of floating point, rounding noise included
@@ -209,7 +205,6 @@ def _word_bits(args: argparse.Namespace, vehicle: Any, controller: Any, dc: Any,
     tolerance = 0.01 if tolerance is None else tolerance
     if not (math.isfinite(tolerance) and 0.0 < tolerance < 1.0):
         raise ParameterError("--tolerance", tolerance, "a relative tolerance in (0, 1), e.g. 0.01")
-    evaluation = evaluation_of(vehicle).name
     if evaluation == "vertical":
         irregularity = scenario.irregularity() if scenario is not None else None
         reference = sampled_metrics(vehicle, controller, dc.fs, dc.method, 0, irregularity, prewarp_hz=dc.prewarp_hz,

@@ -26,7 +26,7 @@ from railtune.implementation.ccode_fixed import fixed_declarations, fixed_header
 from railtune.implementation.digital import DigitalController
 from railtune.implementation.fixedarith import FixedPointController
 
-__all__ = ["c_sources", "test_vectors", "test_input", "C_TOLERANCE", "c_literal", "check_prefix"]
+__all__ = ["c_sources", "test_vectors", "test_input", "C_TOLERANCE", "c_literal", "check_prefix", "c_comment"]
 
 #: The check program's bound on the relative error of the float output (test vectors vs C).
 C_TOLERANCE = 1e-9
@@ -78,6 +78,11 @@ def _header_block(dc: DigitalController, meta: Mapping[str, Any], extra: list[st
              "output: the actuator command u = -K y for the measurement y (the vehicle's feedback sign included)",
              *(extra or []), "", "Usage:", f"  {_name(meta)}_state s; {_name(meta)}_init(&s);",
              f"  every sample: u = {_name(meta)}_step(&s, y);"]
+    return c_comment(lines)
+
+
+def c_comment(lines: list[str]) -> str:
+    """``lines`` as one C block comment (the generated headers' README block)."""
     return "/*\n" + "\n".join(f" * {x}".rstrip() for x in lines) + "\n */\n"
 
 

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from railtune.implementation.ccode import C_TOLERANCE, c_literal, c_sources, check_prefix, test_input
+from railtune.implementation.ccode import C_TOLERANCE, c_comment, c_literal, c_sources, check_prefix, test_input
 from railtune.implementation.digital_mimo import DigitalMatrix, FixedPointMatrix
 
 __all__ = ["matrix_c_sources", "entry_prefix", "matrix_test_vectors"]
@@ -62,7 +62,7 @@ def _header_block(dm: DigitalMatrix, meta: Mapping[str, Any], prefix: str, fixed
                   + "; rounding noise r.m.s.: " + ", ".join(f"{v:.6g}" for v in fixed.noise_rms)]
     lines += ["", "Usage:", f"  {prefix}_state s; double y[{len(dm.inputs)}], u[{len(dm.outputs)}]; "
               f"{prefix}_init(&s);", f"  every sample: {prefix}_step(&s, y, u);"]
-    return "/*\n" + "\n".join(f" * {x}".rstrip() for x in lines) + "\n */\n"
+    return c_comment(lines)
 
 
 def matrix_c_sources(dm: DigitalMatrix, meta: Mapping[str, Any] | None = None, prefix: str = "controller",

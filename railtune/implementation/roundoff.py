@@ -224,21 +224,14 @@ def side_view_fixed_point_ride_quality(evaluator: Any, controller: Any, digital:
     if evaluator.scenario.rq_band is not None:
         raise ParameterError("rq_band", evaluator.scenario.rq_band, "no band for the fixed-point ride quality (the "
                              "sampled-data ride quality is unbounded: exact)")
-    K, blocks = matrix_cascade(fixed)
-    if isinstance(fixed, FixedPointController):
-        quantised = dataclasses.replace(digital, sos=fixed.sos, discrete=None)
-        loop = sampled_side_view_loop(evaluator, controller, digital.fs, digital.method, delay, digital.prewarp_hz,
-                                      digital=quantised, realisation=section_cascade(fixed.sos)[0])
-        noise_args: tuple[Any, ...] = (blocks[0][2], blocks[0][3], blocks[0][4])
-    else:
-        loop = sampled_side_view_loop(evaluator, controller, digital.fs, digital.method, delay, digital.prewarp_hz,
-                                      realisation=K)
-        noise_args = (blocks,)
+    K, blocks = matrix_cascade(fixed)                  # the code's K(z) for both bogies, whatever its layout
+    loop = sampled_side_view_loop(evaluator, controller, digital.fs, digital.method, delay, digital.prewarp_hz,
+                                  realisation=K)
     names = [f"ride_quality{p}" for p in ("", "_front", "_rear")]
     if not loop.stable():
         return {"stable": False, **{f"{k}{s}_pct_g": None for k in names for s in ("", "_quantised", "_roundoff")}}
     track = floor_rms(loop, evaluator)[0][:3] ** 2
-    noise = side_view_roundoff_variance(loop, *noise_args)[:3]
+    noise = side_view_roundoff_variance(loop, blocks)[:3]
     if not (np.all(track >= 0.0) and np.all(noise >= 0.0)):
         raise ParameterError("word_bits", fixed.word_bits, "a controller whose sampled loop has a steady covariance",
                              f"the rounding variances came out {noise.tolist()}")

@@ -158,8 +158,9 @@ def _digital_pair(vehicle: Any, controller: Any, fs: float, method: str, prewarp
                   digital: DigitalController | None = None, realisation: StateSpace | None = None
                   ) -> tuple[StateSpace, DigitalController | None, list[str]]:
     """(K(z) 2 → 2, the SISO digital controller or None, the two measurement names); ``digital``: this SISO
-    digital controller instead of discretising ``controller``, ``realisation``: its K(z) as this state space (a
-    two-input controller's: the whole 2 × 2 K(z), e.g. its entries' fixed-point cascades)."""
+    digital controller instead of discretising ``controller``, ``realisation``: its K(z) as this state space — one
+    copy per bogie when SISO, else the whole 2 × 2 K(z) (e.g. the fixed-point cascades of a controller matrix's
+    entries, :func:`railtune.implementation.roundoff.matrix_cascade`)."""
     Km = controller_matrix(controller)
     if Km is not None:
         fs = check_positive("fs", fs, "Hz")             # a SISO family's rate is checked by digital_controller
@@ -173,6 +174,8 @@ def _digital_pair(vehicle: Any, controller: Any, fs: float, method: str, prewarp
             return realisation, None, list(Km.inputs)
         return StateSpace.gain(Km.D), None, list(Km.inputs)
     measured = list(vehicle.local_measurements(controller))
+    if realisation is not None and realisation.ninputs == 2:     # both bogies' K(z) given whole
+        return realisation, digital, measured
     dc = digital or digital_controller(controller, fs, method, prewarp_hz, legacy=vehicle.legacy_sign_convention)
     k1 = realisation or StateSpace.from_zpk(*(dc.discrete if dc.discrete is not None else sos2zpk(dc.sos)))
     pair = (block_diag(m, m) for m in (k1.A, k1.B, k1.C, k1.D))   # one copy per bogie
@@ -193,7 +196,7 @@ def sampled_side_view_loop(evaluator: SideViewEvaluator, controller: Any, fs: fl
         raise ParameterError("delay", delay, "0 or 1 sample")
     vehicle = evaluator.vehicle
     K, dc, meas = _digital_pair(vehicle, controller, fs, method, prewarp_hz, digital, realisation)
-    fs = dc.fs if dc is not None else float(fs)
+    fs = dc.fs if dc is not None else check_positive("fs", fs, "Hz")
     P = vehicle.state_space()
     iw = [P.input_index(x) for x in vehicle.signal_names("disturbances")]
     iu = [P.input_index(x) for x in vehicle.signal_names("actuators")]
