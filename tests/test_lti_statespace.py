@@ -360,3 +360,25 @@ def test_zpk_errors_and_edge_cases():
     np.testing.assert_allclose(fr(s, w)[:, 0, 0], 5.0 * (1j * w) / ((1j * w) * (1j * w + 1000)), rtol=1e-12)
     s0 = StateSpace.from_zpk([-1.0], [-2.0, -3.0], 0.0)
     assert np.all(fr(s0, w) == 0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.floats(-4.0, 3.0), min_size=1, max_size=9), st.floats(-3.0, 3.0), st.booleans())
+def test_zpk_memoised_plan_is_the_fresh_realisation(log_poles, log_gain, sign):
+    """The roots-only part of the cascade is memoised; a cold and a warm call give the same bits, each call's
+    matrices are its own (writing one leaves the next untouched) and the shared sections are read-only."""
+    from railtune.lti import zpk as zpk_mod
+
+    poles = -(10.0 ** np.asarray(log_poles))
+    zeros = 1.3 * poles[: len(poles) // 2]
+    gain = (-1.0 if sign else 1.0) * 10.0 ** log_gain
+    zpk_mod._cascade_plan_of.cache_clear()
+    cold = zpk_to_ss(zeros, poles, gain)
+    warm = zpk_to_ss(zeros, poles, gain)
+    for a, b in zip(cold, warm):
+        assert a.tobytes() == b.tobytes()
+        assert a is not b
+    cold[0][...] = 0.0
+    assert zpk_to_ss(zeros, poles, gain)[0].tobytes() == warm[0].tobytes()
+    blocks, _ = zpk_mod._cascade_plan(np.asarray(zeros, complex), np.asarray(poles, complex))
+    assert all(not mat.flags.writeable for block in blocks for mat in block)

@@ -17,6 +17,7 @@ Its design lives in :mod:`railtune.design.fopid`.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,6 +31,15 @@ from railtune.params import param, validate_fields
 __all__ = ["FOPID"]
 
 _SRC = "railtune (beyond tilt-pid-2017)"
+
+
+@functools.lru_cache(maxsize=64)
+def _operators(lam: float, mu: float, N: float, omega_b: float, omega_h: float, order: int) -> tuple[Zpk, Zpk]:
+    """(approximant of s^(−λ), approximant of s^μ times N/(s + N)): frozen, so shared by every FOPID of the same
+    orders and band (an optimiser's finite differences in kp, ti, td rebuild them otherwise)."""
+    integ = oustaloup(-lam, omega_b, omega_h, order, keep_integer_part=True)
+    deriv = oustaloup(mu, omega_b, omega_h, order, keep_integer_part=True)
+    return integ, deriv * Zpk(np.zeros(0), np.array([-N]), N)
 
 
 @dataclass(frozen=True)
@@ -66,9 +76,7 @@ class FOPID:
         validate_fields(self)
         if not self.omega_h > self.omega_b:
             raise ParameterError("omega_h", self.omega_h, f"a number > omega_b = {self.omega_b:g} rad/s")
-        integ = oustaloup(-self.lam, self.omega_b, self.omega_h, self.order, keep_integer_part=True)
-        deriv = oustaloup(self.mu, self.omega_b, self.omega_h, self.order, keep_integer_part=True)
-        deriv = deriv * Zpk(np.zeros(0), np.array([-self.N]), self.N)
+        integ, deriv = _operators(self.lam, self.mu, self.N, self.omega_b, self.omega_h, self.order)
         if deriv.zeros.size > deriv.poles.size:
             raise ParameterError("mu", self.mu, "an order < 2 (the filtered differentiator must be proper)")
         object.__setattr__(self, "_parts", (integ, deriv))
@@ -98,7 +106,12 @@ class FOPID:
             return self.kp * (1.0 + s ** (-self.lam) / self.ti + self.td * s ** self.mu * self.N / (s + self.N))
 
     def state_space(self) -> StateSpace:
-        """Parallel realisation kp + (kp/ti) I(s) + kp td D(s), input ``e``, output ``u``."""
+        """Parallel realisation kp + (kp/ti) I(s) + kp td D(s), input ``e``, output ``u`` (built once per
+        instance and shared: a StateSpace is read-only, and a robust design assesses one controller on many
+        models)."""
+        cached = self.__dict__.get("_state_space")
+        if cached is not None:
+            return cached
         integ, deriv = self._parts
         parts = [StateSpace.gain(self.kp, inputs=("e",), outputs=("u",)),
                  (integ * (self.kp / self.ti)).to_ss(input="e", output="u")]
@@ -107,4 +120,5 @@ class FOPID:
         out = parts[0]
         for p in parts[1:]:
             out = parallel(out, p)
+        object.__setattr__(self, "_state_space", out)
         return out

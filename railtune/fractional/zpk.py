@@ -30,7 +30,7 @@ def _roots_array(name: str, values: Sequence[complex] | np.ndarray) -> np.ndarra
 
 def _check_conjugate(name: str, roots: np.ndarray, rtol: float = 1e-8) -> None:
     """Complex roots must come in conjugate pairs (a real-coefficient transfer function)."""
-    if roots.size == 0:
+    if roots.size == 0 or not roots.imag.any():     # real roots (every Oustaloup approximant's) pair trivially
         return
     scale = np.maximum(1.0, np.abs(roots))
     mirror = np.sort_complex(np.conj(roots))
@@ -98,8 +98,14 @@ class Zpk:
     def evaluate(self, s: np.ndarray | complex) -> np.ndarray:
         """G(s) at complex points ``s``, evaluated as a product of zero/pole ratios (no polynomials): the one
         zero-pole-gain evaluator, :class:`railtune.lti.zpk.SortedZpk`."""
+        # the sorted form once per instance (roots are read-only): the loop metrics' scalar searches call this
+        # thousands of times per design point, and sorting the 20-60 roots cost as much as evaluating them
+        sorted_form = self.__dict__.get("_sorted")
+        if sorted_form is None:
+            sorted_form = SortedZpk(self.zeros, self.poles, self.gain)
+            object.__setattr__(self, "_sorted", sorted_form)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return SortedZpk(self.zeros, self.poles, self.gain).response(s)
+            return sorted_form.response(s)
 
     def freqresp(self, omega: np.ndarray | float) -> np.ndarray:
         """G(jω) for angular frequencies ``omega`` [rad/s] (any shape; same shape returned)."""

@@ -8,6 +8,8 @@ sections in series.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from railtune.errors import ParameterError
@@ -197,6 +199,38 @@ def zpk_sections(zeros: np.ndarray, poles: np.ndarray) -> list[tuple[list[comple
     return [(s["z"], s["p"]) for s in secs]
 
 
+#: A cascade's sections (A, B, C, D of each at unit gain) and their log gains at their own frequencies.
+_Plan = tuple[tuple[tuple[np.ndarray, ...], ...], tuple[float, ...]]
+
+
+@functools.lru_cache(maxsize=256)
+def _cascade_plan_of(zeros_key: bytes, poles_key: bytes) -> _Plan:
+    zeros = np.frombuffer(zeros_key, complex)
+    poles = np.frombuffer(poles_key, complex)
+    blocks = []
+    log_h = []
+    for z, p in zpk_sections(zeros, poles):
+        w0 = float(np.exp(np.mean([_logmag(x) for x in p]))) if any(abs(x) > 0 for x in p) else 1.0
+        h = abs(complex(zpk_freqresp(z, p, 1.0, np.array([1j * w0]))[0]))
+        if not np.isfinite(h) or h == 0.0:     # a zero or pole on the axis at w0: use another point
+            h = abs(complex(zpk_freqresp(z, p, 1.0, np.array([1j * w0 * 1.37 + 0.1 * w0]))[0]))
+        section = _section_ss(z, p)
+        for mat in section:
+            mat.setflags(write=False)
+        blocks.append(section)
+        log_h.append(float(np.log(h)))
+    return tuple(blocks), tuple(log_h)
+
+
+def _cascade_plan(zeros: np.ndarray, poles: np.ndarray) -> _Plan:
+    """What :func:`zpk_to_ss` derives from the roots alone: each section's unit-gain realisation (read-only) and
+    log |section(jω₀)| at its characteristic frequency — memoised on the roots' exact bytes, because an optimiser
+    rebuilds controllers whose roots repeat (a fractional PID's Oustaloup roots depend on its orders, not on the
+    gains its finite differences perturb)."""
+    return _cascade_plan_of(np.ascontiguousarray(zeros, complex).tobytes(),
+                            np.ascontiguousarray(poles, complex).tobytes())
+
+
 def zpk_to_ss(zeros: np.ndarray, poles: np.ndarray, gain: float):
     """A, B, C, D of the SISO system k Π(s − z)/Π(s − p) as a cascade of ≤ 2nd-order sections.
 
@@ -215,18 +249,9 @@ def zpk_to_ss(zeros: np.ndarray, poles: np.ndarray, gain: float):
     gain = float(np.real(gain))
     if not np.isfinite(gain):
         raise ParameterError("gain", gain, "a finite real number")
-    sections = zpk_sections(zeros, poles)
-    if not sections:
+    blocks, log_h = _cascade_plan(zeros, poles)
+    if not blocks:
         return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[gain]])
-    blocks = []
-    log_h = []
-    for z, p in sections:
-        w0 = float(np.exp(np.mean([_logmag(x) for x in p]))) if any(abs(x) > 0 for x in p) else 1.0
-        h = abs(complex(zpk_freqresp(z, p, 1.0, np.array([1j * w0]))[0]))
-        if not np.isfinite(h) or h == 0.0:     # a zero or pole on the axis at w0: use another point
-            h = abs(complex(zpk_freqresp(z, p, 1.0, np.array([1j * w0 * 1.37 + 0.1 * w0]))[0]))
-        blocks.append(_section_ss(z, p))
-        log_h.append(float(np.log(h)))
     # section i is scaled by f_i = c / h_i (unit gain at its frequency, times c) with Π f_i = gain
     N = len(blocks)
     if gain == 0.0:
