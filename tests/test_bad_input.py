@@ -39,7 +39,7 @@ from railtune.controllers.registry import make_controller
 from railtune.design import Constraint, multistart_minimize
 from railtune.design.goals import Goal
 from railtune.design.quarter_car import QuarterCarProblem, Variable
-from railtune.design.sweep import check_grid_memory, parse_grid
+from railtune.design.sweep import check_grid_memory, check_sweep_memory, parse_grid
 from railtune.errors import ParameterError, ParameterTypeError
 from railtune.fractional import (
     Zpk,
@@ -346,6 +346,8 @@ API_CASES += [
     ("sweep-grid-exhausts-memory", lambda: check_grid_memory([parse_grid("c_t=1e4:1e6:100000"),
                                                               parse_grid("m=2e4:4e4:100000")], 8, 16 * 10**9),
      PE, "--grid", "'10,000,000,000 points (~2.64e+03 GB)'", "a grid within 50% of the 16 GB available"),
+    ("study-sweep-exhausts-memory", lambda: check_sweep_memory(10**10, 2, 8, "sweep", 16 * 10**9),
+     PE, "sweep", "'10,000,000,000 points (~2.64e+03 GB)'", "a grid within 50% of the 16 GB available"),
 ]
 
 KNOWN_BUG_CASES = [

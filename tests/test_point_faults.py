@@ -115,3 +115,39 @@ def test_the_cli_prints_a_failed_point_as_one_warning_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("railtune: warning: grid point c_t=123456 of faulty-skyhook failed")
     assert (tmp_path / "s" / "sweep.csv").read_text().count("\n") == 4
+
+
+def _sweep_study(family: str) -> str:
+    return f"""\
+[study]
+name = "sweep-{family}"
+kind = "quarter-car"
+
+[controller]
+family = "{family}"
+c_t = 150e3
+
+[sweep]
+c_t = {{start = 100000.0, stop = 146912.0, count = 3}}
+
+[outputs]
+figures = []
+"""
+
+
+@pytest.mark.parametrize("workers", [None, 2])
+def test_study_file_sweep_reports_the_failing_point_and_keeps_the_others(tmp_path, workers):
+    """A study file's sweep goes through the one chunked sweep evaluation (as ``railtune sweep``): the poisoned
+    point is one warning and an empty row, in process and on local workers; the other rows are the fault-free
+    family's to the bit."""
+    from railtune.studies.files import parse_study, run_study
+
+    reference = tmp_path / "reference"
+    run_study(parse_study(_sweep_study("skyhook")), reference)
+    ref = pd.read_csv(reference / "sweep-skyhook" / "tables" / "sweep.csv")
+    _, warned = _caught(run_study, parse_study(_sweep_study("faulty-skyhook")), tmp_path / "faulty", workers=workers)
+    assert len(warned) == 1 and "c_t=123456" in warned[0] and "RuntimeError: injected fault" in warned[0]
+    got = pd.read_csv(tmp_path / "faulty" / "sweep-faulty-skyhook" / "tables" / "sweep.csv")
+    bad = got["c_t"] == POISON_C_T
+    assert bad.sum() == 1 and not got.loc[bad, "stable"].any() and got.loc[bad, "ride_quality_pct_g"].isna().all()
+    pd.testing.assert_frame_equal(got[~bad], ref[~bad], check_dtype=False)     # a NaN makes its column float

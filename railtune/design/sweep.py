@@ -30,8 +30,9 @@ from railtune.track import GradientProfile, VerticalIrregularity
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["GridAxis", "parse_grid", "evaluate_grid", "evaluate_grid_columns", "columns_to_csv",
-           "VEHICLE_PARAMETERS", "grid_memory_bytes", "check_grid_memory"]
+__all__ = ["GridAxis", "parse_grid", "evaluate_grid", "evaluate_grid_columns", "evaluate_points_columns",
+           "columns_to_csv",
+           "VEHICLE_PARAMETERS", "grid_memory_bytes", "check_grid_memory", "check_sweep_memory"]
 
 
 
@@ -121,22 +122,34 @@ def grid_memory_bytes(axes: list[GridAxis], n_metrics: int) -> tuple[int, int]:
     n = 1
     for a in axes:
         n *= int(a.count)
-    return n, n * (_TUPLE_BYTES + _AXIS_BYTES * len(axes) + _METRIC_BYTES * n_metrics)
+    return n, _sweep_bytes(n, len(axes), n_metrics)
+
+
+def _sweep_bytes(n_points: int, n_axes: int, n_metrics: int) -> int:
+    return n_points * (_TUPLE_BYTES + _AXIS_BYTES * n_axes + _METRIC_BYTES * n_metrics)
 
 
 def check_grid_memory(axes: list[GridAxis], n_metrics: int, available: int | None = None) -> None:
     """Refuse, before any work, a grid whose estimated memory exceeds ``GRID_MEMORY_FRACTION`` of the memory
     available now (``available`` bytes, default: psutil's reading), naming its size and the estimate."""
-    n, need = grid_memory_bytes(axes, n_metrics)
+    n, _ = grid_memory_bytes(axes, n_metrics)
+    check_sweep_memory(n, len(axes), n_metrics, "--grid", available)
+
+
+def check_sweep_memory(n_points: int, n_axes: int, n_metrics: int, parameter: str,
+                       available: int | None = None) -> None:
+    """:func:`check_grid_memory` for a sweep of ``n_points`` over ``n_axes`` axes (the error names ``parameter``:
+    the CLI's ``--grid``, a study file's ``sweep.variables``)."""
+    need = _sweep_bytes(n_points, n_axes, n_metrics)
     if available is None:
         import psutil
 
         available = int(psutil.virtual_memory().available)
     limit = GRID_MEMORY_FRACTION * available
     if need > limit:
-        raise ParameterError("--grid", f"{n:,} points (~{need / 1e9:.3g} GB)",
+        raise ParameterError(parameter, f"{n_points:,} points (~{need / 1e9:.3g} GB)",
                              f"a grid within {GRID_MEMORY_FRACTION:.0%} of the {available / 1e9:.3g} GB available "
-                             f"(at most ~{int(limit // max(need // max(n, 1), 1)):,} points here)",
+                             f"(at most ~{int(limit // max(need // max(n_points, 1), 1)):,} points here)",
                              "split the sweep or use fewer points per axis")
 
 
@@ -184,20 +197,37 @@ def evaluate_grid_columns(family: str, axes: list[GridAxis], fixed: Mapping[str,
             raise ParameterError("--grid", a.name, f"a numeric parameter of {vehicle.kind}/{family}: "
                                  + ", ".join([*vehicle_names, *fam.numeric]))
     fixed = dict(fixed or {})
-    gradient = gradient or GradientProfile()
-    irregularity = irregularity or VerticalIrregularity()
     # validate the fixed part once through the single-point builder (clear errors before any work)
     probe = {**fixed, **{a.name: float(a.values[0]) for a in axes if a.name not in vehicle_names}}
     make_controller(family, probe, vehicle=vehicle)
     vehicle.replace(**{a.name: float(a.values[0]) for a in axes if a.name in vehicle_names})
     check_grid_memory(axes, len(keys))
     points = np.array(list(itertools.product(*(a.values for a in axes))), float).reshape(-1, len(axes))
-    vehicle_fixed = vehicle
+    return evaluate_points_columns(family, names, points, fixed, vehicle, gradient, irregularity, map_fn, chunk,
+                                   progress, only, scenario)
+
+
+def evaluate_points_columns(family: str, names: list[str], points: np.ndarray, fixed: Mapping[str, object],
+                            vehicle: object, gradient: GradientProfile | None = None,
+                            irregularity: VerticalIrregularity | None = None, map_fn: Callable | None = None,
+                            chunk: int = 2000, progress: Callable[[int, int], None] | None = None,
+                            only: frozenset[str] | None = None, scenario: object = None) -> dict[str, np.ndarray]:
+    """The metrics at given points (rows of ``points``, columns ``names``), as :func:`evaluate_grid_columns`
+    returns them: the one chunked evaluation of every sweep (the CLI's grid, a study file's sweep). Chunks of at
+    most ``chunk`` points, at least eight when there are enough, mapped with ``map_fn``: the memory of a batched
+    kernel stays bounded whatever the sweep's size, an executor spreads the chunks, and a point that raises
+    unexpectedly costs only itself (a :class:`~railtune.errors.PointFailedWarning`). With a ``scenario`` the
+    vehicle's own evaluation assesses the points (``gradient``/``irregularity`` unused) and its metric keys are
+    the columns."""
+    keys = evaluation_of(vehicle).metric_keys if scenario is not None else METRIC_KEYS
+    gradient = gradient or GradientProfile()
+    irregularity = irregularity or VerticalIrregularity()
+    points = np.asarray(points, float).reshape(-1, len(names))
     jobs = []
     chunk = max(1, min(chunk, max(25, -(-len(points) // 8))))
     for s in range(0, len(points), chunk):
         block = points[s:s + chunk]
-        jobs.append((family, fixed, {n: block[:, j] for j, n in enumerate(names)}, vehicle_fixed, gradient,
+        jobs.append((family, dict(fixed), {n: block[:, j] for j, n in enumerate(names)}, vehicle, gradient,
                      irregularity, only, scenario))
     results = (map_fn or map)(_chunk_eval, jobs)
     parts: dict[str, list[np.ndarray]] = {k: [] for k in keys}

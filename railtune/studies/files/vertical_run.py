@@ -20,6 +20,7 @@ import pandas as pd
 from railtune.controllers.registry import FAMILIES, parse_band
 from railtune.design.multistart import Constraint, MultiStartResult
 from railtune.design.quarter_car import QuarterCarProblem, Variable
+from railtune.design.sweep import check_sweep_memory, evaluate_points_columns
 from railtune.interop import results_frame
 from railtune.metrics.quarter_car_evaluator import VerticalEvaluator, batched_method
 from railtune.metrics.quarter_car_metrics import METRIC_KEYS
@@ -126,14 +127,18 @@ def sweep_grid(variables: list[dict[str, Any]], quick: bool = False) -> dict[str
 
 def evaluate_sweep(cfg: dict[str, Any], base: dict[str, Any], axes: dict[str, np.ndarray],
                    kind: str = "quarter-car") -> tuple[pd.DataFrame, str]:
-    """Metrics over the full grid of ``axes`` around the controller parameters ``base``; (frame, method)."""
+    """Metrics over the full grid of ``axes`` around the controller parameters ``base``; (frame, method). The
+    points go through the one chunked sweep evaluation (:func:`railtune.design.sweep.evaluate_points_columns`:
+    bounded memory, the run's executor, a failing point costs only itself)."""
     family = cfg["controller"]["family"]
-    vehicle, ev = vertical_scenario(cfg, kind)
+    vehicle, scenario, ev = study_setting(cfg, kind)
+    names = list(axes)
     mesh = np.meshgrid(*axes.values(), indexing="ij")
-    flat = {n: g.ravel() for n, g in zip(axes, mesh)}
-    frame = pd.DataFrame(flat)
-    fixed = {k: v for k, v in _values(base).items() if k not in flat}
-    res = ev.assess_points(family, flat, fixed)
+    points = np.column_stack([g.ravel() for g in mesh])
+    check_sweep_memory(len(points), len(names), len(_metrics(kind)) + 1, "sweep")
+    fixed = {k: v for k, v in _values(base).items() if k not in axes}
+    res = evaluate_points_columns(family, names, points, fixed, vehicle, scenario=scenario, map_fn=run_map())
+    frame = pd.DataFrame({n: res[n] for n in names})
     for k in _metrics(kind):
         frame[k] = np.asarray(res[k], float).ravel()
     frame["stable"] = np.asarray(res["stable"], bool).ravel()
