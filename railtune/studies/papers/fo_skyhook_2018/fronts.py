@@ -20,8 +20,8 @@ from railtune.design.pareto import ParetoFront, pareto_front
 from railtune.report import FigureBlock, Paragraph, Section, TableBlock, new_figure, save_figure, style
 from railtune.spec.robust import robust_problem
 
-__all__ = ["SCHEMES", "MODELS", "GOALS", "OBJECTIVES", "fronts_data", "fronts_frame", "fronts_figure",
-           "fronts_section"]
+__all__ = ["SCHEMES", "MODELS", "GOALS", "OBJECTIVES", "front_keys", "front", "fronts_data", "fronts_frame",
+           "fronts_figure", "fronts_section"]
 
 #: Scheme → (family, design variables, fixed values).
 SCHEMES: dict[str, tuple[str, tuple[dict, ...], dict]] = {
@@ -40,15 +40,24 @@ OBJECTIVES = ({"metric": "ride_quality_pct_g"}, {"metric": "max_deflection_mm"})
 RQ, DEFL = "worst:ride_quality_pct_g", "worst:max_deflection_mm"
 
 
+def front_keys() -> list[tuple[str, str]]:
+    """The fronts of the section, in order: (scheme, "nominal" | "worst case")."""
+    return [(name, case) for name in SCHEMES for case in ("nominal", "worst case")]
+
+
+def front(key: tuple[str, str], quick: bool, seed: int, map_fn: Callable | None = None) -> ParetoFront:
+    """One front of :func:`front_keys` (7 points; quick: 4 and the solves' quick settings): each front depends on
+    nothing but its key, so a study may trace them concurrently."""
+    name, case = key
+    family, variables, fixed = SCHEMES[name]
+    models = MODELS if case == "worst case" else None
+    pb = robust_problem("quarter-car", family, variables, GOALS, models, fixed=fixed, name=f"{name} {case}")
+    return pareto_front(pb, OBJECTIVES, n_points=4 if quick else 7, seed=seed, map_fn=map_fn, quick=quick)
+
+
 def fronts_data(quick: bool, seed: int, map_fn: Callable | None = None) -> dict[tuple[str, str], ParetoFront]:
-    """(scheme, "nominal" | "worst case") → its front (7 points; quick: 4 and the solves' quick settings)."""
-    out = {}
-    for name, (family, variables, fixed) in SCHEMES.items():
-        for case, models in (("nominal", None), ("worst case", MODELS)):
-            pb = robust_problem("quarter-car", family, variables, GOALS, models, fixed=fixed, name=f"{name} {case}")
-            out[(name, case)] = pareto_front(pb, OBJECTIVES, n_points=4 if quick else 7, seed=seed, map_fn=map_fn,
-                                             quick=quick)
-    return out
+    """(scheme, "nominal" | "worst case") → its front (:func:`front`), one after the other."""
+    return {key: front(key, quick, seed, map_fn) for key in front_keys()}
 
 
 def fronts_frame(fronts: dict[tuple[str, str], ParetoFront]) -> pd.DataFrame:

@@ -152,6 +152,7 @@ class _Everything:
     grids: dict
     complementary_filter: pd.DataFrame
     figures: dict          # figure key → PNG bytes per file of FIGURE_FILES[key]
+    fronts: dict           # (scheme, models) → ParetoFront (fronts.front_keys(); empty unless asked for)
 
 
 def compute(cfg: StudyConfig, quick: bool, map_fn=None) -> Computed:
@@ -202,14 +203,16 @@ class _PriorityGate:
 URGENT, DESIGNS, REST = 0, 1, 2
 
 
-def _compute(cfg: StudyConfig, quick: bool, map_fn, draw: bool, slots: int | None = None) -> _Everything:
+def _compute(cfg: StudyConfig, quick: bool, map_fn, draw: bool, slots: int | None = None,
+             pareto: bool = False) -> _Everything:
     """The study's computations (and figures, if ``draw``) as concurrent jobs on threads of this process.
 
     Each job waits for the results it needs and sends its parallel work through ``map_fn`` (the executor),
-    so independent parts (the five multi-starts, their scorecard rows, the Monte Carlo per scheme, the grids
-    and the figures) keep the executor's workers busy together; ``slots`` (the executor's local worker
-    count, if any) turns on the :class:`_PriorityGate`. Every number is computed by the same functions
-    from the same inputs as one after the other, so the results do not depend on the schedule.
+    so independent parts (the five multi-starts, their scorecard rows, the Monte Carlo per scheme, the grids,
+    the figures and, with ``pareto``, the four Pareto fronts) keep the executor's workers busy together;
+    ``slots`` (the executor's local worker count, if any) turns on the :class:`_PriorityGate`. Every number is
+    computed by the same functions from the same inputs as one after the other, so the results do not depend
+    on the schedule.
     """
     problems = {**optim_problems(cfg), **fo.fo_problems(cfg)}
     n_grid = 8 if quick else 24
@@ -228,6 +231,8 @@ def _compute(cfg: StudyConfig, quick: bool, map_fn, draw: bool, slots: int | Non
         grid_jobs = {label: go(grids.scheme_grid, cfg, label, n_grid, gate.at(REST))
                      for label in grids.scheme_grid_specs(cfg, n_grid)}
         cf_job = go(grids.complementary_filter_grid, cfg, 12 if quick else 40)
+        front_jobs = {key: go(fronts.front, key, quick, cfg.seed, gate.at(REST)) for key in fronts.front_keys()} \
+            if pareto else {}
         vehicles = perturbed_quarter_cars(cfg.vehicle, 30 if quick else 100, 0.2, cfg.seed, "random")
 
         def designs() -> Designs:
@@ -293,7 +298,8 @@ def _compute(cfg: StudyConfig, quick: bool, map_fn, draw: bool, slots: int | Non
         computed = Computed(cfg, d, fo_designs, t2, t3, Scorecard(rob), frame, vehicles, approx_job.result(),
                             controllers, comfort_job.result())
         return _Everything(computed, {k: j.result() for k, j in grid_jobs.items()}, cf_job.result(),
-                           {k: j.result() for k, j in figure_jobs.items()})
+                           {k: j.result() for k, j in figure_jobs.items()},
+                           {k: j.result() for k, j in front_jobs.items()})
 
 
 def _figure_jobs(cfg, quick, go, map_fn, designs_job, controller, grid_jobs, cf_job, vehicles, mc_jobs) -> dict:
@@ -356,9 +362,9 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
     with get_executor() as ex:
         # start the worker processes now, before any thread of this process (forking a threaded process is unsafe)
         ex.map(abs, [0, 0])
-        everything = _compute(cfg, quick, ex.map, draw=True, slots=getattr(ex, "workers", None))
+        everything = _compute(cfg, quick, ex.map, draw=True, slots=getattr(ex, "workers", None), pareto=True)
         impl = implementation_table(cfg, everything.computed.controllers, map_fn=ex.map)
-        pareto = fronts.fronts_data(quick, cfg.seed, map_fn=ex.map)
+        pareto = everything.fronts
     c = everything.computed
     final = Path(out) / NAME
     with atomic_output_dir(final) as tmp:
