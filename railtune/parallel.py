@@ -17,18 +17,19 @@ runners need no executor argument of their own (a plugin's runner gets it the sa
 
 from __future__ import annotations
 
+import contextvars
 import logging
 import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
 from contextlib import contextmanager, suppress
 from contextvars import ContextVar
 
 from railtune.errors import EngineError, ParameterError, check_int
 
 __all__ = ["Executor", "SerialExecutor", "LocalExecutor", "DaskExecutor", "get_executor", "DASK_ENV", "using",
-           "run_map", "engine"]
+           "run_map", "engine", "submit_in_context"]
 
 DASK_ENV = "RAILTUNE_DASK"
 #: seconds to wait for a Dask scheduler before the run is refused with a clear error
@@ -180,3 +181,10 @@ def run_map() -> Callable | None:
     in-process)."""
     ex = _RUN_EXECUTOR.get()
     return None if ex is None else ex.map
+
+
+def submit_in_context(threads: ThreadPoolExecutor, fn: Callable, /, *args, **kwargs) -> Future:
+    """``threads.submit(fn, …)`` with ``fn`` run in a copy of the caller's context: a study's concurrent jobs then see
+    the run's settings held in context variables — :func:`railtune.progress.quiet`, :func:`engine`, :func:`using` —
+    which a plain pool thread does not inherit (it starts from an empty context)."""
+    return threads.submit(contextvars.copy_context().run, fn, *args, **kwargs)

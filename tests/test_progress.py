@@ -82,3 +82,16 @@ def test_worker_processes_never_draw(tmp_path: Path) -> None:
                       "        print('main', enabled(), 'workers', ex.map(probe, [0, 1]), file=sys.stderr)\n")
     code, _, tty = _on_a_terminal([str(script)])
     assert code == 0 and "main True workers [False, False]" in tty
+
+
+def test_a_study_job_on_a_thread_keeps_the_runs_quiet_setting():
+    """The paper studies run their parts as jobs on threads (submit_in_context): a pool thread starts from an empty
+    context, so without the copy ``--quiet`` (a context variable) would not reach the jobs' progress bars."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from railtune import progress
+    from railtune.parallel import submit_in_context
+
+    with ThreadPoolExecutor(max_workers=1) as threads, progress.quiet():
+        assert threads.submit(progress._QUIET.get).result() is False          # what a plain submit sees
+        assert submit_in_context(threads, progress._QUIET.get).result() is True

@@ -20,6 +20,7 @@ from concurrent.futures import ThreadPoolExecutor
 from railtune.controllers.registry import make_controller
 from railtune.design.multistart import Constraint, MultiStartResult
 from railtune.design.quarter_car import QuarterCarProblem, Variable
+from railtune.parallel import submit_in_context
 from railtune.report.scorecard import ScoreRow, printed_tolerance
 from railtune.studies.papers.fo_skyhook_2018.config import StudyConfig
 from railtune.studies.papers.fo_skyhook_2018.data import QUANTITIES, TABLE2, TABLE3
@@ -140,7 +141,8 @@ def fo_scheme_rows(cfg: StudyConfig, name: str, result: MultiStartResult, map_fn
     keys = _keys(printed_row)
     with ThreadPoolExecutor(max_workers=1) as side:
         # the approximant spread at the optimum needs only the optimum: computed alongside the profiles
-        spread_opt = (side.submit(metric_spread, cfg, sc.family, problem.params(result.best.x), map_fn=map_fn)
+        spread_opt = (submit_in_context(side, metric_spread, cfg, sc.family, problem.params(result.best.x),
+                                        map_fn=map_fn)
                       if result.best is not None else None)
 
         def with_status(rs):

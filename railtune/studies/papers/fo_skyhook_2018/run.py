@@ -16,6 +16,7 @@ import pandas as pd
 
 from railtune.controllers import Approximation
 from railtune.controllers.registry import make_controller
+from railtune.parallel import submit_in_context
 from railtune.report import (
     FigureBlock,
     KeyValueBlock,
@@ -222,7 +223,7 @@ def _compute(cfg: StudyConfig, quick: bool, map_fn, draw: bool, slots: int | Non
         return URGENT if name == "tifCsky" else DESIGNS
 
     with ThreadPoolExecutor(max_workers=40, thread_name_prefix="fo-skyhook") as threads:
-        go = threads.submit
+        go = functools.partial(submit_in_context, threads)       # the run's quiet/engine settings in every job
         solved = {name: go(problems[name].solve, n_starts=cfg.n_starts, seed=cfg.seed, map_fn=gate.at(prio(name)))
                   for name in SOLVE_ORDER}
         printed_jobs = {name: go(fo.fo_printed_rows, cfg, name, gate.at(DESIGNS)) for name in fo.FO_SCHEMES}
