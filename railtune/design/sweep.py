@@ -6,6 +6,8 @@ applicable) and ``stable``. Work is split in chunks mapped over an executor (:mo
 so the same sweep runs on local cores or on a Dask cluster with identical results.
 ``evaluate_grid_columns`` returns the same table as NumPy columns (no pandas import: the CLI's start-up
 time is part of its cost), and :func:`columns_to_csv` writes it as ``DataFrame.to_csv`` would.
+``evaluate_points_columns`` is the chunked evaluation under both, for any set of points: a study file's sweep
+(linear or log axes) goes through it too.
 """
 
 from __future__ import annotations
@@ -31,8 +33,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = ["GridAxis", "parse_grid", "evaluate_grid", "evaluate_grid_columns", "evaluate_points_columns",
-           "columns_to_csv",
-           "VEHICLE_PARAMETERS", "grid_memory_bytes", "check_grid_memory", "check_sweep_memory"]
+           "columns_to_csv", "VEHICLE_PARAMETERS", "grid_memory_bytes", "check_grid_memory", "check_sweep_memory"]
 
 
 
@@ -139,7 +140,7 @@ def check_grid_memory(axes: list[GridAxis], n_metrics: int, available: int | Non
 def check_sweep_memory(n_points: int, n_axes: int, n_metrics: int, parameter: str,
                        available: int | None = None) -> None:
     """:func:`check_grid_memory` for a sweep of ``n_points`` over ``n_axes`` axes (the error names ``parameter``:
-    the CLI's ``--grid``, a study file's ``sweep.variables``)."""
+    the CLI's ``--grid``, a study file's ``sweep``)."""
     need = _sweep_bytes(n_points, n_axes, n_metrics)
     if available is None:
         import psutil
