@@ -81,3 +81,27 @@ def test_unstable_and_infeasible_regions_are_hatched_and_labelled():
     assert len(hatched) == 2
     fig2, ax2 = new_figure()
     assert mark_regions(ax2, x, y, {"unstable": np.zeros_like(X, bool)}) == [] and ax2.get_legend() is None
+
+
+def test_a_surface_map_hatches_its_unstable_region_on_the_floor():
+    """Issue 20 for surface maps (Fig. 11): the unstable region is hatched on the 3-D axes' floor, outlined and
+    named, and the surface's own z-limits are kept (the hatching must not push the floor down)."""
+    import numpy as np
+
+    from railtune.report.figures import REGIONS, mark_regions, new_figure
+
+    x, y = np.linspace(0, 1, 12), np.linspace(1, 2, 10)
+    X, Y = np.meshgrid(x, y)
+    unstable = X + Y > 2.4
+    fig, ax = new_figure(subplot_kw={"projection": "3d"})
+    ax.plot_surface(X, Y, np.ma.masked_where(unstable, 5.0 + X * Y), linewidth=0)
+    zlim = ax.get_zlim()
+    handles = mark_regions(ax, x, y, {"unstable": unstable})
+    assert [h.get_label() for h in handles] == ["unstable (no metrics)"]
+    assert ax.get_zlim() == zlim
+    hatched = [c for c in ax.collections if any(getattr(c, "hatches", None) or [])]
+    assert len(hatched) == 1 and hatched[0].hatches == [REGIONS["unstable"][0]]
+    # on the floor: every 3-D vertex of the hatched region at the lower z-limit (matplotlib is pinned in the lock;
+    # its 3-D contour set keeps them in _3dverts_codes)
+    z = np.concatenate([np.asarray(verts)[:, 2] for verts, _ in hatched[0]._3dverts_codes])
+    assert z.size and np.all(z == zlim[0])

@@ -145,8 +145,11 @@ def mark_regions(ax: Any, x: Any, y: Any, masks: Mapping[str, Any], labels: Mapp
     ``y``, columns along ``x``) or to ``(field, bound)``: where the field exceeds the bound, bounded by its
     interpolated isoline (a deflection limit) rather than by grid cells. ``labels`` overrides a kind's legend
     text (``"max deflection > 60 mm"``). Each non-empty region is hatched, outlined and named in a legend;
-    returns the legend handles."""
+    returns the legend handles. On a 3-D axes (a surface map) the regions are hatched on its floor, under the
+    surface's holes (call it after the surface is drawn: the floor is the z-axis's lower limit then)."""
     handles = []
+    zlim = ax.get_zlim() if getattr(ax, "name", "") == "3d" else None
+    floor = {} if zlim is None else {"zdir": "z", "offset": zlim[0]}
     for kind, mask in masks.items():
         hatch, colour, label = REGIONS[kind]
         if isinstance(mask, tuple):
@@ -161,11 +164,13 @@ def mark_regions(ax: Any, x: Any, y: Any, masks: Mapping[str, Any], labels: Mapp
                 continue
             field, levels, bound, everywhere = m.astype(float), [0.5, 1.5], 0.5, bool(m.all())
         with matplotlib.rc_context({"hatch.color": colour, "hatch.linewidth": 0.6}):
-            ax.contourf(x, y, field, levels=levels, colors="none", hatches=[hatch])
+            ax.contourf(x, y, field, levels=levels, colors="none", hatches=[hatch], **floor)
         if not everywhere:
-            ax.contour(x, y, field, levels=[bound], colors=[colour], linewidths=0.8)
+            ax.contour(x, y, field, levels=[bound], colors=[colour], linewidths=0.8, **floor)
         handles.append(Patch(facecolor="none", edgecolor=colour, hatch=hatch,
                              label=(labels or {}).get(kind, label)))
+    if zlim is not None:
+        ax.set_zlim(zlim)         # the floor stays where the surface put it (the hatching would widen the limits)
     if handles:
         ax.legend(handles=[*ax.get_legend_handles_labels()[0], *handles], loc=loc, fontsize=7,
                   frameon=True, framealpha=0.85)

@@ -72,10 +72,13 @@ def figure11(grid: SchemeGrid, path: Path) -> Path:
     for ax, key, label in zip(axs, keys, ("ride quality [%g]", "max defl. [mm]")):
         Z = df[key].to_numpy(float).reshape(a.count, c.count)
         ax.plot_surface(X, Y, np.ma.masked_invalid(Z), cmap="viridis", linewidth=0)
+        unstable = ~df["stable"].to_numpy(bool).reshape(a.count, c.count)
+        mark_regions(ax, c.values, a.values, {"unstable": unstable}, loc="upper left")
         ax.set_xlabel("n")
         ax.set_ylabel("ω_fc [rad/s]")
         ax.set_zlabel(label)
-    fig.suptitle(f"Fig. 11 — tiCsky (k_t 190e3, ζ = {zaxis.values[0]:.3g}, Oustaloup N=3); unstable points blank")
+    fig.suptitle(f"Fig. 11 — tiCsky (k_t 190e3, ζ = {zaxis.values[0]:.3g}, Oustaloup N=3); unstable region hatched "
+                 "on the floor")
     return save_figure(fig, path)
 
 
