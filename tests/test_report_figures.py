@@ -105,3 +105,34 @@ def test_a_surface_map_hatches_its_unstable_region_on_the_floor():
     # its 3-D contour set keeps them in _3dverts_codes)
     z = np.concatenate([np.asarray(verts)[:, 2] for verts, _ in hatched[0]._3dverts_codes])
     assert z.size and np.all(z == zlim[0])
+
+
+def test_the_ternary_map_marks_its_unstable_points(tmp_path, monkeypatch):
+    """Fig. 13's ternary diagrams mark unstable grid points (grey ×, in the legend) instead of leaving them out."""
+    import numpy as np
+    import pandas as pd
+
+    from railtune.design.sweep import GridAxis
+    from railtune.studies.papers.fo_skyhook_2018 import grid_figures
+    from railtune.studies.papers.fo_skyhook_2018.grids import SchemeGrid
+
+    axes = (GridAxis("w_fc", 1.0, 2.0, 3), GridAxis("zeta", 0.5, 0.9, 2), GridAxis("n", 0.6, 1.0, 3))
+    W, Z, N = np.meshgrid(*(a.values for a in axes), indexing="ij")
+    stable = (W + N).ravel() < 2.9
+    frame = pd.DataFrame({"w_fc": W.ravel(), "zeta": Z.ravel(), "n": N.ravel(), "stable": stable,
+                          "ride_quality_pct_g": np.where(stable, 2.0 + W.ravel(), np.nan),
+                          "max_deflection_mm": np.where(stable, 50.0 + N.ravel(), np.nan)})
+    drawn = []
+    real = grid_figures.save_figure
+
+    def keep(fig, path, **kw):
+        drawn.append(fig)
+        return real(fig, path, close=False, **kw)
+
+    monkeypatch.setattr(grid_figures, "save_figure", keep)
+    grid_figures.figure13(SchemeGrid("tifCsky", "fo-self-zero-skyhook", frame, axes), tmp_path / "a.png",
+                          tmp_path / "b.png")
+    assert len(drawn) == 2 and 0 < (~stable).sum() < stable.size
+    for fig in drawn:
+        legend = fig.axes[0].get_legend()
+        assert legend is not None and [t.get_text() for t in legend.get_texts()] == ["unstable (no metrics)"]

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from railtune.report.figures import mark_regions, new_figure, save_figure
+from railtune.report.figures import REGIONS, mark_regions, new_figure, save_figure
 from railtune.studies.papers.fo_skyhook_2018.grids import SchemeGrid, best_per_deflection
 
 __all__ = ["figure5cd", "figure10", "figure11", "figure13"]
@@ -83,21 +83,27 @@ def figure11(grid: SchemeGrid, path: Path) -> Path:
 
 
 def figure13(grid: SchemeGrid, path_a: Path, path_b: Path) -> tuple[Path, Path]:
-    """Fig. 13: ternary diagrams of tifCsky over the normalised (ω_fc, n, ζ), stable points only."""
+    """Fig. 13: ternary diagrams of tifCsky over the normalised (ω_fc, n, ζ): stable points coloured by the metric,
+    unstable ones marked (grey ×, named in the legend) rather than left out."""
     import mpltern  # noqa: F401 - registers the "ternary" projection
 
-    df = grid.frame[grid.frame["stable"]]
     norm = []
     for ax_ in grid.axes:
-        v = df[ax_.name].to_numpy(float)
+        v = grid.frame[ax_.name].to_numpy(float)
         norm.append((v - ax_.start) / (ax_.stop - ax_.start) + 1e-3)
     total = sum(norm)
-    t, l, r = (x / total for x in norm)
+    tlr = np.array([x / total for x in norm])
+    stable = grid.frame["stable"].to_numpy(bool)
+    df = grid.frame[stable]
+    _, colour, unstable_label = REGIONS["unstable"]
     out = []
     for path, key, label in ((path_a, "ride_quality_pct_g", "ride quality [%g]"),
                              (path_b, "max_deflection_mm", "max deflection [mm]")):
         fig, ax = new_figure(figsize=(5.6, 5.0), subplot_kw={"projection": "ternary"})
-        sc = ax.scatter(t, l, r, c=df[key].to_numpy(float), cmap="viridis", s=14)
+        sc = ax.scatter(*tlr[:, stable], c=df[key].to_numpy(float), cmap="viridis", s=14)
+        if not stable.all():
+            ax.scatter(*tlr[:, ~stable], marker="x", color=colour, s=14, linewidths=0.8, label=unstable_label)
+            ax.legend(loc="upper left", fontsize=7, frameon=True, framealpha=0.85)
         ax.set_tlabel(f"ω_fc (norm. {grid.axes[0].start:g}-{grid.axes[0].stop:g})")
         ax.set_llabel(f"ζ (norm. {grid.axes[1].start:g}-{grid.axes[1].stop:g})")
         ax.set_rlabel(f"n (norm. {grid.axes[2].start:g}-{grid.axes[2].stop:g})")
