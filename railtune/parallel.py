@@ -18,6 +18,7 @@ runners need no executor argument of their own (a plugin's runner gets it the sa
 from __future__ import annotations
 
 import contextvars
+import functools
 import logging
 import os
 from abc import ABC, abstractmethod
@@ -29,7 +30,7 @@ from contextvars import ContextVar
 from railtune.errors import EngineError, ParameterError, check_int
 
 __all__ = ["Executor", "SerialExecutor", "LocalExecutor", "DaskExecutor", "get_executor", "DASK_ENV", "using",
-           "run_map", "engine", "submit_in_context"]
+           "run_map", "engine", "concurrent_jobs", "submit_in_context"]
 
 DASK_ENV = "RAILTUNE_DASK"
 #: seconds to wait for a Dask scheduler before the run is refused with a clear error
@@ -48,6 +49,16 @@ class Executor(ABC):
     def close(self) -> None:  # noqa: B027 - engines without resources need no close
         """Release the engine (processes, cluster connection); a no-op where there is none."""
 
+    def abort(self) -> None:
+        """Stop the run on this engine: every later ``map`` raises :class:`~railtune.errors.EngineError`, and work
+        queued and not started is dropped (:func:`concurrent_jobs` calls it when a study's block fails, so its other
+        jobs stop at their next map instead of running on to the end)."""
+        self._aborted = True
+
+    def _check_running(self) -> None:
+        if getattr(self, "_aborted", False):
+            raise EngineError(f"{self.name}: the run was stopped (another part of it failed or was interrupted)")
+
     def __enter__(self) -> Executor:
         return self
 
@@ -61,6 +72,7 @@ class SerialExecutor(Executor):
     name = "serial"
 
     def map(self, fn: Callable, items: Iterable) -> list:
+        self._check_running()
         return [fn(x) for x in items]
 
 
@@ -74,6 +86,7 @@ class LocalExecutor(Executor):
         self._pool: ProcessPoolExecutor | None = None
 
     def map(self, fn: Callable, items: Iterable) -> list:
+        self._check_running()
         items = list(items)
         if self.workers == 1 or len(items) <= 1:
             return [fn(x) for x in items]
@@ -86,6 +99,24 @@ class LocalExecutor(Executor):
         if self._pool is not None:
             self._pool.shutdown()
             self._pool = None
+
+    def abort(self) -> None:
+        super().abort()
+        pool = self._pool
+        if pool is None:
+            return
+        # the tasks not started are cancelled, and the workers stopped: a running task (a robust design's start runs
+        # for many seconds) would otherwise hold its map, and so the run, until it ends. Python 3.14 has
+        # terminate_workers(); before it the pool's own process table (a CPython attribute since 3.2) is the way.
+        terminate = getattr(pool, "terminate_workers", None)
+        if callable(terminate):
+            terminate()
+            return
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in processes:
+            with suppress(Exception):
+                proc.terminate()
 
 
 class DaskExecutor(Executor):
@@ -109,6 +140,7 @@ class DaskExecutor(Executor):
         from distributed.client import FutureCancelledError
         from distributed.comm import CommClosedError
 
+        self._check_running()
         items = list(items)
         try:
             futures = self.client.map(fn, items, pure=False)
@@ -181,6 +213,23 @@ def run_map() -> Callable | None:
     in-process)."""
     ex = _RUN_EXECUTOR.get()
     return None if ex is None else ex.map
+
+
+@contextmanager
+def concurrent_jobs(executor: Executor | None, name: str, max_workers: int = 8) -> Iterator[Callable[..., Future]]:
+    """A study's concurrent jobs, on threads of this process that share ``executor``: yields ``submit(fn, *args,
+    **kwargs) -> Future`` (:func:`submit_in_context`). When the block fails — a job's error re-raised, Ctrl-C — the
+    executor is aborted (:meth:`Executor.abort`) before the pool is left, so the other jobs stop at their next map
+    (a local pool's running tasks with it): an interrupted run ends in a second rather than after every other job
+    has run to its end (measured: 30 s before, on Ctrl-C during tilt-pid-2017's robust designs)."""
+    with ThreadPoolExecutor(max_workers=max_workers, thread_name_prefix=name) as threads:
+        try:
+            yield functools.partial(submit_in_context, threads)
+        except BaseException:
+            if executor is not None:
+                executor.abort()
+            threads.shutdown(wait=False, cancel_futures=True)
+            raise
 
 
 def submit_in_context(threads: ThreadPoolExecutor, fn: Callable, /, *args, **kwargs) -> Future:

@@ -96,3 +96,52 @@ def test_run_refuses_a_bad_engine_before_any_work(tmp_path, capsys):
                  "--out", str(tmp_path)]) == 2
     assert "dask='not-an-address'" in capsys.readouterr().err and not any(tmp_path.iterdir())
     assert main(["run", "examples/studies/skyhook-robust-front.toml", "--workers", "0", "--out", str(tmp_path)]) == 2
+
+
+def _sleep(seconds: float) -> float:
+    import time
+
+    time.sleep(seconds)
+    return seconds
+
+
+@pytest.mark.parametrize("make", [SerialExecutor, lambda: LocalExecutor(2)])
+def test_an_aborted_executor_refuses_every_later_map(make):
+    from railtune.errors import EngineError
+
+    with make() as ex:
+        assert ex.map(abs, [-1, -2]) == [1, 2]
+        ex.abort()
+        with pytest.raises(EngineError, match="stopped"):
+            ex.map(abs, [-1, -2])
+
+
+def test_a_failing_job_stops_the_others_running_tasks_at_once():
+    """concurrent_jobs: when one job fails, the executor is aborted before the pool is left — the other job's
+    running 30 s tasks are stopped (its map raises) instead of holding the run until they end; no worker is left."""
+    import multiprocessing
+    import time
+    from concurrent.futures import CancelledError
+    from concurrent.futures.process import BrokenProcessPool
+
+    from railtune.parallel import concurrent_jobs
+
+    def fails() -> None:
+        time.sleep(0.5)
+        raise RuntimeError("a part of the study failed")
+
+    others = set(multiprocessing.active_children())       # e.g. a module's Dask cluster
+    t0 = time.monotonic()
+    with LocalExecutor(2) as ex:
+        ex.map(abs, [0, 0])                  # the workers start before the threads
+        with pytest.raises(RuntimeError, match="a part of the study failed"):
+            with concurrent_jobs(ex, "test") as submit:
+                slow = submit(ex.map, _sleep, [30.0, 30.0])
+                submit(fails).result()
+        with pytest.raises((BrokenProcessPool, CancelledError)):      # either way not the 30 s result
+            slow.result(timeout=10)
+    assert time.monotonic() - t0 < 10.0
+    deadline = time.monotonic() + 5.0
+    while set(multiprocessing.active_children()) - others and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not set(multiprocessing.active_children()) - others

@@ -8,7 +8,6 @@ import heapq
 import itertools
 import tempfile
 import threading
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +15,7 @@ import pandas as pd
 
 from railtune.controllers import Approximation
 from railtune.controllers.registry import make_controller
-from railtune.parallel import submit_in_context
+from railtune.parallel import Executor, concurrent_jobs
 from railtune.report import (
     FigureBlock,
     KeyValueBlock,
@@ -205,15 +204,16 @@ URGENT, DESIGNS, REST = 0, 1, 2
 
 
 def _compute(cfg: StudyConfig, quick: bool, map_fn, draw: bool, slots: int | None = None,
-             pareto: bool = False) -> _Everything:
+             pareto: bool = False, executor: Executor | None = None) -> _Everything:
     """The study's computations (and figures, if ``draw``) as concurrent jobs on threads of this process.
 
     Each job waits for the results it needs and sends its parallel work through ``map_fn`` (the executor),
     so independent parts (the five multi-starts, their scorecard rows, the Monte Carlo per scheme, the grids,
     the figures and, with ``pareto``, the four Pareto fronts) keep the executor's workers busy together;
-    ``slots`` (the executor's local worker count, if any) turns on the :class:`_PriorityGate`. Every number is
-    computed by the same functions from the same inputs as one after the other, so the results do not depend
-    on the schedule.
+    ``slots`` (the executor's local worker count, if any) turns on the :class:`_PriorityGate`; ``executor`` (the
+    one ``map_fn`` belongs to) is aborted when a job fails or the run is interrupted, so the other jobs stop too.
+    Every number is computed by the same functions from the same inputs as one after the other, so the results do
+    not depend on the schedule.
     """
     problems = {**optim_problems(cfg), **fo.fo_problems(cfg)}
     n_grid = 8 if quick else 24
@@ -222,8 +222,7 @@ def _compute(cfg: StudyConfig, quick: bool, map_fn, draw: bool, slots: int | Non
     def prio(name: str) -> int:
         return URGENT if name == "tifCsky" else DESIGNS
 
-    with ThreadPoolExecutor(max_workers=40, thread_name_prefix="fo-skyhook") as threads:
-        go = functools.partial(submit_in_context, threads)       # the run's quiet/engine settings in every job
+    with concurrent_jobs(executor, "fo-skyhook", max_workers=40) as go:
         solved = {name: go(problems[name].solve, n_starts=cfg.n_starts, seed=cfg.seed, map_fn=gate.at(prio(name)))
                   for name in SOLVE_ORDER}
         printed_jobs = {name: go(fo.fo_printed_rows, cfg, name, gate.at(DESIGNS)) for name in fo.FO_SCHEMES}
@@ -363,7 +362,8 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
     with get_executor() as ex:
         # start the worker processes now, before any thread of this process (forking a threaded process is unsafe)
         ex.map(abs, [0, 0])
-        everything = _compute(cfg, quick, ex.map, draw=True, slots=getattr(ex, "workers", None), pareto=True)
+        everything = _compute(cfg, quick, ex.map, draw=True, slots=getattr(ex, "workers", None), pareto=True,
+                              executor=ex)
         impl = implementation_table(cfg, everything.computed.controllers, map_fn=ex.map)
         pareto = everything.fronts
     c = everything.computed

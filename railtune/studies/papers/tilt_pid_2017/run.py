@@ -10,13 +10,12 @@ Output under ``out/tilt-pid-2017/``: ``tables/table5.csv`` and ``tables/table6.c
 from __future__ import annotations
 
 import dataclasses
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pandas as pd
 
 from railtune.comfort.ride_quality import G
-from railtune.parallel import get_executor, submit_in_context
+from railtune.parallel import concurrent_jobs, get_executor
 from railtune.report import (
     FigureBlock,
     KeyValueBlock,
@@ -140,11 +139,11 @@ def run_study(out: Path, seed: int | None = None, quick: bool = False) -> list[P
         # three independent parts as concurrent jobs on the one executor: their maps keep its workers busy together
         # where one part alone leaves one idle (2 robust starts, 2 implementation rows); each number is computed by
         # the same functions from the same inputs as one after the other
-        with ThreadPoolExecutor(max_workers=3, thread_name_prefix="tilt-pid") as threads:
-            ddata_job = submit_in_context(threads, design.compute_design_study, bool(quick), cfg.seed, map_fn=ex.map,
-                                          vehicle=cfg.vehicle, curve=cfg.curve)
-            impl_job = submit_in_context(threads, implementation.implementation_table, cfg, map_fn=ex.map)
-            rob_job = submit_in_context(threads, robust.robust_data, bool(quick), cfg.seed, map_fn=ex.map)
+        with concurrent_jobs(ex, "tilt-pid", max_workers=3) as submit:
+            ddata_job = submit(design.compute_design_study, bool(quick), cfg.seed, map_fn=ex.map, vehicle=cfg.vehicle,
+                               curve=cfg.curve)
+            impl_job = submit(implementation.implementation_table, cfg, map_fn=ex.map)
+            rob_job = submit(robust.robust_data, bool(quick), cfg.seed, map_fn=ex.map)
             ddata, impl, rob = ddata_job.result(), impl_job.result(), rob_job.result()
     dtables = design_tables(bool(quick), cfg.seed, data=ddata)
     fo = ((ddata.get("fopid") or {}).get("CF8") or {}).get("result")
