@@ -2,7 +2,8 @@
 
 * the same study, seed and options give byte-identical files (tables, manifest, figures, reports);
 * a run killed with SIGKILL after it started writing leaves the previous results byte-for-byte intact,
-  and the next run succeeds and removes the dead run's temporary directory.
+  and the next run succeeds and removes the dead run's temporary directory;
+* Ctrl-C ends a run within seconds, previous results intact.
 
 tilt-pid-2017 ``--quick`` is used (≈ 6 s per run in-process; fo-skyhook-2018 ``--quick`` now runs its
 fractional designs and Monte Carlo on a process pool and takes minutes).
@@ -95,3 +96,31 @@ def test_killed_run_keeps_previous_results_and_next_run_succeeds(first_run, tmp_
     for name in after:
         if name.startswith(("tables/", "figures/")):
             assert after[name] == previous[name], name
+
+
+def test_ctrl_c_ends_a_run_within_seconds_and_keeps_previous_results(first_run, tmp_path):
+    """Ctrl-C (SIGINT to the run's process group, as a terminal sends it) while the study's parts run concurrently:
+    one line, exit 130 within a few seconds — the other parts and the workers are stopped, not waited for (it took
+    30 s before ``concurrent_jobs`` aborted the executor) — no worker left, the previous results intact."""
+    src, _ = first_run
+    out = tmp_path / "results"
+    shutil.copytree(src, out)
+    previous = _digests(out / STUDY)
+    proc = subprocess.Popen(_run_cli(out), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        time.sleep(6.0)                      # inside the concurrent design / implementation / robust part
+        assert proc.poll() is None, "the run ended before it could be interrupted"
+        os.killpg(proc.pid, signal.SIGINT)
+        t0 = time.monotonic()
+        _, err = proc.communicate(timeout=60)
+        took = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=30)
+    assert proc.returncode == 130 and "railtune: interrupted" in err and "Traceback" not in err, err
+    assert took < 8.0, f"the interrupted run took {took:.1f} s to end"
+    with pytest.raises(ProcessLookupError):
+        os.killpg(proc.pid, 0)               # no process of the run's group is left
+    assert _digests(out / STUDY) == previous
