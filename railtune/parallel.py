@@ -135,6 +135,7 @@ class DaskExecutor(Executor):
         except OSError as exc:
             raise ParameterError("dask", address, f"a reachable Dask scheduler ({exc})") from None
         self.address = address
+        self._in_flight: dict[int, list] = {}
 
     def map(self, fn: Callable, items: Iterable) -> list:
         from distributed.client import FutureCancelledError
@@ -144,13 +145,25 @@ class DaskExecutor(Executor):
         items = list(items)
         try:
             futures = self.client.map(fn, items, pure=False)
-            return self.client.gather(futures)
+            self._in_flight[id(futures)] = futures
+            try:
+                return self.client.gather(futures)
+            finally:
+                self._in_flight.pop(id(futures), None)
         except (FutureCancelledError, CommClosedError, OSError) as exc:
+            if getattr(self, "_aborted", False):
+                self._check_running()           # cancelled by abort(): the run was stopped, the scheduler is fine
             # the scheduler died or the connection to it broke: the run stops here with one line
             self.lost = True
             reason = getattr(exc, "reason", None) or " ".join(str(exc).split()) or type(exc).__name__
             raise EngineError(f"dask={self.address}: the Dask scheduler was lost mid-run ({reason}); nothing of "
                               "this run was written, earlier results are intact — re-run when it is back") from None
+
+    def abort(self) -> None:
+        super().abort()
+        for futures in list(self._in_flight.values()):      # the maps waiting on them raise at once
+            with suppress(Exception):
+                self.client.cancel(futures)
 
     def close(self) -> None:
         if not getattr(self, "lost", False):

@@ -145,3 +145,21 @@ def test_a_failing_job_stops_the_others_running_tasks_at_once():
     while set(multiprocessing.active_children()) - others and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not set(multiprocessing.active_children()) - others
+
+
+def test_an_aborted_dask_run_stops_its_running_tasks(cluster):
+    """On Dask, abort() cancels the maps in flight: a job waiting on 3 s tasks gets the run's stop at once (the
+    cancelled tasks may still occupy the module's workers for their 3 s)."""
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+
+    from railtune.errors import EngineError
+
+    with DaskExecutor(cluster.scheduler_address) as ex, ThreadPoolExecutor(max_workers=1) as threads:
+        slow = threads.submit(ex.map, _sleep, [3.0, 3.0])
+        time.sleep(0.5)
+        t0 = time.monotonic()
+        ex.abort()
+        with pytest.raises(EngineError, match="stopped"):
+            slow.result(timeout=20)
+        assert time.monotonic() - t0 < 2.0
