@@ -109,9 +109,10 @@ class FOPID:
         """Parallel realisation kp + (kp/ti) I(s) + kp td D(s), input ``e``, output ``u`` (built once per
         instance and shared: a StateSpace is read-only, and a robust design assesses one controller on many
         models)."""
-        cached = self.__dict__.get("_state_space")
-        if cached is not None:
-            return cached
+        return self._realisation
+
+    @functools.cached_property
+    def _realisation(self) -> StateSpace:
         integ, deriv = self._parts
         parts = [StateSpace.gain(self.kp, inputs=("e",), outputs=("u",)),
                  (integ * (self.kp / self.ti)).to_ss(input="e", output="u")]
@@ -120,5 +121,4 @@ class FOPID:
         out = parts[0]
         for p in parts[1:]:
             out = parallel(out, p)
-        object.__setattr__(self, "_state_space", out)
         return out

@@ -9,6 +9,7 @@ zero with a pole so that intermediate values stay O(1), and :meth:`Zpk.to_ss` ha
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -95,17 +96,17 @@ class Zpk:
         return f"Zpk(order={self.order}, nzeros={self.zeros.size}, npoles={self.poles.size}, gain={self.gain:.6g})"
 
     # ------------------------------------------------------------------ evaluation
+    @functools.cached_property
+    def _sorted(self) -> SortedZpk:
+        """The sorted form, once per instance (the roots are read-only): the loop metrics' scalar searches evaluate
+        one approximant thousands of times per design point, and sorting its 20-60 roots cost as much as that."""
+        return SortedZpk(self.zeros, self.poles, self.gain)
+
     def evaluate(self, s: np.ndarray | complex) -> np.ndarray:
         """G(s) at complex points ``s``, evaluated as a product of zero/pole ratios (no polynomials): the one
         zero-pole-gain evaluator, :class:`railtune.lti.zpk.SortedZpk`."""
-        # the sorted form once per instance (roots are read-only): the loop metrics' scalar searches call this
-        # thousands of times per design point, and sorting the 20-60 roots cost as much as evaluating them
-        sorted_form = self.__dict__.get("_sorted")
-        if sorted_form is None:
-            sorted_form = SortedZpk(self.zeros, self.poles, self.gain)
-            object.__setattr__(self, "_sorted", sorted_form)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return sorted_form.response(s)
+            return self._sorted.response(s)
 
     def freqresp(self, omega: np.ndarray | float) -> np.ndarray:
         """G(jω) for angular frequencies ``omega`` [rad/s] (any shape; same shape returned)."""
