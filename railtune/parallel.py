@@ -41,6 +41,7 @@ class Executor(ABC):
     """Ordered ``map`` over an engine; a context manager that releases the engine."""
 
     name = "executor"
+    _aborted = False          # set by abort()
 
     @abstractmethod
     def map(self, fn: Callable, items: Iterable) -> list:
@@ -56,7 +57,7 @@ class Executor(ABC):
         self._aborted = True
 
     def _check_running(self) -> None:
-        if getattr(self, "_aborted", False):
+        if self._aborted:
             raise EngineError(f"{self.name}: the run was stopped (another part of it failed or was interrupted)")
 
     def __enter__(self) -> Executor:
@@ -151,7 +152,7 @@ class DaskExecutor(Executor):
             finally:
                 self._in_flight.pop(id(futures), None)
         except (FutureCancelledError, CommClosedError, OSError) as exc:
-            if getattr(self, "_aborted", False):
+            if self._aborted:
                 self._check_running()           # cancelled by abort(): the run was stopped, the scheduler is fine
             # the scheduler died or the connection to it broke: the run stops here with one line
             self.lost = True

@@ -95,7 +95,7 @@ def _chunk_eval(job: tuple) -> dict[str, np.ndarray]:
     if not reason:
         return whole
     cols, scenario, vehicle = job[2], job[7], job[3]
-    keys = evaluation_of(vehicle).metric_keys if scenario is not None else METRIC_KEYS
+    keys = _metric_keys(vehicle, scenario)
     n = len(next(iter(cols.values())))
     out: dict = {k: np.zeros(n, bool) if k == "stable" else np.full(n, np.nan) for k in keys}
     failed = []
@@ -182,9 +182,6 @@ def evaluate_grid_columns(family: str, axes: list[GridAxis], fixed: Mapping[str,
     evaluation (the side view) is given with its ``scenario`` (then ``gradient``/``irregularity`` are unused)
     and its evaluation's metric keys are the columns."""
     vehicle = vehicle or QuarterCar()
-    keys = METRIC_KEYS
-    if scenario is not None:
-        keys = evaluation_of(vehicle).metric_keys
     fits = families_for(vehicle.kind) if vehicle.kind in VEHICLES else []
     if family not in fits and not (family in FAMILIES and FAMILIES[family].fits_vehicle(vehicle)):
         raise ParameterError("--controller", family, "one of " + ", ".join(fits))
@@ -202,10 +199,16 @@ def evaluate_grid_columns(family: str, axes: list[GridAxis], fixed: Mapping[str,
     probe = {**fixed, **{a.name: float(a.values[0]) for a in axes if a.name not in vehicle_names}}
     make_controller(family, probe, vehicle=vehicle)
     vehicle.replace(**{a.name: float(a.values[0]) for a in axes if a.name in vehicle_names})
-    check_grid_memory(axes, len(keys))
+    check_grid_memory(axes, len(_metric_keys(vehicle, scenario)))
     points = np.array(list(itertools.product(*(a.values for a in axes))), float).reshape(-1, len(axes))
     return evaluate_points_columns(family, names, points, fixed, vehicle, gradient, irregularity, map_fn, chunk,
                                    progress, only, scenario)
+
+
+def _metric_keys(vehicle: object, scenario: object) -> tuple[str, ...]:
+    """The columns of a sweep: the vertical evaluation's ``METRIC_KEYS``, or with a ``scenario`` the vehicle's own
+    evaluation's keys."""
+    return tuple(evaluation_of(vehicle).metric_keys) if scenario is not None else tuple(METRIC_KEYS)
 
 
 def evaluate_points_columns(family: str, names: list[str], points: np.ndarray, fixed: Mapping[str, object],
@@ -220,7 +223,7 @@ def evaluate_points_columns(family: str, names: list[str], points: np.ndarray, f
     unexpectedly costs only itself (a :class:`~railtune.errors.PointFailedWarning`). With a ``scenario`` the
     vehicle's own evaluation assesses the points (``gradient``/``irregularity`` unused) and its metric keys are
     the columns."""
-    keys = evaluation_of(vehicle).metric_keys if scenario is not None else METRIC_KEYS
+    keys = _metric_keys(vehicle, scenario)
     gradient = gradient or GradientProfile()
     irregularity = irregularity or VerticalIrregularity()
     points = np.asarray(points, float).reshape(-1, len(names))
