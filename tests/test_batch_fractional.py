@@ -10,6 +10,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -18,6 +20,7 @@ from hypothesis import strategies as st
 from railtune.controllers.fractional_skyhook import Approximation, approximant_batch
 from railtune.controllers.registry import make_controller
 from railtune.errors import ParameterError
+from railtune.fractional import BandMargins
 from railtune.lti import StateSpace, connect
 from railtune.lti.batched import balance_batch, modal_batch
 from railtune.lti.norms import h2_squared_lyapunov
@@ -46,14 +49,18 @@ def _sorted(roots: np.ndarray) -> np.ndarray:
     return np.array(sorted(np.asarray(roots).ravel(), key=lambda r: (round(r.real, 9), round(r.imag, 9))))
 
 
-@pytest.mark.parametrize("family", list(REGION))
-def test_approximant_batch_has_each_points_roots_and_gain(family):
+# tifCsky's deflection member: unequal band margins on each side of each factor
+MARGINS = Approximation("oustaloup", 5, (1e-2, 1e2), margins=BandMargins(3.0, 5.0, 4.5, 4.0))
+
+
+@pytest.mark.parametrize("family, approx", [*((f, APPROX) for f in REGION), ("fo-self-zero-skyhook", MARGINS)])
+def test_approximant_batch_has_each_points_roots_and_gain(family, approx):
     p = _points(family, 12, 1)
     if "zeta" in p:
         p["zeta"][:3] = [1.0, 0.3, 1.7]         # a double, a complex and two distinct real HPF poles
-    batch = approximant_batch(family, p, APPROX)
+    batch = approximant_batch(family, p, approx)
     for i in range(12):
-        z = make_controller(family, {**OUSTALOUP, **{k: v[i] for k, v in p.items()}}).zpk()
+        z = dataclasses.replace(make_controller(family, {k: v[i] for k, v in p.items()}), approx=approx).zpk()
         assert batch.gain[i] == pytest.approx(z.gain, rel=1e-12)
         np.testing.assert_allclose(_sorted(batch.poles()[i]), _sorted(z.poles), rtol=1e-11, atol=1e-12)
         np.testing.assert_allclose(_sorted(batch.zeros()[i]), _sorted(z.zeros), rtol=1e-11, atol=1e-12)

@@ -1,8 +1,10 @@
 """Exact fractional evaluation vs independent references.
 
 * deflection: Grünwald–Letnikov simulation (Richardson, two steps) of the pseudo-polynomial equations
-  (15) and (17) for tpCsky and tiCsky, and a denser/wider approximant for tifCsky;
-* ride quality: the exact quadrature vs the H2 norm of a wide-band high-order Oustaloup approximant;
+  (15) and (17) for tpCsky and tiCsky, a denser/wider approximant for tifCsky, and for all three a stored
+  numerical inverse Laplace transform of the exact (irrational) response at random points;
+* ride quality: the exact quadrature vs the H2 norm of a wide-band high-order Oustaloup approximant, and vs a
+  stored adaptive quadrature (scipy.quad) of the exact response at random points;
 * stability: the argument principle vs the w-plane test of Appendix C and vs approximant poles;
 * min damping: Newton-refined principal-sheet poles vs the w-plane roots mapped back (Appendix C).
 """
@@ -10,6 +12,8 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,10 +24,12 @@ from railtune.controllers import (
     FractionalSelfZeroSkyhook,
     FractionalSkyhook,
 )
-from railtune.fractional import commensurate_stability, gl_simulate
+from railtune.controllers.registry import make_controller
+from railtune.fractional import BandMargins, commensurate_stability, gl_simulate
 from railtune.lti import peak_abs_output
 from railtune.metrics import assess_quarter_car
-from railtune.metrics.fractional_exact import DEFLECTION_SEQUENCES, assess_exact, rhp_zero_count
+from railtune.metrics.batch_fractional_exact import assess_fractional_exact_batch
+from railtune.metrics.fractional_exact import DEFLECTION_SEQUENCES, assess_exact, exact_ride_quality, rhp_zero_count
 from railtune.models import QuarterCar
 from railtune.track import GradientProfile, VerticalIrregularity
 
@@ -64,27 +70,72 @@ def test_tifcsky_deflection_vs_denser_wider_approximant():
     ctrl = FractionalSelfZeroSkyhook(190e3, 0.711, 2.045, 0.618)
     m, diag = assess_exact(CAR, ctrl, GRAD, IRR)
     assert diag.deflection_abs_error_mm < 0.01
-    wide = dataclasses.replace(ctrl, approx=Approximation("oustaloup", 31, (1e-5, 1e5)))
+    # 42 pairs with 6-decade margins everywhere (1.4e-6 band limitation; κ too large for the modal response, so the
+    # peak comes from FOH stepping): an approximant the sequence does not contain
+    wide = dataclasses.replace(ctrl, approx=Approximation("oustaloup", 42, (1e-2, 1e2), margins=BandMargins.of(6.0)))
     loop = CAR.close(wide).select(outputs="deflection")
     ref = peak_abs_output(loop, *GRAD.velocity_knots(), 0).peak * 1e3
-    assert m.max_deflection_mm == pytest.approx(ref, abs=0.01)
+    assert m.max_deflection_mm == pytest.approx(ref, abs=diag.deflection_abs_error_mm)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known, open (found 2026-12-24 by an exact inverse-Laplace reference: at the paper design the exact deflection is "
-    "60.052 mm, ours 59.930 mm with an estimate of 0.0016): every member of the tifCsky deflection sequence shares "
-    "the shifted factors' band limitation — each factor's Oustaloup band starts margin_decades (2) below its nearest "
-    "distance rho_min, so (s - p)^a carries (1 + 10^-2)^a - 1 = 1.4 % at |s - p| ~ rho_min whatever the order; the "
-    "sequence only grows the order, so neither its estimate nor the denser/wider approximant above can see it "
-    "(zpk_power_oustaloup at the paper design: margin 2 -> 1.4e-2 at 24 and at 48 pairs; margin 4, 48 pairs -> "
-    "1.4e-4; margin 6, 72 pairs -> 1.4e-6). The fix grows margin_decades along the sequence and moves Table 3's "
-    "exact tifCsky cells"))
+REFERENCE = json.loads((Path(__file__).parent / "data" / "fractional-exact-reference.json").read_text())
+
+
+@pytest.mark.parametrize("family", ["fo-skyhook", "fo-integrator-skyhook", "fo-self-zero-skyhook"])
+def test_deflection_vs_exact_inverse_laplace_reference(family):
+    """Single-point and batched exact deflections vs the de Hoog inversion of the exact F(s) (no approximant;
+    tools/fractional_exact_reference.py): within the stated error estimate at every stored point, and within
+    1.2e-5 (relative; measured: tpCsky 1.0e-5, tiCsky 8.9e-6, tifCsky 9.3e-6)."""
+    assert REFERENCE["vehicle"] == {"m": CAR.m, "k_s": CAR.k_s}
+    points = [p for p in REFERENCE["points"] if p["family"] == family]
+    assert len(points) >= 15
+    ref = np.array([p["reference"]["max_deflection_mm"] for p in points])
+    assert max(p["reference"]["error_mm"] for p in points) < 1e-9
+    single, estimate = [], []
+    for p in points:
+        m, diag = assess_exact(CAR, make_controller(family, {**p["parameters"], "approx": "exact"}), GRAD, IRR)
+        single.append(m.max_deflection_mm)
+        estimate.append(diag.deflection_abs_error_mm)
+    single, estimate = np.array(single), np.array(estimate)
+    assert np.all(np.abs(single - ref) <= estimate)
+    np.testing.assert_allclose(single, ref, rtol=1.2e-5)
+    params = {k: np.array([p["parameters"][k] for p in points]) for k in points[0]["parameters"]}
+    batch = assess_fractional_exact_batch(None, family, params)
+    # 5e-9: the batched and single-point modal peak searches of the 92-state loops (README, batched kernels)
+    np.testing.assert_allclose(batch["max_deflection_mm"], single, rtol=5e-9)
+    # a difference of two such values: within twice that spread of 210 mm, 2.1e-6 mm
+    np.testing.assert_allclose(batch["_deflection_error_mm"], estimate, rtol=0, atol=2.1e-6)
+
+
+def test_ride_quality_vs_quadrature_reference():
+    """Single-point and batched exact ride quality vs scipy.quad of the exact |H|² (tools/fractional_exact_reference.py)
+    at every stored point, lightly damped ones included (ζ down to 0.7 %, where the fixed 4-panel-a-decade rule
+    alone was 5-8 % off): within the stated error bound, and within 5e-7 (measured 3.0e-7)."""
+    lightly_damped = [p for p in REFERENCE["points"] if p["reference"]["min_damping_pct"] < 3.0]
+    assert len(lightly_damped) >= 3
+    for family in ("fo-skyhook", "fo-integrator-skyhook", "fo-self-zero-skyhook"):
+        points = [p for p in REFERENCE["points"] if p["family"] == family]
+        ref = np.array([p["reference"]["ride_quality_pct_g"] for p in points])
+        assert max(p["reference"]["ride_quality_rel_error"] for p in points) < 1e-11
+        controllers = [make_controller(family, {**p["parameters"], "approx": "exact"}) for p in points]
+        single, bound = np.array([exact_ride_quality(CAR, c, IRR.velocity_psd_level) for c in controllers]).T
+        assert np.all(np.abs(single - ref) <= bound), family
+        np.testing.assert_allclose(single, ref, rtol=5e-7)
+        params = {k: np.array([p["parameters"][k] for p in points]) for k in points[0]["parameters"]}
+        batch = assess_fractional_exact_batch(None, family, params, only=frozenset({"ride_quality_pct_g"}))
+        np.testing.assert_allclose(batch["ride_quality_pct_g"], single, rtol=1e-12)
+
+
 def test_tifcsky_deflection_sequence_converges_to_the_exact_controller():
-    """The deflection sequence's finest approximant must follow the exact K(jω) where the loop responds."""
+    """The sequence's finest approximant follows the exact K(jω) over its band: within 1.5e-3 (complex, relative;
+    the s^α factor's lower edge, 3 decades below 1e-2 rad/s, where the loop hardly responds) and within 1e-4 in
+    magnitude; with margin-2 bands (the sequence before 2026-12-24) the magnitude error was 1.4e-2 whatever the
+    order."""
     ctrl = FractionalSelfZeroSkyhook(190e3, 0.71, 2.02, 0.62)
-    w = np.logspace(-3, 1, 9)
-    finest = dataclasses.replace(ctrl, approx=DEFLECTION_SEQUENCES[ctrl.name][-1]).freqresp(w)
-    np.testing.assert_allclose(np.abs(finest / ctrl.exact_freqresp(w)), 1.0, atol=1e-4)
+    w = np.logspace(-2, 2, 201)
+    ratio = dataclasses.replace(ctrl, approx=DEFLECTION_SEQUENCES[ctrl.name][-1]).freqresp(w) / ctrl.exact_freqresp(w)
+    np.testing.assert_allclose(np.abs(ratio), 1.0, atol=1e-4)
+    np.testing.assert_allclose(ratio, 1.0, atol=1.5e-3)
 
 
 @pytest.mark.parametrize("ctrl", [FractionalSkyhook(42286.7, 1.14),

@@ -176,10 +176,17 @@ def test_tilt_pid_random_points():
     assert seen == {True, False}
 
 
-def test_exact_deflection_unbounded_for_fractional_integrator_order_above_one():
-    m = assess_quarter_car(QuarterCar(), make_controller("fo-skyhook", {"k_t": 5e4, "n": 0.9})).as_dict()
+@pytest.mark.parametrize("n", [0.9, 0.976, 0.999])
+def test_exact_deflection_unbounded_for_fractional_integrator_order_above_one(n):
+    """tpCsky with n < 1: the deflection grows like t^(1/n − 1), however slowly (n = 0.976 was once reported as a
+    finite 48.3 mm: |H_def| grows by only 25 % over four decades of ω); n = 1 (the integer skyhook) is bounded."""
+    from railtune.metrics.batch_fractional_exact import assess_fractional_exact_batch
+
+    m = assess_quarter_car(QuarterCar(), make_controller("fo-skyhook", {"k_t": 2.2e4, "n": n})).as_dict()
     assert m["stable"] is True
     assert m["max_deflection_mm"] is None
+    batch = assess_fractional_exact_batch(None, "fo-skyhook", {"k_t": np.full(2, 2.2e4), "n": np.array([n, 1.0])})
+    assert np.isinf(batch["max_deflection_mm"][0]) and np.isfinite(batch["max_deflection_mm"][1])
 
 
 # ------------------------------------------------------------- fractional families, batched approximants (issue 19)

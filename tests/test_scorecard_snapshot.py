@@ -1,6 +1,7 @@
 """Every scorecard cell of the full reproduction (``make reproduce``) is where it was before the redesign of
 issue 12 (snapshot: ``tests/data/scorecards-before-redesign``, written by ``make reproduce`` on commit
-72c92ee), to 1e-6 relative, with the same status — except the cells listed in :data:`ALLOWED_MOVES`, each
+72c92ee), to 1e-6 relative, with the same status — except the cells listed in :data:`ALLOWED_MOVES` (and the
+status changes in :data:`ALLOWED_STATUS`), each
 with the reason and the bound it must stay within (some move with the CPU the run is on: the reasons say
 how that was established).
 """
@@ -35,7 +36,19 @@ _RQ_REFINED = ("2026-12-24: the tilt ride quality refines its quadrature adaptiv
                "no status changes")
 
 #: (file, table, row prefix, quantity) → (absolute bound on the move, reason). Nothing else may move.
+_DEFLECTION_FIXED = (
+    "2026-12-24: the exact tifCsky deflection was 0.03-0.77 % low — every member of its approximant sequence carried "
+    "the shifted factors' 2-decade band limitation (docs/conventions.md, Fractional operators). At the printed design "
+    "it is 60.052 mm, not 59.930 (an exact inverse Laplace transform: 60.05214 mm); the re-optimised design, now held "
+    "at the true 60 mm, moves inside its indifference region, and its ride quality 1.70718 %g matches the printed "
+    "1.706 (the 'better optimum' of 0.0021 %g was this bias)")
+
 ALLOWED_MOVES: dict[tuple[str, str, str, str], tuple[float, str]] = {
+    ("fo-skyhook-2018/table3.csv", "Table 3", "tifCsky at printed parameters", "max suspension deflection"):
+        (0.13, _DEFLECTION_FIXED),
+    ("fo-skyhook-2018/table3.csv", "Table 3", "tifCsky re-optimised", "max suspension deflection"):
+        (3e-3, _DEFLECTION_FIXED),
+    ("fo-skyhook-2018/table3.csv", "Table 3", "tifCsky re-optimised", "ride quality"): (4e-3, _DEFLECTION_FIXED),
     **{("tilt-pid-2017/table4.csv", "Table 4", row, q): (1e-4 * v, _RQ_REFINED)
        for row in ("CF3 (ITAE", "CF3 calibrated") for q, v in (("kp", 0.28), ("ti", 0.24), ("td", 0.11))},
     **{("tilt-pid-2017/table8.csv", "Table 8", row, q): (1.0, _RQ_REFINED)
@@ -47,13 +60,20 @@ ALLOWED_MOVES: dict[tuple[str, str, str, str], tuple[float, str]] = {
        for q, v in (("kp", 0.172), ("ti", 0.109), ("td", 0.222))},
     ("tilt-pid-2017/cf_designs.csv", "CF designs", "CF4", "itae no worse than paper's controller"): (1e-5 * 3.69, _CPU),
     ("fo-skyhook-2018/robustness.csv", "Section 7", "tifCsky", "plants with max deflection <= 60 mm"): (1.0, _CPU),
-    ("fo-skyhook-2018/table3.csv", "Table 3", "tifCsky re-optimised", "min closed-loop damping"): (5e-4 * 23.9, _CPU),
+    ("fo-skyhook-2018/table3.csv", "Table 3", "tifCsky re-optimised", "min closed-loop damping"):
+        (0.1, _DEFLECTION_FIXED + "; " + _CPU),
     ("fo-skyhook-2018/table3.csv", "Table 3", "tifCsky re-optimised", "sensitivity peak ||S||inf"): (1e-4 * 1.89, _CPU),
-    **{("fo-skyhook-2018/table3.csv", "Table 3 (design)", "tifCsky re-optimised", q): (5e-4 * v, _CPU)
+    **{("fo-skyhook-2018/table3.csv", "Table 3 (design)", "tifCsky re-optimised", q):
+       (3e-3 * v, _DEFLECTION_FIXED + "; " + _CPU)
        for q, v in (("HPF cut-off omega_fc", 2.04), ("HPF damping ratio", 0.619), ("fractional order n", 0.713))},
     # a P_CT objective: the issue allows 5 % for these gains
     **{("tilt-pid-2017/table4.csv", "Table 4", "CF7 calibrated", q): (0.05 * v, _HISTORY)
        for q, v in (("kp", 0.128), ("ti", 0.148), ("td", 0.155))},
+}
+
+#: Status changes allowed, with the status the cell must now have and the reason.
+ALLOWED_STATUS: dict[tuple[str, str, str, str], tuple[str, str]] = {
+    ("fo-skyhook-2018/table3.csv", "Table 3", "tifCsky re-optimised", "ride quality"): ("match", _DEFLECTION_FIXED),
 }
 
 
@@ -64,8 +84,8 @@ def full_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def _allowed(change) -> tuple[float, str] | None:
-    for (f, t, r, q), bound in ALLOWED_MOVES.items():
+def _allowed(change, allowed: dict = ALLOWED_MOVES):
+    for (f, t, r, q), bound in allowed.items():
         if change.file == f and change.table == t and change.row.startswith(r) and change.quantity == q:
             return bound
     return None
@@ -76,6 +96,8 @@ def test_every_cell_is_where_it_was(full_run: Path) -> None:
     changes = compare_scorecards(SNAPSHOT, full_run, rtol=1e-6)
     bad = []
     for c in changes:
+        if c.kind == "status" and (_allowed(c, ALLOWED_STATUS) or ("",))[0] == c.new:
+            continue
         allowed = _allowed(c)
         if c.kind != "moved" or allowed is None:
             bad.append(str(c))

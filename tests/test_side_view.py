@@ -654,6 +654,17 @@ def test_exact_fractional_side_view_against_a_wide_band_approximant(family, para
     assert exact["max_deflection_abs_error_mm"] < 1e-2
 
 
+def test_exact_fractional_integrator_above_first_order_has_unbounded_deflections():
+    """tpCsky with n < 1 on the side view: the force's fractional integral of the acceleration phase grows like
+    t^(1/n − 1), so do both deflections (null, as on the quarter car; the approximant sequence said 34 mm ± 7.7)."""
+    m = SideViewEvaluator().assess(make_controller("fo-skyhook", {"k_t": 2e4, "n": 0.9})).as_dict()
+    assert m["stable"] is True and m["ride_quality_pct_g"] > 0
+    assert m["max_deflection_front_mm"] is None and m["max_deflection_rear_mm"] is None
+    assert m["max_deflection_mm"] is None
+    bounded = SideViewEvaluator().assess(make_controller("fo-skyhook", {"k_t": 2e4, "n": 1.1})).as_dict()
+    assert bounded["max_deflection_mm"] > 0
+
+
 def test_exact_fractional_unstable_is_infeasible():
     from railtune.metrics.side_view_exact import ExactSideView
 

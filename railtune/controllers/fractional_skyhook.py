@@ -27,6 +27,7 @@ from railtune.controllers.skyhook import hpf_cutoff, hpf_damping
 from railtune.errors import ParameterError, ParameterTypeError, check_choice, check_positive
 from railtune.fractional import Zpk, oustaloup, refined_oustaloup, zpk_power_oustaloup, zpk_power_response
 from railtune.fractional.oustaloup import MAX_BAND_DECADES, check_order
+from railtune.fractional.rational import BandMargins
 from railtune.lti import StateSpace
 from railtune.lti.zpk_batch import Section, SectionedZpkBatch, StackedZpkBatch
 from railtune.models.quarter_car_batch import ClosedLoopBatch, close_active_loop_batch, loop_from_controller
@@ -34,10 +35,20 @@ from railtune.params import Param, param, parameters_of, validate_fields
 
 __all__ = ["APPROXIMATIONS", "APPROXIMATION_PARAMS", "Approximation", "parse_band", "FractionalSkyhook",
            "FractionalIntegratorSkyhook", "FractionalSelfZeroSkyhook", "FRACTIONAL_CLASSES", "approximant_batch",
-           "stacked_approximants", "vectorised_points", "fractional_quarter_car_batch",
+           "stacked_approximants", "vectorised_points", "low_frequency_exponent", "fractional_quarter_car_batch",
            "exact_response_batch"]
 
 APPROXIMATIONS = ("exact", "oustaloup", "refined-oustaloup")
+
+
+def low_frequency_exponent(family: str, n: float | np.ndarray) -> float | np.ndarray:
+    """β with K(s) ∝ s^β as s → 0 for the fractional family at integration order 1/n: tpCsky k_t s^(−1/n) (eq. (10))
+    −1/n; tiCsky k_t s^(−1/n) s²/(s² + 2ζω s + ω²) 2 − 1/n; tifCsky k_t (s/(s² + 2ζω s + ω²))^(1/n) 1/n."""
+    alpha = 1.0 / np.asarray(n, float)
+    exponents = {"fo-skyhook": -alpha, "fo-integrator-skyhook": 2.0 - alpha, "fo-self-zero-skyhook": alpha}
+    if family not in exponents:
+        raise ParameterError("family", family, "fo-skyhook, fo-integrator-skyhook or fo-self-zero-skyhook")
+    return exponents[family]
 
 
 def parse_band(value: Any) -> tuple[float, float]:
@@ -85,12 +96,18 @@ class Approximation:
         the cascade of sections (default; most accurate K(jω)) or the partial fraction form (better
         conditioned closed loops for high orders, used by the exact deflection sequences; points whose
         partial fractions cancel keep the cascade). Same transfer function either way.
+    margins : BandMargins
+        fo-self-zero-skyhook only: how far [decades] its Oustaloup bands extend beyond the ranges they must
+        cover (:class:`railtune.fractional.rational.BandMargins`; default 2 decades everywhere). A factor's
+        relative error where the loop responds is about α·10^(−margin) whatever the order, so a converged
+        approximant grows the margins with the order (the exact deflection sequences do).
     """
 
     method: str = "exact"
     order: int = 3
     band: tuple[float, float] = (1e-2, 1e2)
     realisation: str = "cascade"
+    margins: BandMargins = BandMargins()
 
     def __post_init__(self) -> None:
         check_choice("approx", self.method, APPROXIMATIONS)
@@ -108,6 +125,8 @@ class Approximation:
             raise ParameterError("band", f"{lo:g}:{hi:g}", f"LO:HI in rad/s with 1e-150 <= LO < HI <= 1e150 and at "
                                  f"most {MAX_BAND_DECADES:g} decades between them")
         object.__setattr__(self, "band", (lo, hi))
+        if not isinstance(self.margins, BandMargins):
+            raise ParameterError("margins", self.margins, "a BandMargins")
 
     @property
     def is_exact(self) -> bool:
@@ -162,6 +181,11 @@ class _Fractional:
     @property
     def is_rational(self) -> bool:
         return not self.approx.is_exact
+
+    @property
+    def low_frequency_exponent(self) -> float:
+        """β with K(s) ∝ s^β as s → 0 (:func:`low_frequency_exponent`)."""
+        return float(low_frequency_exponent(self.name, self.n))
 
     @property
     def alpha(self) -> float:
@@ -294,7 +318,7 @@ class FractionalSelfZeroSkyhook(_Fractional):
                                  "exact or oustaloup for fo-self-zero-skyhook (the refined filter approximates "
                                  "s^nu only)")
         return zpk_power_oustaloup(np.zeros(1), _hpf_poles(self.w_fc, self.zeta), 1.0, self.alpha, lo, hi,
-                                   self.approx.order)
+                                   self.approx.order, margin_decades=self.approx.margins)
 
 
 #: Family name → class.
@@ -374,9 +398,11 @@ def approximant_batch(family: str, params: dict[str, np.ndarray], approx: Approx
         hpf = Section(np.zeros((N, 1), complex), np.stack([r_up, r_lo], axis=1))
         return SectionedZpkBatch(p["k_t"] * hi ** frac, (*_first_order_sections(-cz, -cp), hpf))
     # tifCsky, (s/(s² + 2ζω s + ω²))^α by shifted Oustaloup factors (railtune.fractional.rational)
-    widen = 10.0 ** 2.0
-    cz0, cp0 = _oustaloup_corners(alpha, lo / widen * ones, hi * widen * ones, order)
-    gain = p["k_t"] * (hi * widen) ** alpha
+    margins = approx.margins
+    widen_low, widen_high = 10.0 ** margins.factor_low, 10.0 ** margins.factor_high
+    top = hi * 10.0 ** margins.power_high
+    cz0, cp0 = _oustaloup_corners(alpha, lo / 10.0 ** margins.power_low * ones, top * ones, order)
+    gain = p["k_t"] * top ** alpha
     sections = _first_order_sections(-cz0, -cp0)
     real = np.abs(r_up.imag) <= 1e-9 * np.abs(r_up)
     roots = [np.where(real, r_up.real, r_up), np.where(real, r_lo.real, np.conj(r_up))]
@@ -386,9 +412,9 @@ def approximant_batch(family: str, params: dict[str, np.ndarray], approx: Approx
         if j == 1:     # a conjugate pair shares the upper member's band
             lo_up, hi_up = _distance_range_batch(roots[0], lo, hi)
             lo_r, hi_r = np.where(real, lo_r, lo_up), np.where(real, hi_r, hi_up)
-        cz, cp = _oustaloup_corners(-alpha, lo_r / widen, hi_r * widen, order)
+        cz, cp = _oustaloup_corners(-alpha, lo_r / widen_low, hi_r * widen_high, order)
         shifted.append((r[:, None] - cz, r[:, None] - cp))
-        gain = gain * (hi_r * widen) ** -alpha
+        gain = gain * (hi_r * widen_high) ** -alpha
     # cascade order: from the highest corners down, the k-th section of the (s − r)^(−α) factors (gain
     # rising with ω) next to the k-th of s^α (gain falling), so the running product stays O(1). Measured
     # (min damping vs closed-loop poles in 60-digit arithmetic, 40 points, N = 3: median / worst error;

@@ -12,7 +12,7 @@ Approximants are :class:`Zpk` objects (roots, never expanded polynomials); ``Zpk
 
 from railtune.fractional.operators import fractional_power_response, tf_power_response, zpk_power_response
 from railtune.fractional.oustaloup import oustaloup, refined_oustaloup, split_order
-from railtune.fractional.rational import tf_power_oustaloup, zpk_power_oustaloup
+from railtune.fractional.rational import BandMargins, tf_power_oustaloup, zpk_power_oustaloup
 from railtune.fractional.simulation import GLResult, gl_derivative, gl_simulate, gl_weights, mittag_leffler
 from railtune.fractional.stability import CommensurateStability, commensurate_stability
 from railtune.fractional.zpk import Zpk
@@ -21,7 +21,7 @@ __all__ = [
     "Zpk",
     "fractional_power_response", "zpk_power_response", "tf_power_response",
     "oustaloup", "refined_oustaloup", "split_order",
-    "zpk_power_oustaloup", "tf_power_oustaloup",
+    "zpk_power_oustaloup", "tf_power_oustaloup", "BandMargins",
     "gl_weights", "gl_derivative", "gl_simulate", "GLResult", "mittag_leffler",
     "CommensurateStability", "commensurate_stability",
 ]

@@ -39,7 +39,9 @@ A lightly damped pair (small ζ) has a small ρ_min ≈ ζω_n, and its band ext
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -47,7 +49,39 @@ from railtune.errors import ParameterError, check_nonnegative, check_positive, c
 from railtune.fractional.oustaloup import _check_band, check_order, oustaloup
 from railtune.fractional.zpk import Zpk
 
-__all__ = ["zpk_power_oustaloup", "tf_power_oustaloup"]
+__all__ = ["zpk_power_oustaloup", "tf_power_oustaloup", "BandMargins"]
+
+
+@dataclass(frozen=True)
+class BandMargins:
+    """How far [decades] the Oustaloup bands of :func:`zpk_power_oustaloup` extend beyond the ranges they must
+    cover, each in [0, 10]: ``power_low``/``power_high`` below ω_b and above ω_h for the s^{mα} factor,
+    ``factor_low``/``factor_high`` below ρ_min and above ρ_max for each shifted factor (s − r)^a.
+
+    A factor's relative error at the edge of its range is about |a|·10^(−margin) whatever the order (the
+    module docstring), so an approximant converges only when the margins grow with the order. Where they
+    matter differs: a shifted factor's ρ_min ≈ |Re r| lies where the loop responds, the s^{mα} factor's
+    lower edge below it.
+    """
+
+    power_low: float = 2.0
+    power_high: float = 2.0
+    factor_low: float = 2.0
+    factor_high: float = 2.0
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            value = check_nonnegative("margin_decades", getattr(self, f.name), "decades")
+            if value > 10.0:
+                raise ParameterError("margin_decades", value, "a number in [0, 10] decades")
+            object.__setattr__(self, f.name, value)
+
+    @classmethod
+    def of(cls, margin_decades: float | BandMargins) -> BandMargins:
+        """``margin_decades`` as margins: one number for all four, or the margins themselves."""
+        if isinstance(margin_decades, BandMargins):
+            return margin_decades
+        return cls(margin_decades, margin_decades, margin_decades, margin_decades)
 
 
 def _distance_range(r: complex, omega_b: float, omega_h: float) -> tuple[float, float]:
@@ -61,11 +95,10 @@ def _distance_range(r: complex, omega_b: float, omega_h: float) -> tuple[float, 
 
 
 def _shifted_factor(r: complex, a: float, omega_b: float, omega_h: float, order: int,
-                    margin: float) -> Zpk:
+                    margins: BandMargins) -> Zpk:
     """(s − r)^a (for a complex r: (s − r)^a (s − r̄)^a) by Oustaloup in p = s − r."""
     lo, hi = _distance_range(r, omega_b, omega_h)
-    widen = 10.0 ** margin
-    base = oustaloup(a, lo / widen, hi * widen, order)
+    base = oustaloup(a, lo / 10.0 ** margins.factor_low, hi * 10.0 ** margins.factor_high, order)
     if abs(r.imag) == 0.0:
         return Zpk(base.zeros + r.real, base.poles + r.real, base.gain)
     zeros = np.concatenate([base.zeros + r, base.zeros + np.conj(r)])
@@ -92,7 +125,7 @@ def _upper_roots(name: str, roots: np.ndarray) -> tuple[int, list[complex]]:
 
 def zpk_power_oustaloup(zeros: Sequence[complex] | np.ndarray, poles: Sequence[complex] | np.ndarray,
                         gain: float, alpha: float, omega_b: float, omega_h: float, order: int = 9, *,
-                        margin_decades: float = 2.0) -> Zpk:
+                        margin_decades: float | BandMargins = 2.0) -> Zpk:
     """Rational approximant of (k Π(s − z)/Π(s − p))^α on [ω_b, ω_h] (method in the module docstring).
 
     Parameters
@@ -108,8 +141,9 @@ def zpk_power_oustaloup(zeros: Sequence[complex] | np.ndarray, poles: Sequence[c
     order : int
         Oustaloup pole/zero pairs per factor (per real root, per conjugate pair — which then contributes
         2·order pairs — and for the s^{mα} term).
-    margin_decades : float
-        How far [decades] each factor's Oustaloup band extends beyond the range it must cover.
+    margin_decades : float or BandMargins
+        How far [decades] each factor's Oustaloup band extends beyond the range it must cover (one number
+        for every factor and side, or :class:`BandMargins`).
 
     Returns
     -------
@@ -122,9 +156,7 @@ def zpk_power_oustaloup(zeros: Sequence[complex] | np.ndarray, poles: Sequence[c
     gain = check_positive("gain", gain)
     omega_b, omega_h = _check_band(omega_b, omega_h)
     order = check_order("order", order)
-    margin = check_nonnegative("margin_decades", margin_decades, "decades")
-    if margin > 10.0:
-        raise ParameterError("margin_decades", margin, "a number in [0, 10] decades")
+    margins = BandMargins.of(margin_decades)
     z = np.asarray(zeros, dtype=complex).ravel()
     p = np.asarray(poles, dtype=complex).ravel()
     mz, z_rep = _upper_roots("zeros", z)
@@ -132,17 +164,17 @@ def zpk_power_oustaloup(zeros: Sequence[complex] | np.ndarray, poles: Sequence[c
     result = Zpk(np.zeros(0), np.zeros(0), gain ** alpha)
     m = mz - mp
     if m != 0:
-        widen = 10.0 ** margin
-        result = result * oustaloup(m * alpha, omega_b / widen, omega_h * widen, order)
+        result = result * oustaloup(m * alpha, omega_b / 10.0 ** margins.power_low,
+                                    omega_h * 10.0 ** margins.power_high, order)
     for r in z_rep:
-        result = result * _shifted_factor(r, alpha, omega_b, omega_h, order, margin)
+        result = result * _shifted_factor(r, alpha, omega_b, omega_h, order, margins)
     for r in p_rep:
-        result = result * _shifted_factor(r, -alpha, omega_b, omega_h, order, margin)
+        result = result * _shifted_factor(r, -alpha, omega_b, omega_h, order, margins)
     return result
 
 
 def tf_power_oustaloup(num: Sequence[float], den: Sequence[float], alpha: float, omega_b: float,
-                       omega_h: float, order: int = 9, *, margin_decades: float = 2.0) -> Zpk:
+                       omega_h: float, order: int = 9, *, margin_decades: float | BandMargins = 2.0) -> Zpk:
     """:func:`zpk_power_oustaloup` for N/D given by polynomial coefficients (highest power first).
 
     Example (tifCsky, eq. (20) corrected): ``tf_power_oustaloup([1, 0], [1, 2*xi*w_fc, w_fc**2], 1/n,

@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["gauss_legendre_panels", "gauss_legendre_log", "refine_log_panels"]
+__all__ = ["gauss_legendre_panels", "gauss_legendre_log", "log_panel_edges", "refine_log_panels"]
 
 
 @functools.lru_cache(maxsize=8)
@@ -31,11 +31,16 @@ def gauss_legendre_panels(edges: np.ndarray, nodes: int) -> tuple[np.ndarray, np
     return f.ravel(), (0.5 * (b - a) * wq[None, :]).ravel()
 
 
+def log_panel_edges(f_lo: float, f_hi: float, panels_per_decade: int) -> np.ndarray:
+    """Edges in u = ln f of the panels of :func:`gauss_legendre_log` (node block k lies on panel k)."""
+    return np.linspace(np.log(f_lo), np.log(f_hi), int(np.ceil(np.log10(f_hi / f_lo) * panels_per_decade)) + 1)
+
+
 @functools.lru_cache(maxsize=16)
 def gauss_legendre_log(f_lo: float, f_hi: float, nodes: int, panels_per_decade: int) -> tuple[np.ndarray, np.ndarray]:
     """Nodes f [Hz] and weights for ∫ g(f) df as Gauss–Legendre panels in log f."""
     x, wq = _legendre(int(nodes))
-    edges = np.linspace(np.log(f_lo), np.log(f_hi), int(np.ceil(np.log10(f_hi / f_lo) * panels_per_decade)) + 1)
+    edges = log_panel_edges(f_lo, f_hi, panels_per_decade)
     a, b = edges[:-1, None], edges[1:, None]
     u = 0.5 * (b - a) * x[None, :] + 0.5 * (a + b)
     f = np.exp(u)

@@ -13,7 +13,7 @@ numbers (tests: 1e-9 relative), vectorised over the points:
   DEFLECTION_SEQUENCES`, each member built for all points by
   :func:`~railtune.controllers.fractional_skyhook.approximant_batch` and measured by
   :func:`~railtune.lti.batched.peak_abs_output_batch`; the finer value is returned, the difference to the
-  coarser one is its error estimate; unbounded responses (|H_def| growing as ω → 0) are ``inf``;
+  coarser one is its error estimate; unbounded responses (K ∝ s^β with β < −1 as s → 0) are ``inf``;
 * min damping — Newton's method on the exact χ(s) from the oscillatory poles of the finest approximant,
   all (point, candidate) pairs at once, with the acceptance rules of
   :func:`~railtune.metrics.fractional_exact.exact_poles`;
@@ -26,13 +26,18 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from railtune.controllers.fractional_skyhook import approximant_batch, exact_response_batch
+from railtune.controllers.fractional_skyhook import approximant_batch, exact_response_batch, low_frequency_exponent
 from railtune.controllers.registry import QUARTER_CAR_FAMILIES, make_controller
 from railtune.errors import ParameterError
 from railtune.lti.batched import modal_batch, peak_abs_output_batch, sensitivity_peak_batch
-from railtune.lti.quadrature import gauss_legendre_log
 from railtune.metrics.batch_quarter_car import _vehicle_arrays, close_active_loop_batch
-from railtune.metrics.fractional_exact import DEFLECTION_SEQUENCES, rhp_zero_count
+from railtune.metrics.fractional_exact import (
+    DEFLECTION_SEQUENCES,
+    deflection_error_estimate,
+    grows_without_bound,
+    rhp_zero_count,
+    ride_quality_from_response,
+)
 from railtune.models import QuarterCar
 from railtune.track import GradientProfile, VerticalIrregularity
 
@@ -40,7 +45,6 @@ __all__ = ["exact_response_batch", "assess_fractional_exact_batch"]
 
 FAMILIES = ("fo-skyhook", "fo-integrator-skyhook", "fo-self-zero-skyhook")
 ALL_METRICS = frozenset({"ride_quality_pct_g", "max_deflection_mm", "min_damping_pct", "sensitivity_peak"})
-GRAVITY_PCT = 100.0 / 9.81
 #: Eigenvector condition κ_F up to which the deflection approximants' peak is taken from their modal response.
 #: Their 40-50 Oustaloup pairs over many decades have κ_F ≈ 6e6-9e7 (tifCsky), above the general limits (1e6 for
 #: the peak, 1e7 for the modal form), which would send every point to the per-point FOH method (31 ms of the
@@ -69,26 +73,14 @@ def _stability(family, p, m, k_s, points) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _ride_quality(family, p, m, k_s, psd_level) -> tuple[np.ndarray, np.ndarray]:
-    """(ride quality [%g], error bound [%g]) as :func:`~railtune.metrics.fractional_exact.exact_ride_quality`."""
-    f_lo, f_hi = 1e-4, 1e4
+    """(ride quality [%g], error bound [%g]) by :func:`~railtune.metrics.fractional_exact.
+    ride_quality_from_response`."""
+    def h2(f: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        s = np.broadcast_to(2j * np.pi * f, (rows.size, f.size))
+        sub = {k: v[rows] for k, v in p.items()}
+        return np.abs(k_s[rows, None] * s / _chi(m[rows], k_s[rows], exact_response_batch(family, sub, s), s)) ** 2
 
-    def h2(f: np.ndarray) -> np.ndarray:
-        s = np.broadcast_to(2j * np.pi * f, (m.size, f.size))
-        return np.abs(k_s[:, None] * s / _chi(m, k_s, exact_response_batch(family, p, s), s)) ** 2
-
-    f20, w20 = gauss_legendre_log(f_lo, f_hi, 20, 4)
-    f10, w10 = gauss_legendre_log(f_lo, f_hi, 10, 4)
-    total = h2(f20) @ w20
-    err = np.abs(total - h2(f10) @ w10)
-    tail_hi = (k_s / m) ** 2 / (4 * np.pi ** 2 * f_hi)
-    tail_lo = 4 * np.pi ** 2 * f_lo ** 3 / 3
-    edge = h2(np.array([f_hi, f_lo]))
-    dev_hi = np.abs(edge[:, 0] / ((k_s / m) ** 2 / (2 * np.pi * f_hi) ** 2) - 1.0)
-    dev_lo = np.abs(edge[:, 1] / (2 * np.pi * f_lo) ** 2 - 1.0)
-    var = psd_level * (total + tail_hi + tail_lo)
-    var_err = psd_level * (err + dev_hi * tail_hi + dev_lo * tail_lo)
-    sigma = np.sqrt(var)
-    return GRAVITY_PCT * sigma, GRAVITY_PCT * var_err / (2 * sigma)
+    return ride_quality_from_response(h2, k_s, m, psd_level)
 
 
 def _newton_poles(family, p, m, k_s, guesses: np.ndarray, tol: float = 1e-10) -> np.ndarray:
@@ -136,7 +128,7 @@ def assess_fractional_exact_batch(vehicle_params: Mapping[str, np.ndarray] | Qua
     Same keys and conventions as :func:`~railtune.metrics.batch_quarter_car.assess_quarter_car_batch`
     (NaN: unstable or not computed; ``inf`` max deflection: unbounded), plus the diagnostics
     ``_rhp_zeros``, ``_ride_quality_error_pct_g``, ``_deflection_error_mm`` (NaN without
-    ``error_estimate``, which then uses the first, cheaper member of the deflection sequence, as the
+    ``error_estimate``, which then uses the finest member of the deflection sequence alone, as the
     single-point path does for optimisers), ``_fallback_stability`` and ``_fallback_peak``.
     ``only`` limits the work to the named metrics.
     """
@@ -185,39 +177,43 @@ def assess_fractional_exact_batch(vehicle_params: Mapping[str, np.ndarray] | Qua
         rq, rq_err = _ride_quality(family, ps, ms_, ks_, irregularity.velocity_psd_level)
         out["ride_quality_pct_g"][idx], out["_ride_quality_error_pct_g"][idx] = rq, rq_err
     if {"max_deflection_mm", "min_damping_pct"} & want:
-        w3 = np.array([1e-12, 1e-10, 1e-8])
-        s3 = np.broadcast_to(1j * w3, (idx.size, 3))
-        K3 = exact_response_batch(family, ps, s3)
-        h = np.abs((ms_[:, None] + K3) * s3 / _chi(ms_, ks_, K3, s3))
-        unbounded = (h[:, 0] > 1.5 * h[:, 2]) & (h[:, 0] > h[:, 1]) & (h[:, 1] > h[:, 2])
+        unbounded = grows_without_bound(low_frequency_exponent(family, ps["n"]))
+        bounded = np.nonzero(~unbounded)[0]
         sequence = DEFLECTION_SEQUENCES[family]
-        # as the single-point path: unbounded points (and every point without the error estimate) stop at
-        # the first member of the sequence, the others take the finest and the difference as the error
-        members = sequence if error_estimate and not np.all(unbounded) else sequence[:1]
+        # as the single-point path: bounded points take the whole sequence (the difference of the last two giving
+        # the error estimate) or, without the estimate, the finest member alone; unbounded points have no peak
+        # to find, and take Newton's starting points from the first member
+        members = sequence if error_estimate else sequence[-1:]
         tk, uk = gradient.velocity_knots()
-        vals, lams = [], []
-        for approx in members:
-            Ak, Bk, Ck, Dk = approximant_batch(family, ps, approx).to_ss(approx.realisation)
-            A, B, _, C_defl = close_active_loop_batch(ms_, ks_, Ak, Bk, Ck, Dk, measured="zm_ddot")
+        sub = {k: v[bounded] for k, v in ps.items()}
+        vals, modal = [], None
+        for approx in members if bounded.size else ():
+            Ak, Bk, Ck, Dk = approximant_batch(family, sub, approx).to_ss(approx.realisation)
+            A, B, _, C_defl = close_active_loop_batch(ms_[bounded], ks_[bounded], Ak, Bk, Ck, Dk, measured="zm_ddot")
             modal = modal_batch(A, cond_limit=DEFLECTION_COND_LIMIT)
             if not np.all(modal.stable):
-                i = int(idx[np.nonzero(~modal.stable)[0][0]])
+                i = int(idx[bounded[np.nonzero(~modal.stable)[0][0]]])
                 raise ParameterError("approximant", approx, "a stable approximant of a stable exact loop",
                                      "design point " + ", ".join(f"{k}={v[i]:g}" for k, v in p.items()))
             pk = peak_abs_output_batch(A, B, C_defl, None, tk, uk[:, 0], modal=modal, cond_limit=DEFLECTION_COND_LIMIT)
             vals.append(1e3 * pk.peak)
-            lams.append(modal.lam)
-            out["_fallback_peak"][idx] |= pk.fallback
-        if len(members) > 1:
-            out["_deflection_error_mm"][idx] = np.where(unbounded, np.nan, np.abs(vals[-1] - vals[-2]))
+            out["_fallback_peak"][idx[bounded]] |= pk.fallback
+        if len(vals) > 1:
+            out["_deflection_error_mm"][idx[bounded]] = deflection_error_estimate(vals[-2], vals[-1])
         if "max_deflection_mm" in want:
-            out["max_deflection_mm"][idx] = np.where(unbounded, np.inf, np.where(unbounded, vals[0], vals[-1]))
+            out["max_deflection_mm"][idx[unbounded]] = np.inf
+            if vals:
+                out["max_deflection_mm"][idx[bounded]] = vals[-1]
         if "min_damping_pct" in want:
             zmin = np.full(idx.size, np.inf)
-            for rows, lam in ((np.nonzero(unbounded)[0], lams[0]), (np.nonzero(~unbounded)[0], lams[-1])):
-                if rows.size == 0:
-                    continue
-                lam = lam[rows]
+            seeds = [(bounded, modal.lam)] if modal is not None else []
+            rows = np.nonzero(unbounded)[0]
+            if rows.size:
+                Ak, Bk, Ck, Dk = approximant_batch(family, {k: v[rows] for k, v in ps.items()}, sequence[0]).to_ss(
+                    sequence[0].realisation)
+                A = close_active_loop_batch(ms_[rows], ks_[rows], Ak, Bk, Ck, Dk, measured="zm_ddot")[0]
+                seeds.append((rows, np.linalg.eigvals(A)))
+            for rows, lam in seeds:
                 cand = np.where(np.abs(lam.imag) > 1e-3 * np.abs(lam), lam, np.nan)
                 poles = _newton_poles(family, {k: v[rows] for k, v in ps.items()}, ms_[rows], ks_[rows], cand)
                 with np.errstate(invalid="ignore"):

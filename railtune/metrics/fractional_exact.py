@@ -10,22 +10,25 @@ With the body acceleration fed back through K(s) (f_a = −K z̈_m) the closed l
   points and HPF poles lie in Re s ≤ 0), χ(0) = k_s and χ ~ m s² at infinity, so the number of zeros in the
   right half plane is Z = 1 − Δarg χ(jω)|₀^∞ / π. Stable iff Z = 0 (the unwrapped phase is tracked on an
   adaptively refined grid, steps < π/8);
-* ride quality — composite Gauss–Legendre quadrature (log f) of S₀|H_acc(j2πf)|² on [f_lo, f_hi] plus the
-  asymptotic tails (|H| → k_s/(m ω) above, |H| → ω below), with the quadrature error estimate plus a bound
-  on the tail error returned;
+* ride quality — composite Gauss–Legendre quadrature (log f) of S₀|H_acc(j2πf)|² on [f_lo, f_hi], refined
+  adaptively where a lightly damped resonance is narrower than a panel, plus the asymptotic tails
+  (|H| → k_s/(m ω) above, |H| → ω below), with the quadrature error estimate plus a bound on the tail error
+  returned;
 * min damping — the zeros of χ on the principal sheet, found by Newton's method on the exact χ from the
   poles of a converged wide-band approximant (approximant poles that are only the rational picture of the
   branch cut do not converge and are discarded);
-* max deflection — from a sequence of wide-band Oustaloup approximants of increasing density (band
-  :data:`DEFLECTION_SEQUENCES`): the finer value is returned with the difference between
-  the two as its error estimate; :mod:`railtune.fractional.simulation` (Grünwald–Letnikov) validates this
-  in the tests. No low-order approximant is used silently;
+* max deflection — from a sequence of wide-band Oustaloup approximants of increasing density and, for
+  tifCsky, band margins (:data:`DEFLECTION_SEQUENCES`): the finer value is returned with the difference
+  between the two (at least :data:`DEFLECTION_RELATIVE_FLOOR` of it) as its error estimate;
+  :mod:`railtune.fractional.simulation` (Grünwald–Letnikov) and an exact inverse Laplace transform validate
+  this in the tests. No low-order approximant is used silently;
 * ‖S‖∞ — peak of the exact S(jω) = (m s² + k_s)/χ(s).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,26 +38,39 @@ from railtune.comfort.ride_quality import to_pct_g
 from railtune.comfort.weighting import weighting_filter
 from railtune.controllers.fractional_skyhook import Approximation
 from railtune.errors import ParameterError
+from railtune.fractional import BandMargins
 from railtune.lti import peak_abs_output
 from railtune.lti.peaks import response_peak
-from railtune.lti.quadrature import gauss_legendre_log
+from railtune.lti.quadrature import gauss_legendre_log, log_panel_edges, refine_log_panels
 from railtune.metrics.quarter_car_metrics import UNSTABLE, QuarterCarMetrics, vertical_loop_metrics
 from railtune.models import QuarterCar
 from railtune.track import GradientProfile, VerticalIrregularity
 
-__all__ = ["ExactDiagnostics", "assess_exact", "rhp_zero_count", "exact_ride_quality", "exact_poles", "newton_zeros",
-           "converged_deflection"]
+__all__ = ["ExactDiagnostics", "assess_exact", "rhp_zero_count", "exact_ride_quality", "ride_quality_from_response",
+           "exact_poles", "newton_zeros", "converged_deflection", "deflection_error_estimate",
+           "grows_without_bound"]
 
 #: Approximant sequences for the converged deflection, per family: tpCsky and tiCsky widen the band at
-#: about five pole/zero pairs per decade; tifCsky (3 factors) grows the density on [1e-3, 1e3] rad/s, which
-#: keeps its modal realisation well conditioned. Checked against Grünwald–Letnikov and wider/denser
-#: approximants in tests/test_fractional_exact.py.
+#: about five pole/zero pairs per decade. tifCsky's shifted factors (s − r)^(−α) carry about α·10^(−margin) at
+#: |s − r| ≈ |Re r|, where the loop responds, whatever the order (railtune.fractional.rational), so its
+#: sequence grows the band margins with the order; the s^α factor's lower margin stays at 3 decades (below
+#: 1e-5 rad/s nothing moves the deflection, and wider margins there or everywhere push κ of the closed loop's
+#: eigenvectors above DEFLECTION_COND_LIMIT at some points). Checked against an exact inverse Laplace transform
+#: (de Hoog, 25-35 digits) at 24 random tifCsky points (tests/data/fractional-deflection-reference.json): the two
+#: members are within 8.0e-5 and 9.3e-6 of it (relative; the margin-2 sequence before was 7.7e-3 low). Also
+#: checked against Grünwald–Letnikov and wider/denser approximants in tests/test_fractional_exact.py.
 _WIDE = (Approximation("oustaloup", 40, (1e-4, 1e4)), Approximation("oustaloup", 50, (1e-5, 1e5)))
 DEFLECTION_SEQUENCES = {
     "fo-skyhook": _WIDE,
     "fo-integrator-skyhook": _WIDE,
-    "fo-self-zero-skyhook": (Approximation("oustaloup", 18, (1e-3, 1e3)), Approximation("oustaloup", 24, (1e-3, 1e3))),
+    "fo-self-zero-skyhook": (Approximation("oustaloup", 24, (1e-2, 1e2), margins=BandMargins(3.0, 4.0, 4.0, 4.0)),
+                             Approximation("oustaloup", 30, (1e-2, 1e2), margins=BandMargins(3.0, 5.0, 5.0, 4.0))),
 }
+#: Least relative error estimate of a converged deflection: where the two members agree closer than this, the
+#: exact references above still differ from the finer one by up to 1.0e-5 (tpCsky), 8.9e-6 (tiCsky) and 9.3e-6
+#: (tifCsky) — the approximants' remaining band limitation and the modal response's round-off — so the
+#: difference alone would understate the error.
+DEFLECTION_RELATIVE_FLOOR = 2e-5
 
 
 @dataclass(frozen=True)
@@ -110,34 +126,71 @@ def exact_n_mv(vehicle: QuarterCar, controller, psd_level: float, wb: str = "en1
     return n_mv_from_psd(N_MV_GRID_HZ, z=np.concatenate([[0.0], G]))
 
 
-def exact_ride_quality(vehicle: QuarterCar, controller, psd_level: float, f_lo: float = 1e-4,
-                       f_hi: float = 1e4, panels_per_decade: int = 4) -> tuple[float, float]:
-    """(ride quality [%g], error bound [%g]) for a white one-sided track-velocity PSD (module docstring).
+#: Relative accuracy [-] of the exact ride quality: a panel whose 20- and 10-node values differ by more than its
+#: share of it (on the variance, 2× this) is refined adaptively (:func:`railtune.lti.quadrature.refine_log_panels`).
+#: A closed-loop pole damped a few per cent makes a resonance narrower than a panel, which both fixed rules can
+#: miss alike: with 4 panels a decade alone the ride quality was 7.6 % off at ζ = 1.25 % and 5.3 % off at 0.74 %,
+#: its estimate 60 times too small (an independent scipy.quad reference at 78 random points, 2026-12-24).
+RIDE_QUALITY_RTOL = 1e-7
 
-    Composite Gauss–Legendre in log f on [f_lo, f_hi] (``panels_per_decade`` panels, 20 nodes each), the
-    error estimated by the difference to the 10-node rule on the same panels, plus the asymptotic tails
-    and a bound on their error from the deviation of |H|² from its asymptote at the band edges.
+
+def ride_quality_from_response(h2, k_s: np.ndarray, m: np.ndarray, psd_level: float, f_lo: float = 1e-4,
+                               f_hi: float = 1e4, panels_per_decade: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """(ride quality [%g], error bound [%g]) per point from ``h2(f, rows)`` = |z̈_m/ż_r|²(j2πf) (rows × f) for a
+    white one-sided track-velocity PSD ``psd_level`` [m²/s² per Hz]: the single-point and batched exact paths.
+
+    Composite Gauss–Legendre in log f on [f_lo, f_hi] (``panels_per_decade`` panels, 20 nodes each), each panel's
+    error estimated by the difference to the 10-node rule on it; panels where that exceeds their share of
+    :data:`RIDE_QUALITY_RTOL` are refined by halving until it does not. Beyond the band the asymptotic tails
+    (|H| → ω below, k_s/(m ω) above), with a bound on their error from the deviation of |H|² from its asymptote
+    at the band edges.
     """
-    k, m = vehicle.k_s, vehicle.m
-
-    def h2(f: np.ndarray) -> np.ndarray:
-        w = 2 * np.pi * np.asarray(f, float)
-        return np.abs(k * 1j * w / _chi_jw(vehicle, controller, w)) ** 2
-
     f20, w20 = gauss_legendre_log(f_lo, f_hi, 20, panels_per_decade)
     f10, w10 = gauss_legendre_log(f_lo, f_hi, 10, panels_per_decade)
-    total = float(np.sum(w20 * h2(f20)))
-    err = abs(total - float(np.sum(w10 * h2(f10))))
-    tail_hi = (k / m) ** 2 / (4 * np.pi ** 2 * f_hi)
+    every = np.arange(k_s.size)
+    H20, H10 = h2(f20, every), h2(f10, every)
+    total = H20 @ w20
+    err = np.abs(total - H10 @ w10)
+    tail_hi = (k_s / m) ** 2 / (4 * np.pi ** 2 * f_hi)
     tail_lo = 4 * np.pi ** 2 * f_lo ** 3 / 3
-    edge = h2(np.array([f_hi, f_lo]))
-    # tail error: relative deviation of |H|² from its asymptote at the band edges bounds the tails' error
-    dev_hi = abs(edge[0] / ((k / m) ** 2 / (2 * np.pi * f_hi) ** 2) - 1.0)
-    dev_lo = abs(edge[1] / (2 * np.pi * f_lo) ** 2 - 1.0)
+    edge = h2(np.array([f_hi, f_lo]), every)
+    dev_hi = np.abs(edge[:, 0] / ((k_s / m) ** 2 / (2 * np.pi * f_hi) ** 2) - 1.0)
+    dev_lo = np.abs(edge[:, 1] / (2 * np.pi * f_lo) ** 2 - 1.0)
+    # per panel: points whose panels disagree beyond their share are refined there (the others keep their
+    # values bit for bit)
+    panels20 = (H20 * w20).reshape(k_s.size, -1, 20).sum(axis=2)
+    diff = np.abs(panels20 - (H10 * w10).reshape(k_s.size, -1, 10).sum(axis=2))
+    npan = panels20.shape[1]
+    tol = 2.0 * RIDE_QUALITY_RTOL * (total + tail_hi + tail_lo)
+    bad = diff > (tol / npan)[:, None]
+    edges = log_panel_edges(f_lo, f_hi, panels_per_decade)
+    for i in np.nonzero(bad.any(axis=1))[0]:
+        sel = bad[i]
+        refined, refined_err = refine_log_panels(functools.partial(_row_response, h2, np.array([i])), edges[:-1][sel],
+                                                 edges[1:][sel], panels20[i, sel], tol[i] * float(sel.sum()) / npan, 20)
+        total[i] = float(panels20[i, ~sel].sum()) + refined
+        err[i] = float(diff[i, ~sel].sum()) + refined_err
     var = psd_level * (total + tail_hi + tail_lo)
     var_err = psd_level * (err + dev_hi * tail_hi + dev_lo * tail_lo)
     sigma = np.sqrt(var)
-    return float(to_pct_g(sigma)), float(to_pct_g(var_err / (2 * sigma)))
+    return to_pct_g(sigma), to_pct_g(var_err / (2 * sigma))
+
+
+def _row_response(h2, rows: np.ndarray, f: np.ndarray) -> np.ndarray:
+    return h2(f, rows)[0]
+
+
+def exact_ride_quality(vehicle: QuarterCar, controller, psd_level: float, f_lo: float = 1e-4,
+                       f_hi: float = 1e4, panels_per_decade: int = 4) -> tuple[float, float]:
+    """(ride quality [%g], error bound [%g]) of one design point (:func:`ride_quality_from_response`)."""
+    k, m = vehicle.k_s, vehicle.m
+
+    def h2(f: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        w = 2 * np.pi * np.asarray(f, float)
+        return np.abs(k * 1j * w / _chi_jw(vehicle, controller, w))[None, :] ** 2
+
+    rq, err = ride_quality_from_response(h2, np.array([k]), np.array([m]), psd_level, f_lo, f_hi, panels_per_decade)
+    return float(rq[0]), float(err[0])
 
 
 def _with_approx(controller, approx: Approximation):
@@ -152,25 +205,42 @@ def converged_deflection(vehicle: QuarterCar, controller, gradient: GradientProf
     lobes: tuple[float, ...] = ()
     loop = None
     sequence = DEFLECTION_SEQUENCES[controller.name]
-    # without the error estimate (optimisers) the first, cheaper member is used; the final optimum is
-    # re-assessed with the whole sequence
-    for approx in (sequence if error_estimate else sequence[:1]):
+    # without the error estimate (optimisers) only the finest member is evaluated: the value an optimiser
+    # constrains is then the value reported for its optimum, which is re-assessed with the estimate
+    for approx in (sequence if error_estimate else sequence[-1:]):
         loop = vehicle.close(_with_approx(controller, approx))
         if not loop.is_stable():
             raise ParameterError("approximant", approx, "a stable approximant of a stable exact loop")
         res = peak_abs_output(loop.select(outputs="deflection"), tk, uk, 0)
         vals.append(res.peak * 1e3)
         lobes = tuple(v * 1e3 for v in res.lobes)
-    return vals[-1], (abs(vals[-1] - vals[-2]) if error_estimate else float("nan")), loop, lobes
+    return vals[-1], (deflection_error_estimate(vals[-2], vals[-1]) if error_estimate else float("nan")), loop, lobes
+
+
+def deflection_error_estimate(coarse_mm, fine_mm):
+    """Error estimate [mm] of the finer member of a deflection sequence: the difference to the coarser one,
+    at least :data:`DEFLECTION_RELATIVE_FLOOR` of the value (scalars or arrays)."""
+    return np.maximum(np.abs(np.subtract(fine_mm, coarse_mm)), DEFLECTION_RELATIVE_FLOOR * np.abs(fine_mm))
+
+
+def grows_without_bound(low_frequency_exponent: float | np.ndarray) -> np.ndarray:
+    """Whether the gradient-entry deflection of a loop with K(s) ∝ s^β as s → 0 grows without bound: β < −1
+    (:func:`deflection_unbounded`; the side view's suspensions carry the same H_def ∝ s^(1 + β) at s → 0)."""
+    return np.less(1.0 + np.asarray(low_frequency_exponent, float), 0.0)
 
 
 def deflection_unbounded(vehicle: QuarterCar, controller) -> bool:
-    """True when |H_def(jω)| = |(m + K) jω/χ(jω)| still grows as ω → 0 (checked over 1e-12…1e-8 rad/s).
+    """True when the deflection after the gradient entry grows without bound.
 
-    The gradient input is a ramp of track velocity held at a constant: the deflection settles iff
-    H_def(s) stays bounded at s → 0 (final value theorem); a fractional integrator of order above one
-    in K makes it grow like s^(1 − 1/n).
+    The input is a ramp of track velocity held at a constant: the deflection settles iff H_def(s) =
+    (m + K(s)) s/χ(s) stays bounded as s → 0 (final value theorem). With K(s) ∝ s^β there (χ(0) = k_s), H_def ∝
+    s^(1 + β): unbounded iff β < −1 — tpCsky with n < 1, growing like t^(1/n − 1), however slowly (n = 0.976
+    grows like t^0.024). A controller without ``low_frequency_exponent`` is judged from |H_def(jω)| still
+    growing over 1e-12…1e-8 rad/s, which misses such slow growth.
     """
+    beta = getattr(controller, "low_frequency_exponent", None)
+    if beta is not None:
+        return bool(grows_without_bound(beta))
     w = np.array([1e-12, 1e-10, 1e-8])
     s = 1j * w
     h = np.abs((vehicle.m + controller.exact_freqresp(w)) * s / _chi_jw(vehicle, controller, w))
@@ -240,21 +310,22 @@ def assess_exact(vehicle: QuarterCar, controller, gradient: GradientProfile, irr
     if "n_mv" in want:
         nmv = exact_n_mv(vehicle, controller, irregularity.velocity_psd_level)
     lobes = None
-    # |H_def(jω)| growing without bound as ω → 0: the response to the gradient's step in track velocity grows
-    # like a power of t (e.g. t^(1/n − 1) for tpCsky with n < 1), so the max deflection is infinite
-    unbounded = bool({"max_deflection_mm", "deflection_lobes_mm"} & want) and deflection_unbounded(vehicle,
-                                                                                                  controller)
-    if {"max_deflection_mm", "min_damping_pct", "deflection_lobes_mm"} & want:
-        defl, defl_err, loop, lobes = converged_deflection(vehicle, controller, gradient,
-                                                           error_estimate=only is None and not unbounded)
-        if unbounded:
+    loop = None
+    if {"max_deflection_mm", "deflection_lobes_mm"} & want:
+        if deflection_unbounded(vehicle, controller):
+            # the response to the gradient's step in track velocity grows like t^(1/n − 1): no peak to find
             defl, lobes = float("inf"), (float("inf"),)
-        if "min_damping_pct" in want:
-            approx_poles = loop.poles()
-            # candidate closed-loop poles: the oscillatory ones (real approximant poles picture the branch cut)
-            cands = approx_poles[np.abs(approx_poles.imag) > 1e-3 * np.abs(approx_poles)]
-            poles = exact_poles(vehicle, controller, cands)
-            zeta = 100.0 * float(np.min(-poles.real / np.abs(poles))) if poles.size else None
+        else:
+            defl, defl_err, loop, lobes = converged_deflection(vehicle, controller, gradient,
+                                                               error_estimate=only is None)
+    if "min_damping_pct" in want:
+        if loop is None:    # Newton's starting points only: the first member, stable or not
+            loop = vehicle.close(_with_approx(controller, DEFLECTION_SEQUENCES[controller.name][0]))
+        approx_poles = loop.poles()
+        # candidate closed-loop poles: the oscillatory ones (real approximant poles picture the branch cut)
+        cands = approx_poles[np.abs(approx_poles.imag) > 1e-3 * np.abs(approx_poles)]
+        poles = exact_poles(vehicle, controller, cands)
+        zeta = 100.0 * float(np.min(-poles.real / np.abs(poles))) if poles.size else None
     w = np.logspace(-4, 4, 4001)
     if "sensitivity_peak" in want:
         ms = response_peak(vehicle.sensitivity(controller), w, limits=(1.0, 1.0))[0]

@@ -38,7 +38,12 @@ from railtune.lti.margins import multiloop_disk_margin
 from railtune.lti.peaks import sensitivity_peak_of
 from railtune.lti.quadrature import gauss_legendre_panels
 from railtune.metrics.batch_side_view import loop_deflections_mm
-from railtune.metrics.fractional_exact import DEFLECTION_SEQUENCES, newton_zeros
+from railtune.metrics.fractional_exact import (
+    DEFLECTION_SEQUENCES,
+    deflection_error_estimate,
+    grows_without_bound,
+    newton_zeros,
+)
 
 __all__ = ["ExactSideView", "EXACT_BAND_HZ", "loop_set_metrics", "panel_edges", "band_variances"]
 
@@ -223,14 +228,20 @@ class ExactSideView:
         return sigma[:4], sigma[4:], float(np.max(err[:3]))
 
     def deflections(self) -> tuple[dict[str, float], float, Any]:
-        """({side: max deflection [mm]}, error estimate [mm], the finer approximant's closed loop)."""
+        """({side: max deflection [mm]}, error estimate [mm], the finer approximant's closed loop); ``inf`` (no
+        estimate) where the deflection grows without bound (:func:`~railtune.metrics.fractional_exact.
+        grows_without_bound`: tpCsky with n < 1)."""
+        unbounded = bool(grows_without_bound(self.controller.low_frequency_exponent))
+        sequence = DEFLECTION_SEQUENCES[self.controller.name]
         vals, loop = [], None
-        for approx in DEFLECTION_SEQUENCES[self.controller.name]:
+        for approx in (sequence[-1:] if unbounded else sequence):
             loop = self.vehicle.close(dataclasses.replace(self.controller, approx=approx))
             if not loop.is_stable():
                 raise ParameterError("approximant", approx, "a stable approximant of a stable exact loop")
             vals.append(loop_deflections_mm(loop, self.ev.scenario, self.ev.delays))
-        err = float(np.max(np.abs(vals[-1] - vals[-2])))
+        if unbounded:
+            return {"front": float("inf"), "rear": float("inf")}, float("nan"), loop
+        err = float(np.max(deflection_error_estimate(vals[-2], vals[-1])))
         return {"front": float(vals[-1][0]), "rear": float(vals[-1][1])}, err, loop
 
     def _loop_at_actuators(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
