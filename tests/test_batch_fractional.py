@@ -85,13 +85,16 @@ def test_stacked_realisation_has_the_roots_response(n, w_fc, zeta, family):
     np.testing.assert_allclose(G, ref, rtol=1e-7)
 
 
-@pytest.mark.parametrize("family", list(REGION))
-def test_batched_metrics_equal_single_point(family):
+WIDE_MARGIN = {**OUSTALOUP, "approx_order": 9, "approx_margin": 3}
+
+
+@pytest.mark.parametrize("family, spec", [*((f, OUSTALOUP) for f in REGION), ("fo-self-zero-skyhook", WIDE_MARGIN)])
+def test_batched_metrics_equal_single_point(family, spec):
     p = _points(family, 24, 2)
-    out = assess_fractional_batch(None, family, p, OUSTALOUP)
+    out = assess_fractional_batch(None, family, p, spec)
     car = QuarterCar()
     for i in range(24):
-        ref = assess_quarter_car(car, make_controller(family, {**OUSTALOUP, **{k: v[i] for k, v in p.items()}}))
+        ref = assess_quarter_car(car, make_controller(family, {**spec, **{k: v[i] for k, v in p.items()}}))
         ref = ref.as_dict()
         assert bool(out["stable"][i]) == ref["stable"]
         if not ref["stable"]:
@@ -112,6 +115,26 @@ def test_one_by_one_points_join_the_batch():
                                                                    {**spec, **{k: v[i] for k, v in p.items()}}))
             for k in METRICS:
                 assert out[k][i] == pytest.approx(getattr(ref, k), rel=1e-9), (spec["approx"], k, i)
+
+
+def test_approx_margin_is_tifcskys_setting():
+    """approx_margin (tifCsky only) widens every band of its approximant: the roots of BandMargins.of(margin), a
+    magnitude error near the factors' corners 30 times smaller at 4 decades than at 2 (24 pairs); other families
+    reject it."""
+    ctrl = make_controller("fo-self-zero-skyhook", {"k_t": 190e3, "n": 0.71, "w_fc": 2.02, "zeta": 0.62,
+                                                    "approx": "oustaloup", "approx_order": 24, "approx_margin": 4})
+    assert ctrl.approx.margins == BandMargins.of(4.0)
+    w = np.logspace(-1, 1, 41)
+    err = {}
+    for m in (BandMargins(), ctrl.approx.margins):
+        response = dataclasses.replace(ctrl, approx=dataclasses.replace(ctrl.approx, margins=m)).freqresp(w)
+        err[m] = np.max(np.abs(np.abs(response / ctrl.exact_freqresp(w)) - 1))
+    assert err[BandMargins.of(4.0)] < 0.04 * err[BandMargins()]
+    with pytest.raises(ParameterError, match="approx_margin"):
+        make_controller("fo-skyhook", {"k_t": 4e4, "n": 1.1, "approx_margin": 3})
+    with pytest.raises(ParameterError, match="approx_margin=11"):
+        make_controller("fo-self-zero-skyhook", {"k_t": 190e3, "n": 0.71, "w_fc": 2.02, "zeta": 0.62,
+                                                 "approx_margin": 11})
 
 
 def test_batch_rejects_bad_points_like_one_point():

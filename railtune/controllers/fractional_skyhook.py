@@ -33,10 +33,10 @@ from railtune.lti.zpk_batch import Section, SectionedZpkBatch, StackedZpkBatch
 from railtune.models.quarter_car_batch import ClosedLoopBatch, close_active_loop_batch, loop_from_controller
 from railtune.params import Param, param, parameters_of, validate_fields
 
-__all__ = ["APPROXIMATIONS", "APPROXIMATION_PARAMS", "Approximation", "parse_band", "FractionalSkyhook",
-           "FractionalIntegratorSkyhook", "FractionalSelfZeroSkyhook", "FRACTIONAL_CLASSES", "approximant_batch",
-           "stacked_approximants", "vectorised_points", "low_frequency_exponent", "fractional_quarter_car_batch",
-           "exact_response_batch"]
+__all__ = ["APPROXIMATIONS", "APPROXIMATION_PARAMS", "APPROX_MARGIN_PARAM", "Approximation", "parse_band",
+           "FractionalSkyhook", "FractionalIntegratorSkyhook", "FractionalSelfZeroSkyhook", "FRACTIONAL_CLASSES",
+           "approximant_batch", "stacked_approximants", "vectorised_points", "low_frequency_exponent",
+           "fractional_quarter_car_batch", "exact_response_batch"]
 
 APPROXIMATIONS = ("exact", "oustaloup", "refined-oustaloup")
 
@@ -77,6 +77,13 @@ APPROXIMATION_PARAMS: tuple[Param, ...] = (
     Param("band", "0.01:100", "rad/s", "approximation band LO:HI", "fo-skyhook-2018 §6 (1e-2 to 1e2 rad/s)",
           kind="text"),
 )
+
+#: tifCsky's further setting: its Oustaloup factors' band margin (:class:`railtune.fractional.rational.BandMargins`,
+#: one number for every factor and side). 2 decades leave about α·1 % where |s − r| ≈ |Re r|, whatever the order.
+APPROX_MARGIN_PARAM = Param("approx_margin", 2.0, "decades",
+                            "Oustaloup band margin beyond the range each factor must cover",
+                            "railtune (shifted Oustaloup factors: error ≈ α·10^-margin at the factor's corner)",
+                            low=0.0, high=10.0)
 
 
 @dataclass(frozen=True)
@@ -133,15 +140,14 @@ class Approximation:
         return self.method == "exact"
 
     @classmethod
-    def from_settings(cls, approx: Any = "exact", approx_order: Any = 3, band: Any = "0.01:100") -> Approximation:
-        """From the family settings of :data:`APPROXIMATION_PARAMS` (``band`` as ``"LO:HI"`` or a pair)."""
+    def from_settings(cls, approx: Any = "exact", approx_order: Any = 3, band: Any = "0.01:100",
+                      approx_margin: Any = 2.0) -> Approximation:
+        """From the family settings of :data:`APPROXIMATION_PARAMS` (``band`` as ``"LO:HI"`` or a pair) and
+        tifCsky's :data:`APPROX_MARGIN_PARAM`."""
         if not isinstance(approx, str):
             raise ParameterTypeError("approx", approx, "one of " + ", ".join(APPROXIMATIONS))
-        return cls(approx, approx_order, parse_band(band))
-
-    def settings(self) -> dict[str, Any]:
-        """The family settings that give this approximation back (:meth:`from_settings`)."""
-        return {"approx": self.method, "approx_order": self.order, "band": f"{self.band[0]:g}:{self.band[1]:g}"}
+        margin = APPROX_MARGIN_PARAM.check(approx_margin)
+        return cls(approx, approx_order, parse_band(band), margins=BandMargins.of(margin))
 
     def power(self, nu: float) -> Zpk:
         """Approximant of s^ν."""

@@ -35,11 +35,12 @@ def _builtin_families() -> None:
     from railtune.params import parameters_of
 
     fr = fractional_skyhook
-    approx = fr.APPROXIMATION_PARAMS
-    settings = tuple(p.name for p in approx)
 
     def fractional(name: str, cls: type, description: str, defaults: Mapping[str, Any],
-                   reference: Mapping[str, Any]) -> Family:
+                   reference: Mapping[str, Any], extra: tuple = ()) -> Family:
+        approx = (*fr.APPROXIMATION_PARAMS, *extra)
+        settings = tuple(p.name for p in approx)
+
         def build(p: dict[str, Any], vehicle: Any = None) -> Any:
             numeric = {k: v for k, v in p.items() if k not in settings}
             return cls(**numeric, approx=fr.Approximation.from_settings(**{k: p[k] for k in settings}))
@@ -76,7 +77,8 @@ def _builtin_families() -> None:
                                {"k_t": 190e3, "n": 0.8, "w_fc": 1.5, "zeta": 0.707}))
     register_family(fractional("fo-self-zero-skyhook", fr.FractionalSelfZeroSkyhook,
                                "fractional self-zero integrator (s/(s^2+2 zeta w_fc s+w_fc^2))^(1/n) (tifCsky)",
-                               {"k_t": 190e3}, {"k_t": 190e3, "n": 0.71, "w_fc": 2.02, "zeta": 0.62}))
+                               {"k_t": 190e3}, {"k_t": 190e3, "n": 0.71, "w_fc": 2.02, "zeta": 0.62},
+                               extra=(fr.APPROX_MARGIN_PARAM,)))
 
     from railtune.models.side_view import ModalSkyhook
 

@@ -34,16 +34,16 @@ FRACTIONAL_FAMILIES = ("fo-skyhook", "fo-integrator-skyhook", "fo-self-zero-skyh
 def fractional_batch_family(family: str, approx: Mapping[str, object]) -> BatchFamily:
     """A batch family for ``family`` evaluated through the rational approximant ``approx``.
 
-    ``approx``: ``{"approx": "oustaloup"|"refined-oustaloup", "approx_order": N, "band": "LO:HI"}``.
+    ``approx``: ``{"approx": "oustaloup"|"refined-oustaloup", "approx_order": N, "band": "LO:HI"}`` (and, for
+    fo-self-zero-skyhook, ``"approx_margin"``: the family's settings).
     """
     if family not in FRACTIONAL_FAMILIES:
         raise ParameterError("family", family, "one of " + ", ".join(FRACTIONAL_FAMILIES))
     if approx.get("approx", "exact") == "exact":
         raise ParameterError("approx", "exact", "a rational approximation for batched evaluation")
-    numeric = {k: v for k, v in QUARTER_CAR_FAMILIES[family].parameters.items()
-               if k not in ("approx", "approx_order", "band")}
-
-    settings = {k: approx[k] for k in ("approx", "approx_order", "band") if k in approx}
+    fam = QUARTER_CAR_FAMILIES[family]
+    numeric = {k: v for k, v in fam.parameters.items() if k not in fam.settings}
+    settings = {k: approx[k] for k in fam.settings if k in approx}
 
     def build(m, k_s, c_s, k_d, params) -> ClosedLoopBatch:
         return fractional_quarter_car_batch(family, m, k_s, c_s, k_d, params, settings)

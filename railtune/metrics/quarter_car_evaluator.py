@@ -45,7 +45,6 @@ __all__ = ["VerticalEvaluator", "QuarterCarEvaluator", "VEHICLE_PARAMETERS", "ba
 
 #: Vehicle parameters a grid may vary (the quarter car's).
 VEHICLE_PARAMETERS = tuple(QUARTER_CAR_DEFAULTS)
-_SETTINGS = ("approx", "approx_order", "band")
 
 
 def batched_method(family: str, settings: Mapping[str, Any], band_hz: Any = None) -> str:
@@ -133,8 +132,9 @@ class VerticalEvaluator:
         base = self.vehicle.values()
         veh = {k: np.asarray(columns.get(k, base[k]), float) * np.ones(n) for k in names if k in columns}
         ctrl = {k: np.asarray(v, float) for k, v in columns.items() if k not in names}
-        settings = {k: fixed[k] for k in _SETTINGS if k in fixed}
-        numeric = {k: v for k, v in fixed.items() if k not in _SETTINGS}
+        words = family_of(family).settings
+        settings = {k: fixed[k] for k in words if k in fixed}
+        numeric = {k: v for k, v in fixed.items() if k not in words}
         method = batched_method(family, settings, self.band_hz) if isinstance(self.vehicle, QuarterCar) \
             else "point-by-point"
         if method != "point-by-point":

@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 from concurrent.futures import ThreadPoolExecutor
 
-from railtune.controllers.registry import make_controller
+from railtune.controllers.registry import QUARTER_CAR_FAMILIES, make_controller
 from railtune.design.multistart import Constraint, MultiStartResult
 from railtune.design.quarter_car import QuarterCarProblem, Variable
 from railtune.parallel import submit_in_context
@@ -94,7 +94,7 @@ def metric_spread(cfg: StudyConfig, family: str, params: dict, orders=(3, 5, 7),
     """(min, max) of each metric over Oustaloup orders ``orders`` on the paper's band and the exact response."""
     vals: dict[str, list[float]] = {k: [] for k, _, _ in QUANTITIES}
     variants = [{"approx": "oustaloup", "approx_order": o, "band": PAPER_BAND} for o in orders] + [{"approx": "exact"}]
-    p = {k: val for k, val in params.items() if k not in ("approx", "approx_order", "band")}
+    p = {k: val for k, val in params.items() if k not in QUARTER_CAR_FAMILIES[family].settings}
     for m in (map_fn or map)(_assess_job, [(cfg, family, {**p, **v}) for v in variants]):
         for k in vals:
             if m.get(k) is not None:
