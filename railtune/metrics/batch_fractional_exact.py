@@ -7,14 +7,17 @@ numbers (tests: 1e-9 relative), vectorised over the points:
   (3201 points on [1e-6, 1e6] rad/s); rows whose unwrapped phase still jumps by more than π/8 between
   neighbours are counted by the single-point :func:`~railtune.metrics.fractional_exact.rhp_zero_count`
   (adaptive refinement) — the fallback is reported;
-* ride quality — the composite Gauss–Legendre rule in log f of the single-point path (20 and 10 nodes
-  per panel for the error estimate, asymptotic tails and their error bound) on a (points × nodes) array;
+* ride quality — the single-point path's function (:func:`~railtune.metrics.fractional_exact.
+  ride_quality_from_response`) on a (points × nodes) array: composite Gauss–Legendre in log f (20 and 10
+  nodes per panel for the error estimate, adaptive halving where they disagree, asymptotic tails);
 * max deflection — the converged approximant sequence :data:`~railtune.metrics.fractional_exact.
   DEFLECTION_SEQUENCES`, each member built for all points by
   :func:`~railtune.controllers.fractional_skyhook.approximant_batch` and measured by
   :func:`~railtune.lti.batched.peak_abs_output_batch`; the finer value is returned, the difference to the
-  coarser one is its error estimate; unbounded responses (K ∝ s^β with β < −1 as s → 0) are ``inf``;
-* min damping — Newton's method on the exact χ(s) from the oscillatory poles of the finest approximant,
+  coarser one (at least ``DEFLECTION_RELATIVE_FLOOR`` of the value) is its error estimate; unbounded
+  responses (K ∝ s^β with β < −1 as s → 0) are ``inf``, without an approximant;
+* min damping — Newton's method on the exact χ(s) from the oscillatory poles of the finest approximant (the
+  first, for unbounded points),
   all (point, candidate) pairs at once, with the acceptance rules of
   :func:`~railtune.metrics.fractional_exact.exact_poles`;
 * ‖S‖∞ — :func:`~railtune.lti.batched.sensitivity_peak_batch` on the exact loop K(jω)G(jω).

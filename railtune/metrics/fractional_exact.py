@@ -56,7 +56,7 @@ __all__ = ["ExactDiagnostics", "assess_exact", "rhp_zero_count", "exact_ride_qua
 #: sequence grows the band margins with the order; the s^α factor's lower margin stays at 3 decades (below
 #: 1e-5 rad/s nothing moves the deflection, and wider margins there or everywhere push κ of the closed loop's
 #: eigenvectors above DEFLECTION_COND_LIMIT at some points). Checked against an exact inverse Laplace transform
-#: (de Hoog, 25-35 digits) at 24 random tifCsky points (tests/data/fractional-deflection-reference.json): the two
+#: (de Hoog, 25-35 digits) at 24 random tifCsky points (tests/data/fractional-exact-reference.json): the two
 #: members are within 8.0e-5 and 9.3e-6 of it (relative; the margin-2 sequence before was 7.7e-3 low). Also
 #: checked against Grünwald–Letnikov and wider/denser approximants in tests/test_fractional_exact.py.
 _WIDE = (Approximation("oustaloup", 40, (1e-4, 1e4)), Approximation("oustaloup", 50, (1e-5, 1e5)))

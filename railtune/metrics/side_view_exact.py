@@ -231,16 +231,17 @@ class ExactSideView:
         """({side: max deflection [mm]}, error estimate [mm], the finer approximant's closed loop); ``inf`` (no
         estimate) where the deflection grows without bound (:func:`~railtune.metrics.fractional_exact.
         grows_without_bound`: tpCsky with n < 1)."""
-        unbounded = bool(grows_without_bound(self.controller.low_frequency_exponent))
         sequence = DEFLECTION_SEQUENCES[self.controller.name]
+        if grows_without_bound(self.controller.low_frequency_exponent):
+            # no peak to find; the first member's loop only gives the poles the other metrics start from
+            loop = self.vehicle.close(dataclasses.replace(self.controller, approx=sequence[0]))
+            return {"front": float("inf"), "rear": float("inf")}, float("nan"), loop
         vals, loop = [], None
-        for approx in (sequence[-1:] if unbounded else sequence):
+        for approx in sequence:
             loop = self.vehicle.close(dataclasses.replace(self.controller, approx=approx))
             if not loop.is_stable():
                 raise ParameterError("approximant", approx, "a stable approximant of a stable exact loop")
             vals.append(loop_deflections_mm(loop, self.ev.scenario, self.ev.delays))
-        if unbounded:
-            return {"front": float("inf"), "rear": float("inf")}, float("nan"), loop
         err = float(np.max(deflection_error_estimate(vals[-2], vals[-1])))
         return {"front": float(vals[-1][0]), "rear": float(vals[-1][1])}, err, loop
 
