@@ -114,10 +114,12 @@ def modal_batch(A: np.ndarray, cond_limit: float = EIGVEC_COND_LIMIT) -> ModalBa
 def balance_batch(A: np.ndarray, max_sweeps: int = 30) -> tuple[np.ndarray, np.ndarray]:
     """Diagonal balancing of a stack A (N, n, n): Â = T⁻¹AT, T = diag(t) with t powers of two.
 
-    The scaling iteration of LAPACK ``xGEBAL`` (job 'S', Parlett & Reinsch 1969) vectorised over the
-    stack: for each index i, with c and r the 2-norms of column i and row i without the diagonal, scale
-    by the power of two f nearest √(r/c) when that reduces c + r by at least 5 %; sweep until no index
-    changes. Returns (Â, t); powers of two make the similarity exact in floating point.
+    Parlett & Reinsch's scaling iteration (1969), the one LAPACK's ``xGEBAL`` (job 'S') is built on,
+    vectorised over the stack: for each index i, with c and r the 2-norms of column i and row i without the
+    diagonal, scale by the power of two f nearest √(r/c) when that reduces c + r by at least 5 %; sweep until
+    no index changes. Returns (Â, t); powers of two make the similarity exact in floating point. Its scalings
+    are not LAPACK's to the bit (``scipy.linalg.matrix_balance`` chose other powers of two on each of 40 tifCsky
+    deflection loops, 2026-12-24), so it must not be swapped for it without re-checking the paper tables.
     """
     A = np.array(A, float, copy=True)
     N, n = A.shape[0], A.shape[1]
