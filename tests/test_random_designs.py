@@ -23,6 +23,7 @@ import pytest
 from railtune.controllers import PID, routh_hurwitz_wfc_max
 from railtune.controllers.registry import make_controller
 from railtune.metrics import METRIC_KEYS, TILT_METRIC_KEYS, assess_quarter_car, assess_tilt
+from railtune.metrics.batch_fractional_exact import assess_fractional_exact_batch
 from railtune.metrics.batch_quarter_car import assess_quarter_car_batch, batch_to_records
 from railtune.metrics.quarter_car_metrics import VERTICAL_EXTRA_KEYS
 from railtune.models import QUARTER_CAR_DEFAULTS, QuarterCar
@@ -180,8 +181,6 @@ def test_tilt_pid_random_points():
 def test_exact_deflection_unbounded_for_fractional_integrator_order_above_one(n):
     """tpCsky with n < 1: the deflection grows like t^(1/n − 1), however slowly (n = 0.976 was once reported as a
     finite 48.3 mm: |H_def| grows by only 25 % over four decades of ω); n = 1 (the integer skyhook) is bounded."""
-    from railtune.metrics.batch_fractional_exact import assess_fractional_exact_batch
-
     m = assess_quarter_car(QuarterCar(), make_controller("fo-skyhook", {"k_t": 2.2e4, "n": n})).as_dict()
     assert m["stable"] is True
     assert m["max_deflection_mm"] is None
