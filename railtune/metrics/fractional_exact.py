@@ -209,9 +209,12 @@ def converged_deflection(vehicle: QuarterCar, controller, gradient: GradientProf
     # constrains is then the value reported for its optimum, which is re-assessed with the estimate
     for approx in (sequence if error_estimate else sequence[-1:]):
         loop = vehicle.close(_with_approx(controller, approx))
-        if not loop.is_stable():
-            raise ParameterError("approximant", approx, "a stable approximant of a stable exact loop")
-        res = peak_abs_output(loop.select(outputs="deflection"), tk, uk, 0)
+        try:    # peak_abs_output checks stability from the loop's poles itself: no second eigendecomposition here
+            res = peak_abs_output(loop.select(outputs="deflection"), tk, uk, 0)
+        except ParameterError as err:
+            if err.name != "sys":
+                raise
+            raise ParameterError("approximant", approx, "a stable approximant of a stable exact loop") from None
         vals.append(res.peak * 1e3)
         lobes = tuple(v * 1e3 for v in res.lobes)
     return vals[-1], (deflection_error_estimate(vals[-2], vals[-1]) if error_estimate else float("nan")), loop, lobes
