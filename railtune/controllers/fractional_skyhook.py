@@ -17,6 +17,7 @@ every first-order factor of the self-zero integrator's power (shifted Oustaloup,
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -27,7 +28,7 @@ from railtune.controllers.skyhook import hpf_cutoff, hpf_damping
 from railtune.errors import ParameterError, ParameterTypeError, check_choice, check_positive
 from railtune.fractional import Zpk, oustaloup, refined_oustaloup, zpk_power_oustaloup, zpk_power_response
 from railtune.fractional.oustaloup import MAX_BAND_DECADES, check_order
-from railtune.fractional.rational import BandMargins
+from railtune.fractional.rational import MARGIN_PARAM, BandMargins
 from railtune.lti import StateSpace
 from railtune.lti.zpk_batch import Section, SectionedZpkBatch, StackedZpkBatch
 from railtune.models.quarter_car_batch import ClosedLoopBatch, close_active_loop_batch, loop_from_controller
@@ -80,10 +81,7 @@ APPROXIMATION_PARAMS: tuple[Param, ...] = (
 
 #: tifCsky's further setting: its Oustaloup factors' band margin (:class:`railtune.fractional.rational.BandMargins`,
 #: one number for every factor and side). 2 decades leave about α·1 % where |s − r| ≈ |Re r|, whatever the order.
-APPROX_MARGIN_PARAM = Param("approx_margin", 2.0, "decades",
-                            "Oustaloup band margin beyond the range each factor must cover",
-                            "railtune (shifted Oustaloup factors: error ≈ α·10^-margin at the factor's corner)",
-                            low=0.0, high=10.0)
+APPROX_MARGIN_PARAM = dataclasses.replace(MARGIN_PARAM, name="approx_margin")
 
 
 @dataclass(frozen=True)

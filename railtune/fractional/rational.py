@@ -45,11 +45,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from railtune.errors import ParameterError, check_nonnegative, check_positive, check_real
+from railtune.errors import ParameterError, check_positive, check_real
 from railtune.fractional.oustaloup import _check_band, check_order, oustaloup
 from railtune.fractional.zpk import Zpk
+from railtune.params import Param
 
-__all__ = ["zpk_power_oustaloup", "tf_power_oustaloup", "BandMargins"]
+__all__ = ["zpk_power_oustaloup", "tf_power_oustaloup", "BandMargins", "MARGIN_PARAM"]
+
+
+#: One band margin [decades]: its range, declared once (tifCsky's ``approx_margin`` setting is this parameter).
+MARGIN_PARAM = Param("margin_decades", 2.0, "decades", "Oustaloup band margin beyond the range each factor must cover",
+                     "railtune (shifted Oustaloup factors: error ≈ α·10^-margin at the factor's corner)",
+                     low=0.0, high=10.0)
 
 
 @dataclass(frozen=True)
@@ -71,10 +78,7 @@ class BandMargins:
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            value = check_nonnegative("margin_decades", getattr(self, f.name), "decades")
-            if value > 10.0:
-                raise ParameterError("margin_decades", value, "a number in [0, 10] decades")
-            object.__setattr__(self, f.name, value)
+            object.__setattr__(self, f.name, MARGIN_PARAM.check(getattr(self, f.name)))
 
     @classmethod
     def of(cls, margin_decades: float | BandMargins) -> BandMargins:

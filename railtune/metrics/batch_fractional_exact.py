@@ -138,7 +138,7 @@ def assess_fractional_exact_batch(vehicle_params: Mapping[str, np.ndarray] | Qua
     if family not in FAMILIES:
         raise ParameterError("family", family, "one of " + ", ".join(FAMILIES))
     want = ALL_METRICS if only is None else frozenset(only)
-    numeric = [k for k in QUARTER_CAR_FAMILIES[family].parameters if k not in QUARTER_CAR_FAMILIES[family].settings]
+    numeric = list(QUARTER_CAR_FAMILIES[family].numeric)
     defaults = {k: v for k, v in QUARTER_CAR_FAMILIES[family].parameters.items() if k in numeric and v is not None}
     unknown = sorted(set(params) - set(numeric))
     if unknown:
