@@ -198,27 +198,38 @@ def pwl_response_modal(mf: ModalForm, t_knots, u_knots, t: np.ndarray) -> np.nda
     """
     t_knots = np.asarray(t_knots, float).ravel()
     u_knots = np.asarray(u_knots, float).reshape(len(t_knots), -1)
-    t = np.asarray(t, float).ravel()
-    modal = _modal_states(mf, t_knots, u_knots, t)
-    y = (modal @ mf.Ct.T).real
+    return _pwl_modal(mf, t_knots, u_knots, _ramp_decomposition(t_knots, u_knots), np.asarray(t, float).ravel())
+
+
+def _pwl_modal(mf: ModalForm, t_knots: np.ndarray, u_knots: np.ndarray, ramps: tuple, t: np.ndarray) -> np.ndarray:
+    """:func:`pwl_response_modal` with the input's ramp decomposition at hand (a peak search evaluates the same
+    input at many single times)."""
+    y = (_modal_states(mf, ramps, t) @ mf.Ct.T).real
     u = _input_at(t, t_knots, u_knots) if len(t_knots) > 1 else np.repeat(u_knots[:1], len(t), axis=0)
     u = np.where((t < 0)[:, None], 0.0, u)
     return y + u @ mf.D.T
 
 
-def _modal_states(mf: ModalForm, t_knots: np.ndarray, u_knots: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Modal states z (len(t), n) from rest at t = 0 (x = V z)."""
-    u0, taus, s = _ramp_decomposition(t_knots, u_knots)
+def _modal_states(mf: ModalForm, ramps: tuple[np.ndarray, np.ndarray, np.ndarray], t: np.ndarray) -> np.ndarray:
+    """Modal states z (len(t), n) from rest at t = 0 (x = V z) for the input ``ramps`` =
+    :func:`_ramp_decomposition` (u0, τ_j, s_j)."""
+    u0, taus, s = ramps
     lam = mf.lam[None, :]
-    # step response of each mode (per unit of each input): (e^{λt} − 1)/λ; at rest before t = 0
-    e0 = np.expm1(lam * np.clip(t, 0.0, None)[:, None]) / lam                        # (T, n)
-    modal = e0 * (mf.Bt @ u0)[None, :]                            # (T, n)
+    modal = np.zeros((t.size, lam.size), complex)
+    # the complex expm1 of (samples × modes) is the hot path's cost (an approximant loop: 92 modes): a term
+    # that is exactly zero — no step (u0 = 0, as the gradient entry from rest), samples before a ramp's knot
+    # — is not computed, which changes no bit of the sum
+    b0 = mf.Bt @ u0
+    if np.any(b0):
+        # step response of each mode (per unit of each input): (e^{λt} − 1)/λ; at rest before t = 0
+        modal = np.expm1(lam * np.clip(t, 0.0, None)[:, None]) / lam * b0[None, :]      # (T, n)
     for tau, sj in zip(taus, s):
         if not np.any(sj):
             continue
-        dt = np.clip(t - tau, 0.0, None)[:, None]
-        r = (np.expm1(lam * dt) - lam * dt) / lam ** 2            # (T, n)
-        modal = modal + r * (mf.Bt @ sj)[None, :]
+        after = t > tau
+        dt = (t[after] - tau)[:, None]
+        r = (np.expm1(lam * dt) - lam * dt) / lam ** 2            # (T_after, n)
+        modal[after] += r * (mf.Bt @ sj)[None, :]
     return modal
 
 
@@ -305,6 +316,7 @@ def peak_abs_output(sys: StateSpace, t_knots, u_knots, output: int | str = 0,
     # 1e-10 of the largest (e.g. an approximant's far band-edge poles) cannot move the peak. Without a
     # trustworthy modal form (FOH fallback) the same estimate from a plain eigendecomposition still picks
     # the grid step — the response itself then comes from exact FOH stepping.
+    ramps = _ramp_decomposition(t_knots, u_knots)
     if mf is not None:
         lam_a, Bt, Ct = mf.lam, mf.Bt, mf.Ct
     else:
@@ -315,7 +327,7 @@ def peak_abs_output(sys: StateSpace, t_knots, u_knots, output: int | str = 0,
         except np.linalg.LinAlgError:
             Bt = Ct = None
     if Bt is not None and np.all(np.isfinite(Bt)):
-        u0, _, slopes = _ramp_decomposition(t_knots, u_knots)
+        u0, _, slopes = ramps
         amp = np.abs(Ct[oi] * (Bt @ u0)) / np.abs(lam_a)
         amp = amp + np.abs(Ct[oi][:, None] * (Bt @ slopes.T)).sum(axis=1) / np.abs(lam_a) ** 2
         seen = amp > 1e-10 * max(float(amp.max()), abs(float(sys.C[oi] @ x_ss)), 1e-300)
@@ -327,7 +339,7 @@ def peak_abs_output(sys: StateSpace, t_knots, u_knots, output: int | str = 0,
         dt = min(dt, span / 400.0)
     if mf is not None:
         def response(times: np.ndarray) -> np.ndarray:
-            return pwl_response_modal(mf, t_knots, u_knots, times)[:, oi]
+            return _pwl_modal(mf, t_knots, u_knots, ramps, np.asarray(times, float).ravel())[:, oi]
         point_response = response
     else:
         def response(times: np.ndarray) -> np.ndarray:
@@ -339,7 +351,7 @@ def peak_abs_output(sys: StateSpace, t_knots, u_knots, output: int | str = 0,
     if mf is not None:
         # modal deviation from the final state at the last knot: z(τ) − z_ss, z_ss = −B̃ u_N / λ
         lam_e = mf.lam
-        z_tau = _modal_states(mf, t_knots, u_knots, np.array([tau]))[0]
+        z_tau = _modal_states(mf, ramps, np.array([tau]))[0]
         coeff = np.abs(mf.Ct[oi] * (z_tau + (mf.Bt @ uN) / lam_e))
         bound_ok = True
     else:
