@@ -171,8 +171,8 @@ class SectionedZpkBatch:
         D = np.ones(N)
         if not self.sections:
             return A, B, C, self.gain.copy()
-        blocks = [_section_ss_batch(sec.zeros, sec.poles) for sec in self.sections]
-        log_h = np.stack([_log_gain_at_own_frequency(sec) for sec in self.sections])     # (nsec, N)
+        blocks = self._per_section(_section_ss_batch)
+        log_h = np.stack([h for (h,) in self._per_section(lambda z, p: (_log_gain_at_own_frequency(z, p),))])
         nsec = len(blocks)
         g = self.gain
         with np.errstate(divide="ignore"):
@@ -194,6 +194,23 @@ class SectionedZpkBatch:
             k += ni
         return A, B, C, D
 
+
+    def _per_section(self, fn) -> list[tuple[np.ndarray, ...]]:
+        """``fn(zeros, poles)`` → tuple of arrays with one row per point, for every section: the sections of one
+        shape in one call on their rows stacked. ``fn`` works row by row, so the values are those of one call per
+        section; a point's approximant has up to ~100 sections, whose per-call overhead was most of its
+        realisation's cost."""
+        N = self.size
+        groups: dict[tuple[int, int], list[int]] = {}
+        for i, sec in enumerate(self.sections):
+            groups.setdefault((sec.zeros.shape[1], sec.poles.shape[1]), []).append(i)
+        out: list[tuple[np.ndarray, ...]] = [()] * len(self.sections)
+        for members in groups.values():
+            res = fn(np.concatenate([self.sections[i].zeros for i in members]),
+                     np.concatenate([self.sections[i].poles for i in members]))
+            for j, i in enumerate(members):
+                out[i] = tuple(a[j * N:(j + 1) * N] for a in res)
+        return out
 
     def _to_ss_parallel(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         A, B, C, D = self.to_ss("cascade")
@@ -298,15 +315,16 @@ def _section_value(z: np.ndarray, p: np.ndarray, s: np.ndarray) -> np.ndarray:
     return out
 
 
-def _log_gain_at_own_frequency(sec: Section) -> np.ndarray:
-    """log |section(jω₀)| with ω₀ the geometric mean of the pole magnitudes (as zpk_to_ss)."""
-    mag = np.abs(sec.poles)
+def _log_gain_at_own_frequency(zeros: np.ndarray, poles: np.ndarray) -> np.ndarray:
+    """log |section(jω₀)| with ω₀ the geometric mean of the pole magnitudes (as zpk_to_ss), per row of a
+    section's ``zeros`` (N, kz) and ``poles`` (N, kp)."""
+    mag = np.abs(poles)
     with np.errstate(divide="ignore"):
         w0 = np.where(np.all(mag == 0, axis=1), 1.0, np.exp(np.mean(np.log(np.where(mag > 0, mag, 1.0)), axis=1)))
-        h = np.abs(_section_value(sec.zeros, sec.poles, 1j * w0[:, None])[:, 0])
+        h = np.abs(_section_value(zeros, poles, 1j * w0[:, None])[:, 0])
         bad = ~np.isfinite(h) | (h == 0.0)
         if np.any(bad):     # a root on the axis at ω₀: another point, as zpk_to_ss
-            alt = np.abs(_section_value(sec.zeros, sec.poles, (1.37j + 0.1) * w0[:, None])[:, 0])
+            alt = np.abs(_section_value(zeros, poles, (1.37j + 0.1) * w0[:, None])[:, 0])
             h = np.where(bad, alt, h)
         return np.log(h)
 
