@@ -48,6 +48,10 @@ class Section:
     poles: np.ndarray
 
     def __post_init__(self) -> None:
+        # roots given as a real-typed array are real: the per-slot realness checks below are skipped for them
+        # (an approximant's first-order Oustaloup sections, ~60 of them for a single point, where these checks were
+        # a tenth of a deflection evaluation)
+        real_typed = {"zeros": not np.iscomplexobj(self.zeros), "poles": not np.iscomplexobj(self.poles)}
         z = np.asarray(self.zeros, complex)
         p = np.asarray(self.poles, complex)
         if p.ndim != 2 or p.shape[1] not in (1, 2):
@@ -57,6 +61,8 @@ class Section:
         if not (np.all(np.isfinite(z)) and np.all(np.isfinite(p))):
             raise ParameterError("roots", "non-finite", "finite zeros and poles")
         for name, r in (("zeros", z), ("poles", p)):
+            if real_typed[name]:
+                continue
             if r.shape[1] == 1 and not np.all(_is_real(r[:, 0])):
                 raise ParameterError(name, r[~_is_real(r[:, 0]), 0][:3], "a real root in a one-root slot")
             if r.shape[1] == 2:
