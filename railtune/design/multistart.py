@@ -13,6 +13,7 @@ a large penalty objective and violated constraints so the local solver steps bac
 from __future__ import annotations
 
 import warnings
+from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -173,29 +174,42 @@ class Transform:
 
 
 class EvaluationCache:
-    """One evaluation per distinct x, shared by the objective and the constraints; a point with a non-finite
-    metric counts as unevaluable. With an ``objective``, keeps the best feasible point seen (``best``)."""
+    """One evaluation per distinct x among the last :attr:`RECENT` points, shared by the objective and the
+    constraints; a point with a non-finite metric counts as unevaluable. With an ``objective``, keeps the best
+    feasible point seen (``best``).
+
+    SLSQP's finite differences of the objective and of the constraints visit the same n points x + h e_i (the
+    same step rule): keeping only the last point re-evaluated all n for the constraints' Jacobian, half of a
+    design's evaluations (26 % of the tilt reproduction's CPU, 13 % of fo-skyhook's). ``evaluate`` must be a pure
+    function of x (every problem's is), so a hit returns exactly what a re-evaluation would; ``count`` is the
+    number of evaluations made."""
+
+    #: points kept (an SLSQP iteration visits n + 1 distinct points; designs have up to ~10 variables)
+    RECENT = 64
 
     def __init__(self, evaluate: Evaluate, objective: str = "", constraints: Sequence[Constraint] = ()) -> None:
         self.evaluate, self.objective, self.constraints = evaluate, objective, tuple(constraints)
-        self.x: np.ndarray | None = None
-        self.value: dict[str, Any] | None = None
+        self._recent: OrderedDict[bytes, dict[str, Any] | None] = OrderedDict()
         self.count = 0
         self.best: tuple[np.ndarray, dict[str, Any]] | None = None
 
     def __call__(self, x: np.ndarray) -> dict[str, Any] | None:
-        if self.x is None or not np.array_equal(x, self.x):
-            self.x = np.array(x, float)
-            self.count += 1
-            v = self.evaluate(self.x)
-            if v is not None and not all(np.all(np.isfinite(np.asarray(val, float)))
-                                                              for val in v.values()):
-                v = None
-            self.value = v
-            if self.objective and feasible(self.constraints, v) and (
-                    self.best is None or v[self.objective] < self.best[1][self.objective]):
-                self.best = (self.x.copy(), v)
-        return self.value
+        x = np.array(x, float)
+        key = x.tobytes()
+        if key in self._recent:
+            self._recent.move_to_end(key)
+            return self._recent[key]
+        self.count += 1
+        v = self.evaluate(x)
+        if v is not None and not all(np.all(np.isfinite(np.asarray(val, float))) for val in v.values()):
+            v = None
+        self._recent[key] = v
+        if len(self._recent) > self.RECENT:
+            self._recent.popitem(last=False)
+        if self.objective and feasible(self.constraints, v) and (
+                self.best is None or v[self.objective] < self.best[1][self.objective]):
+            self.best = (x.copy(), v)
+        return v
 
 
 @dataclass(frozen=True)

@@ -10,14 +10,15 @@ result is a pure function of the problem and the seed (byte-identical CSV, local
 
 Why ε-constraint and not an evolutionary library — measured (``benchmarks/bench_pareto.py``, 2026-12-24) on
 issue 15's skyhook front (self-zero skyhook c_t, ω_fc, ζ; ride quality against max deflection, ride quality
-≤ 5 %g, nominal quarter car): this sweep with 9 points took 1 027 evaluations (5.2 s) for a hypervolume of 954.7;
-pymoo 0.6.2's NSGA-II (population 40) reached 981.5 (103 %, 40 points) with 520 evaluations — more front per
-evaluation — but its designs are not optimal: at equal deflection their ride quality is worse than the local
+≤ 5 %g, nominal quarter car): this sweep with 9 points took 516 evaluations (2.1 s; 1 027 before the solver's
+evaluation cache kept more than the last point, 2026-12-25) for a hypervolume of 954.7; pymoo 0.6.2's NSGA-II
+(population 40) reached 981.5 (103 %, 40 points) with 520 evaluations — more front per evaluation — but its
+designs are not optimal: at equal deflection their ride quality is worse than the local
 optimum by 2.1 % (median) and 12 % (worst of six) after 520 evaluations, 0.4 % / 8.7 % after 1 000 and
 0.9 % / 2.3 % after 3 000. A design taken from the front to the train should be the best one at its
 deflection and meet the hard goals to the solver's tolerance, which every ε-point here does (a KKT point of its
-problem); the sweep with 17 points (1 888 evaluations, 10.5 s) gives 979.4. So railtune keeps its own sweep and does
-not add pymoo's eleven packages; :func:`non_dominated` and :func:`knee_index` are a few lines of NumPy.
+problem); the sweep with 17 points (1 008 evaluations, 4.9 s; 1 911 before) gives 979.4. So railtune keeps its own
+sweep and does not add pymoo's eleven packages; :func:`non_dominated` and :func:`knee_index` are a few lines of NumPy.
 
 Every local optimum is kept: :class:`ParetoFront.points` marks ``feasible`` (the problem's hard goals met),
 ``solve_feasible`` (its ε-problem's bounds met too), ``dominated`` (by another feasible point) and

@@ -9,9 +9,6 @@ and picklable, so it can be shipped to worker processes or a Dask cluster.
 
 from __future__ import annotations
 
-import pickle
-import threading
-from collections import OrderedDict
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -33,15 +30,6 @@ __all__ = ["Variable", "QuarterCarProblem", "DEFLECTION_LIMIT_60MM"]
 
 #: The paper's deterministic constraint: max |z_r − z_m| ≤ 60 mm.
 DEFLECTION_LIMIT_60MM = Constraint("max_deflection_mm", upper=60.0)
-
-#: Recent :meth:`QuarterCarProblem.evaluate` results of this process, keyed by (problem, x bytes). SLSQP's
-#: finite differences of the objective and of the constraints visit the same points (same step rule), but
-#: the multi-start wrapper keeps only the last point: without this, about half of all evaluations repeat.
-#: ``evaluate`` is a pure function of (problem, x), so a hit returns exactly the value a re-evaluation gives.
-_EVALUATIONS: OrderedDict[tuple[bytes, bytes], dict | None] = OrderedDict()
-_EVALUATIONS_MAX = 256
-_EVALUATIONS_LOCK = threading.Lock()
-_MISS = object()
 
 
 @dataclass(frozen=True)
@@ -120,39 +108,11 @@ class QuarterCarProblem:
     def controller(self, x: np.ndarray):
         return make_controller(self.family, self.params(x), vehicle=self.vehicle)
 
-    def _cache_key(self) -> bytes | None:
-        """The problem's identity for the evaluation cache (its fields, pickled); ``None``: not cacheable."""
-        key = self.__dict__.get("_key", _MISS)
-        if key is _MISS:
-            try:
-                key = pickle.dumps(tuple(getattr(self, f) for f in self.__dataclass_fields__), protocol=4)
-            except Exception:   # an unpicklable field (then the problem cannot go to workers either)
-                key = None
-            object.__setattr__(self, "_key", key)
-        return key
-
     def evaluate(self, x: np.ndarray) -> dict[str, float] | None:
-        """Metrics at x, or ``None`` when the closed loop is unstable (infeasible); memoised per process."""
-        x = np.asarray(x, float)
-        problem_key = self._cache_key()
-        if problem_key is None:
-            return self._evaluate(x)
-        key = (problem_key, x.tobytes())
-        with _EVALUATIONS_LOCK:
-            hit = _EVALUATIONS.get(key, _MISS)
-            if hit is not _MISS:
-                _EVALUATIONS.move_to_end(key)
-        if hit is not _MISS:
-            return None if hit is None else dict(hit)
-        out = self._evaluate(x)
-        with _EVALUATIONS_LOCK:
-            _EVALUATIONS[key] = None if out is None else dict(out)
-            if len(_EVALUATIONS) > _EVALUATIONS_MAX:
-                _EVALUATIONS.popitem(last=False)
-        return out
-
-    def _evaluate(self, x: np.ndarray) -> dict[str, float] | None:
-        p = self.params(x)
+        """Metrics at x, or ``None`` when the closed loop is unstable (infeasible). A pure function of x: a solver's
+        repeated points (SLSQP's finite differences of objective and constraints) are served by its
+        :class:`~railtune.design.multistart.EvaluationCache`."""
+        p = self.params(np.asarray(x, float))
         try:
             ctrl = make_controller(self.family, p, vehicle=self.vehicle)
         except ParameterError:
