@@ -170,10 +170,14 @@ def sensitivity_peak_batch(L: LoopResponse, w_lo: np.ndarray, w_hi: np.ndarray, 
             j = np.sum(xs < xr[live][:, None], axis=1)                       # xs[j-1] < xr <= xs[j]
             lo_i = np.where(up, k - 1, j - 1)
             hi_i = np.where(up, k + 1, j)
-            a[live] = np.where(lo_i >= 0, xs[rows, np.clip(lo_i, 0, K - 1)], al_)
-            b[live] = np.where(hi_i <= K - 1, xs[rows, np.clip(hi_i, 0, K - 1)], bl)
-            Sa[live] = np.where(lo_i >= 0, Sx[rows, np.clip(lo_i, 0, K - 1)], Sa[live])
-            Sb[live] = np.where(hi_i <= K - 1, Sx[rows, np.clip(hi_i, 0, K - 1)], Sb[live])
+            # (np.minimum/np.maximum, not np.clip: on the few points of a robust design's models its per-call checks
+            # were a twentieth of the whole search; same indices)
+            lo_c = np.minimum(np.maximum(lo_i, 0), K - 1)
+            hi_c = np.minimum(np.maximum(hi_i, 0), K - 1)
+            a[live] = np.where(lo_i >= 0, xs[rows, lo_c], al_)
+            b[live] = np.where(hi_i <= K - 1, xs[rows, hi_c], bl)
+            Sa[live] = np.where(lo_i >= 0, Sx[rows, lo_c], Sa[live])
+            Sb[live] = np.where(hi_i <= K - 1, Sx[rows, hi_c], Sb[live])
         h = np.maximum(b - a, xtol) / 4.0
         # a step whose centre is not its best sample (the peak further away: a lobe narrower than the zoom's last
         # bracket, or a shallow one) moves to its best sample and doubles its spacing rather than shrinking it (a
@@ -183,8 +187,8 @@ def sensitivity_peak_batch(L: LoopResponse, w_lo: np.ndarray, w_hi: np.ndarray, 
         live = np.arange(ci.size)
         while live.size:
             xl, hl, rows = xr[live], h[live], np.arange(live.size)
-            x3 = np.clip(xl[:, None] + hl[:, None] * np.array([-1.0, 0.0, 1.0])[None, :],
-                         lw[ci[live], :1], lw[ci[live], -1:])
+            x3 = np.minimum(np.maximum(xl[:, None] + hl[:, None] * np.array([-1.0, 0.0, 1.0])[None, :],
+                                       lw[ci[live], :1]), lw[ci[live], -1:])
             S3 = S_of(np.exp(x3), ci[live])
             with np.errstate(divide="ignore", invalid="ignore"):
                 d1 = S3[:, 2] - S3[:, 0]
@@ -193,7 +197,7 @@ def sensitivity_peak_batch(L: LoopResponse, w_lo: np.ndarray, w_hi: np.ndarray, 
             # an end sample above the centre (beyond rounding): the peak lies further out
             walk = ((np.maximum(S3[:, 0], S3[:, 2]) > S3[:, 1] * (1.0 + 1e-12)) & (walks[live] < parabolic_walk)
                     & (xl > a0[live]) & (xl < b0[live]))
-            xv = np.clip(xv, xl - hl, xl + hl)
+            xv = np.minimum(np.maximum(xv, xl - hl), xl + hl)
             Sv = S_of(np.exp(xv)[:, None], ci[live])[:, 0]
             cand_x = np.concatenate([x3, xv[:, None]], axis=1)
             cand_S = np.concatenate([S3, Sv[:, None]], axis=1)
