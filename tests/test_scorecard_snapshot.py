@@ -35,6 +35,11 @@ _RQ_REFINED = ("2026-12-24: the tilt ride quality refines its quadrature adaptiv
                "converged one), and CF3's optimiser visits such points on its way (gains move ~4e-5 relative); "
                "no status changes")
 
+_POWERS = ("2026-12-25: the tilt curve response takes (e^{λh})^k by doubling instead of a running product (4.8e-15 "
+           "apart, a fifth of the cost): in the same flat valleys CF4's gains moved 3.8-4.3e-3, CF7 calibrated's "
+           "3.1-6.1e-3, CF3 calibrated's 1.4-2.2e-6 and CF4's ITAE 1.9e-6 relative (measured against the run "
+           "before, one machine); no status changes")
+
 #: (file, table, row prefix, quantity) → (absolute bound on the move, reason). Nothing else may move.
 _DEFLECTION_FIXED = (
     "2026-12-24: the exact tifCsky deflection was 0.03-0.77 % low — every member of its approximant sequence carried "
@@ -49,16 +54,17 @@ ALLOWED_MOVES: dict[tuple[str, str, str, str], tuple[float, str]] = {
     ("fo-skyhook-2018/table3.csv", "Table 3", "tifCsky re-optimised", "max suspension deflection"):
         (3e-3, _DEFLECTION_FIXED),
     ("fo-skyhook-2018/table3.csv", "Table 3", "tifCsky re-optimised", "ride quality"): (4e-3, _DEFLECTION_FIXED),
-    **{("tilt-pid-2017/table4.csv", "Table 4", row, q): (1e-4 * v, _RQ_REFINED)
+    **{("tilt-pid-2017/table4.csv", "Table 4", row, q): (1e-4 * v, _RQ_REFINED + "; " + _POWERS)
        for row in ("CF3 (ITAE", "CF3 calibrated") for q, v in (("kp", 0.28), ("ti", 0.24), ("td", 0.11))},
     **{("tilt-pid-2017/table8.csv", "Table 8", row, q): (1.0, _RQ_REFINED)
        for row in ("P2 / CF6", "P3 / CF7", "P3 / CF8", "P4 / CF3", "P4 / CF6", "P4 / CF7")
        for q in ("ride_quality_degradation_pct", "ride_quality_degradation_pct change from P0")},
-    **{("tilt-pid-2017/table4.csv", "Table 4", "CF4 (ITAE", q): (1e-2 * v, _HISTORY + "; " + _CPU)
+    **{("tilt-pid-2017/table4.csv", "Table 4", "CF4 (ITAE", q): (1e-2 * v, _HISTORY + "; " + _CPU + "; " + _POWERS)
        for q, v in (("kp", 0.0775), ("ti", 0.0589), ("td", 0.444))},
     **{("tilt-pid-2017/table4.csv", "Table 4", "CF1 (ITAE", q): (1e-5 * v, _CPU)
        for q, v in (("kp", 0.172), ("ti", 0.109), ("td", 0.222))},
-    ("tilt-pid-2017/cf_designs.csv", "CF designs", "CF4", "itae no worse than paper's controller"): (1e-5 * 3.69, _CPU),
+    ("tilt-pid-2017/cf_designs.csv", "CF designs", "CF4", "itae no worse than paper's controller"):
+        (1e-5 * 3.69, _CPU + "; " + _POWERS),
     ("fo-skyhook-2018/robustness.csv", "Section 7", "tifCsky", "plants with max deflection <= 60 mm"): (1.0, _CPU),
     ("fo-skyhook-2018/table3.csv", "Table 3", "tifCsky re-optimised", "min closed-loop damping"):
         (0.1, _DEFLECTION_FIXED + "; " + _CPU),
@@ -67,7 +73,7 @@ ALLOWED_MOVES: dict[tuple[str, str, str, str], tuple[float, str]] = {
        (3e-3 * v, _DEFLECTION_FIXED + "; " + _CPU)
        for q, v in (("HPF cut-off omega_fc", 2.04), ("HPF damping ratio", 0.619), ("fractional order n", 0.713))},
     # a P_CT objective: the issue allows 5 % for these gains
-    **{("tilt-pid-2017/table4.csv", "Table 4", "CF7 calibrated", q): (0.05 * v, _HISTORY)
+    **{("tilt-pid-2017/table4.csv", "Table 4", "CF7 calibrated", q): (0.05 * v, _HISTORY + "; " + _POWERS)
        for q, v in (("kp", 0.128), ("ti", 0.148), ("td", 0.155))},
 }
 

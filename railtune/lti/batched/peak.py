@@ -32,6 +32,7 @@ from railtune.lti.batched.peak_refine import (
     refine_extrema,
     split_hidden,
 )
+from railtune.lti.powers import powers
 from railtune.lti.statespace import StateSpace
 from railtune.lti.timeresp import peak_abs_output
 
@@ -159,26 +160,8 @@ class PeakBatch:
         return self.method == METHOD_FALLBACK
 
 
-def _powers(q: np.ndarray, T: int) -> np.ndarray:
-    """P[k] = q^k for k < T, by doubling (relative error ≲ k ε): q (M, n) → (T, M, n).
-
-    The (T, M, n) layout keeps every doubling step one contiguous multiply.
-    """
-    P = np.empty((T,) + q.shape, complex)
-    P[0] = 1.0
-    if T > 1:
-        P[1] = q
-    k, qk = 2, q * q
-    while k < T:
-        m = min(k, T - k)
-        np.multiply(P[:m], qk, out=P[k:k + m])
-        qk = qk * qk
-        k *= 2
-    return P
-
-
 def _sample_f_fp(P: np.ndarray, g: np.ndarray, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(M, T, 2): Re Σ_i g_i P_ki and Re Σ_i λ_i g_i P_ki (P (T, M, n) from :func:`_powers`); and (M, T, 2): the
+    """(M, T, 2): Re Σ_i g_i P_ki and Re Σ_i λ_i g_i P_ki (P (T, M, n) from :func:`powers`); and (M, T, 2): the
     bounds Σ_i |λ_i² g_i| |P_ki| and Σ_i |λ_i³ g_i| |P_ki| of |y″| and |y‴| from sample k on (|P_ki| = e^{Re λ_i x_k}
     and the modes only decay: a fast mode that has died out no longer inflates the bounds).
 
@@ -376,7 +359,7 @@ def _sample_group(lam: np.ndarray, g: np.ndarray, al: np.ndarray, be: np.ndarray
     for L, T, c in zip(Ls, Ts, counts):
         x[at:at + c, :T] = np.linspace(0.0, L, T)
         at += c
-    P = _powers(np.exp(lam * step[:, None]), Tmax)
+    P = powers(np.exp(lam * step[:, None]), Tmax)
     last = np.repeat(np.asarray(Ts) - 1, counts)
     P[last, np.arange(lam.shape[0])] = np.exp(lam * np.repeat(Ls, counts)[:, None])
     F, bounds = _sample_f_fp(P, g, lam)
@@ -453,7 +436,7 @@ def _peak_modal(lam: np.ndarray, r: np.ndarray, D: np.ndarray, segs, ppp: int, c
         # the step follows the modes still significant at the chunk start (fast modes die out first)
         ha = _step(lam[active], ga, scale[active], ppp, eps_sig)
         ha = np.where(np.isfinite(ha), ha, h[active])
-        P = _powers(np.exp(lam[active] * ha[:, None]), chunk + 1)
+        P = powers(np.exp(lam[active] * ha[:, None]), chunk + 1)
         xs = s0[active, None] + ha[:, None] * np.arange(chunk + 1)[None, :]
         F, bounds = _sample_f_fp(P, ga, lam[active])
         f = F[..., 0] + al[active, None]
