@@ -215,7 +215,6 @@ def _modal_states(mf: ModalForm, ramps: tuple[np.ndarray, np.ndarray, np.ndarray
     :func:`_ramp_decomposition` (u0, τ_j, s_j)."""
     u0, taus, s = ramps
     lam = mf.lam[None, :]
-    modal = np.zeros((t.size, lam.size), complex)
     # the complex expm1 of (samples × modes) is the hot path's cost (an approximant loop: 92 modes): a term
     # that is exactly zero — no step (u0 = 0, as the gradient entry from rest), samples before a ramp's knot
     # — is not computed, which changes no bit of the sum
@@ -223,6 +222,8 @@ def _modal_states(mf: ModalForm, ramps: tuple[np.ndarray, np.ndarray, np.ndarray
     if np.any(b0):
         # step response of each mode (per unit of each input): (e^{λt} − 1)/λ; at rest before t = 0
         modal = np.expm1(lam * np.clip(t, 0.0, None)[:, None]) / lam * b0[None, :]      # (T, n)
+    else:
+        modal = np.zeros((t.size, lam.size), complex)
     for tau, sj in zip(taus, s):
         if not np.any(sj):
             continue

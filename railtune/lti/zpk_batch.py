@@ -178,7 +178,7 @@ class SectionedZpkBatch:
         if not self.sections:
             return A, B, C, self.gain.copy()
         blocks = self._per_section(_section_ss_batch)
-        log_h = np.stack([h for (h,) in self._per_section(lambda z, p: (_log_gain_at_own_frequency(z, p),))])
+        log_h = np.stack(self._per_section(_log_gain_at_own_frequency))                 # (nsec, N)
         nsec = len(blocks)
         g = self.gain
         with np.errstate(divide="ignore"):
@@ -200,22 +200,22 @@ class SectionedZpkBatch:
             k += ni
         return A, B, C, D
 
-
-    def _per_section(self, fn) -> list[tuple[np.ndarray, ...]]:
-        """``fn(zeros, poles)`` → tuple of arrays with one row per point, for every section: the sections of one
-        shape in one call on their rows stacked. ``fn`` works row by row, so the values are those of one call per
-        section; a point's approximant has up to ~100 sections, whose per-call overhead was most of its
-        realisation's cost."""
+    def _per_section(self, fn) -> list:
+        """``fn(zeros, poles)`` — an array, or a tuple of arrays, with one row per point — for every section: the
+        sections of one shape in one call on their rows stacked. ``fn`` works row by row, so the values are those of
+        one call per section; a point's approximant has up to ~100 sections, whose per-call overhead was most of
+        its realisation's cost."""
         N = self.size
         groups: dict[tuple[int, int], list[int]] = {}
         for i, sec in enumerate(self.sections):
             groups.setdefault((sec.zeros.shape[1], sec.poles.shape[1]), []).append(i)
-        out: list[tuple[np.ndarray, ...]] = [()] * len(self.sections)
+        out: list = [None] * len(self.sections)
         for members in groups.values():
             res = fn(np.concatenate([self.sections[i].zeros for i in members]),
                      np.concatenate([self.sections[i].poles for i in members]))
             for j, i in enumerate(members):
-                out[i] = tuple(a[j * N:(j + 1) * N] for a in res)
+                rows = slice(j * N, (j + 1) * N)
+                out[i] = tuple(a[rows] for a in res) if isinstance(res, tuple) else res[rows]
         return out
 
     def _to_ss_parallel(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
