@@ -305,10 +305,12 @@ def peak_abs_output(sys: StateSpace, t_knots, u_knots, output: int | str = 0,
         k = int(np.argmax(vals))
         y_ss = float(sys.D[oi] @ uN)
         return PeakResult(float(vals[k]), 0.0 if k == 0 else float(t_knots[k]), y_ss, tau, "static")
-    lam = sys.poles()
+    # the poles from the modal form's eigendecomposition when there is one (an approximant loop's 92 states: a
+    # second eigendecomposition was ~8 % of an exact deflection); they decide stability and bound the search
+    mf = modal_form(sys)
+    lam = mf.lam if mf is not None else sys.poles()
     if not np.all(lam.real < 0):
         raise ParameterError("sys", "an unstable system", "a stable system (the peak would be unbounded)")
-    mf = modal_form(sys)
     x_ss = -np.linalg.solve(sys.A, sys.B @ uN)
     y_ss = float(sys.C[oi] @ x_ss + sys.D[oi] @ uN)
     fastest = float(np.max(np.abs(lam)))
