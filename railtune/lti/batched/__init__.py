@@ -17,7 +17,8 @@ its result (``fallback`` masks). Unstable points (any Re λ ≥ 0) give NaN, nev
 Kernels (one module each; every name is re-exported here)
 
 * :func:`modal_batch` — batched eigendecomposition and the conditioning check; :func:`min_damping_batch` —
-  min_i −Re λ_i/|λ_i| (:mod:`~railtune.lti.batched.modal`);
+  min_i −Re λ_i/|λ_i| (:mod:`~railtune.lti.batched.modal`); many matrices of order ≤ 4 in closed form, each row
+  verified, LAPACK for the others (:mod:`~railtune.lti.batched.small_eig`);
 * :func:`h2_squared_batch` — ‖G‖₂² = Σ_ij r_i r_j* / −(λ_i + λ_j*) (strictly proper, stable), fallback:
   the balanced Lyapunov equation per point (:mod:`~railtune.lti.batched.h2`);
 * :func:`freqresp_siso_batch` — G(jω) = Σ r_i/(jω − λ_i) + D, fallback: a stacked linear solve

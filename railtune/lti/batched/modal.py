@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from railtune.errors import ParameterError
+from railtune.lti.batched.small_eig import MAX_ORDER, small_eig
 from railtune.lti.timeresp import EIGVEC_COND_LIMIT
 
 __all__ = ["ModalBatch", "modal_batch", "residues_batch", "balance_batch", "min_damping_batch",
@@ -82,9 +83,7 @@ def modal_batch(A: np.ndarray, cond_limit: float = EIGVEC_COND_LIMIT) -> ModalBa
     # V⁻¹ = V̂⁻¹T⁻¹, so residues are those of the balanced system, and κ is that of V̂ (much smaller for
     # cascades spanning many decades)
     A, t = balance_batch(A)
-    lam, V = np.linalg.eig(A)
-    lam = lam.astype(complex, copy=False)
-    V = V.astype(complex, copy=False)
+    lam, V = _eig(A)
     try:
         Vinv = np.linalg.inv(V)
         bad_inv = np.zeros(N, bool)
@@ -109,6 +108,26 @@ def modal_batch(A: np.ndarray, cond_limit: float = EIGVEC_COND_LIMIT) -> ModalBa
     V = V * t[:, :, None]
     Vinv = Vinv / t[:, None, :]
     return ModalBatch(lam, V, Vinv, cond, stable, ok)
+
+
+#: From this many matrices of order 2..4 the closed-form eigendecomposition (:mod:`.small_eig`) is used: it
+#: costs ~40 NumPy calls whatever N, LAPACK a few µs per matrix (10⁴ 4 × 4 matrices: 63 -> 25 ms measured).
+_SMALL_EIG_MIN_ROWS = 32
+
+
+def _eig(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(λ, V) of a stack of real matrices: LAPACK, or for many small ones the closed form of
+    :func:`~railtune.lti.batched.small_eig.small_eig` with LAPACK on the rows it does not verify."""
+    N, n = A.shape[0], A.shape[1]
+    if 2 <= n <= MAX_ORDER and N >= _SMALL_EIG_MIN_ROWS:
+        lam, V, verified = small_eig(A)
+        redo = np.flatnonzero(~verified)
+        if redo.size:
+            lam_l, V_l = np.linalg.eig(A[redo])
+            lam[redo], V[redo] = lam_l, V_l
+        return lam, V
+    lam, V = np.linalg.eig(A)
+    return lam.astype(complex, copy=False), V.astype(complex, copy=False)
 
 
 def balance_batch(A: np.ndarray, max_sweeps: int = 30) -> tuple[np.ndarray, np.ndarray]:
