@@ -77,3 +77,29 @@ def test_benchmark_grid_matches_the_single_point_path():
         ctrl = SelfZeroSkyhook(c_t.flat[i], w_fc.flat[i], zeta.flat[i])
         ref = assess_quarter_car(QuarterCar(m=30e3, k_s=700e3), ctrl).sensitivity_peak
         assert abs(res["sensitivity_peak"].flat[i] / ref - 1) < 1e-9
+
+
+def test_extra_frequencies_a_few_ulp_apart_are_one():
+    """A conjugate pair's |λ| and |Im λ| a few ulp apart (eigenvalues from anything but LAPACK's exact conjugates)
+    were two grid points that pinched the refinement bracket shut: extra frequencies perturbed by 1e-15 relative
+    left 208 of the benchmark's 10⁴ points up to 1 % low. Frequencies closer than the search's resolution are one."""
+    c_t, w_fc, zeta = np.meshgrid(np.linspace(50e3, 400e3, 25), np.linspace(0.1, 4.0, 25), np.linspace(0.3, 1.5, 16),
+                                  indexing="ij")
+    N = c_t.size
+    one = np.ones(N)
+    cl = batch_family("self-zero-skyhook").build(30e3 * one, 700e3 * one, one, one,
+                                                 {"c_t": c_t.ravel(), "w_fc": w_fc.ravel(), "zeta": zeta.ravel()})
+    mb = modal_batch(cl.A)
+    idx = np.flatnonzero(mb.stable)
+    mag = np.abs(mb.lam[idx])
+    extra = np.concatenate([mag, np.abs(mb.lam[idx].imag), cl.loop_extra_omega[idx]], axis=1)
+
+    def peaks(ex: np.ndarray) -> np.ndarray:
+        return sensitivity_peak_batch(lambda w, rows: cl.loop(w, idx[rows]), mag.min(axis=1) / 100,
+                                      mag.max(axis=1) * 100, ex, (cl.loop_limits[0][idx], cl.loop_limits[1][idx]),
+                                      sensitivity_sq=lambda w, rows: cl.sensitivity_sq(w, idx[rows])).peak
+
+    base = peaks(extra)
+    rng = np.random.default_rng(0)
+    perturbed = peaks(extra * (1.0 + 1e-15 * rng.standard_normal(extra.shape)))
+    assert np.max(np.abs(perturbed / base - 1.0)) < 1e-12

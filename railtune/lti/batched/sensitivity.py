@@ -110,6 +110,14 @@ def sensitivity_peak_batch(L: LoopResponse, w_lo: np.ndarray, w_hi: np.ndarray, 
         ex = np.asarray(w_extra, float).reshape(N, -1)
         ex = np.where(np.isfinite(ex) & (ex > w_lo[:, None]) & (ex < w_hi[:, None]), ex, w_lo[:, None])
         lw = np.sort(np.concatenate([lw, np.log(ex)], axis=1), axis=1)
+        # frequencies closer than the search's resolution ``xtol`` are one: a conjugate pair's |λ| computed a few
+        # ulp apart would otherwise be two grid points that pinch the refinement bracket shut (measured: extra
+        # frequencies perturbed by 1e-15 relative left 208 of a 10⁴-point grid up to 1 % low). Exact repeats
+        # (LAPACK's conjugates) are unchanged.
+        keep = np.concatenate([np.ones((N, 1), bool), np.diff(lw, axis=1) >= xtol], axis=1)
+        if not np.all(keep):
+            src = np.maximum.accumulate(np.where(keep, np.arange(lw.shape[1])[None, :], 0), axis=1)
+            lw = np.take_along_axis(lw, src, axis=1)
     w = np.exp(lw)
 
     def S_of(wv: np.ndarray, rows: np.ndarray) -> np.ndarray:
