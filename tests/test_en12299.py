@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from railtune.comfort.en12299 import (
     COMFORT_SCALE,
+    chi2_rms_percentile,
     comfort_class,
     gaussian_rms_percentile,
     n_mv,
@@ -290,3 +291,32 @@ def test_gaussian_percentile_rule_predicts_simulated_windows() -> None:
         rms = np.sqrt((y.reshape(-1, 5 * fs) ** 2).mean(axis=1))[10:]
         assert p95 == pytest.approx(np.percentile(rms, 95), rel=0.04), (fn, zeta)
         assert sigma < 0.9 * np.percentile(rms, 95)
+
+
+@settings(max_examples=40, deadline=None)
+@given(nf=st.integers(20, 3000), j=st.integers(3, 9), k=st.integers(1, 400), exact=st.booleans())
+def test_gaussian_percentile_keeps_exactly_the_lags_up_to_the_window(nf: int, j: int, k: int, exact: bool) -> None:
+    """The FFT route keeps the prefix of the M lags k/(M Δf) that are ≤ T, the window included when it falls on a
+    lag: the same value as masking all M lags and integrating those (the route before it formed only the prefix)."""
+    df = 2.0 ** -j
+    f = np.arange(nf) * df
+    G = 1.0 / (1.0 + (f / (0.3 * f[-1] + df)) ** 4)
+    M = 1 << int(np.ceil(np.log2(2 * nf)))
+    T = k / (M * df) if exact else k / (M * df) * 1.37
+    if not df < 1.0 / (2.0 * T):
+        return
+    w = G * df
+    w[0] /= 2.0
+    w[-1] /= 2.0
+    X = np.zeros(M // 2 + 1)
+    X[:nf] = w
+    X[0] *= 2.0
+    R_all = np.fft.irfft(X, n=M) * (M / 2.0)
+    lags = np.arange(M) / (M * df)
+    keep = lags <= T + 1e-12
+    lags, R = lags[keep], R_all[keep]
+    if exact:
+        assert lags[-1] == pytest.approx(T, rel=1e-12)
+    integrand = (1.0 - lags / T) * R ** 2
+    var_ms = 4.0 / T * float(np.sum((integrand[1:] + integrand[:-1]) / 2.0 * np.diff(lags)))
+    assert gaussian_rms_percentile(f, G, window_s=T) == chi2_rms_percentile(float(R[0]), var_ms, 95.0)
