@@ -142,10 +142,11 @@ def poly_roots_small(c: np.ndarray, newton_steps: int = _NEWTON_STEPS) -> np.nda
 _REAL_TOL = 1e-9
 
 
-def _as_conjugate_pairs(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _as_conjugate_pairs(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The roots (n, N) of real polynomials as LAPACK returns the eigenvalues of a real matrix: real ones
-    exactly real, then complex ones in adjacent exactly conjugate pairs, positive imaginary part first; and a
-    mask (N,) of the columns where that pairing holds to 1e-8 relative (the others are left to LAPACK).
+    exactly real, then complex ones in adjacent exactly conjugate pairs, positive imaginary part first; a mask
+    (N,) of the columns where that pairing holds to 1e-8 relative (the others are left to LAPACK); and the
+    order (n, N) the roots were taken in (``np.take_along_axis(lam, order, axis=0)`` before the pairing).
 
     Exact conjugates matter downstream: the conjugate modes' frequencies |λ|, |Im λ| are then equal to the
     bit, as the searches that merge them into their grids expect (a pair 1e-16 apart would be two grid points
@@ -168,7 +169,7 @@ def _as_conjugate_pairs(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         ok[cols[np.abs(a - np.conj(b)) > 1e-8 * scale[cols]]] = False
         lam[pos, cols] = up
         lam[pos + 1, cols] = np.conj(up)
-    return lam, ok
+    return lam, ok, order
 
 
 def _horner(lr: np.ndarray, li: np.ndarray, Mb: list[np.ndarray], first: np.ndarray | float) -> np.ndarray:
@@ -239,7 +240,7 @@ def _small_eig(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`small_eig` on one block."""
     n = A.shape[1]
     c, Ms = char_poly_adjugate(A)
-    lam, paired = _as_conjugate_pairs(poly_roots_small(c))
+    lam, paired, _ = _as_conjugate_pairs(poly_roots_small(c))
     AT = np.ascontiguousarray(A.transpose(1, 2, 0))
     # the roots of the computed p carry its coefficients' rounding (up to ~1e-12 of max|λ| on the smallest
     # root of a spread spectrum): the two-sided Rayleigh quotient wᵀAv / wᵀv of the adjugate's right and left
@@ -247,10 +248,12 @@ def _small_eig(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     v, w = _adjugate_ones(lam, Ms)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         lam_rq = np.sum(w * _times(AT, v), axis=0) / np.sum(w * v, axis=0)
-    lam, paired_rq = _as_conjugate_pairs(np.where(np.isfinite(lam_rq), lam_rq, lam))
+    lam, paired_rq, order = _as_conjugate_pairs(np.where(np.isfinite(lam_rq), lam_rq, lam))
     # the eigenvector at the refined λ from the adjugate's largest column: the one of the left vector's largest
-    # component (w at the unrefined λ is close enough to choose it; conjugate eigenvalues choose alike)
-    v = _adjugate_column(lam, Ms, np.argmax(np.abs(w), axis=0))
+    # component (w at the unrefined λ is close enough to choose it; conjugate eigenvalues choose alike), taken
+    # along with its eigenvalue when the refined values sort differently
+    j = np.take_along_axis(np.argmax(np.abs(w), axis=0), order, axis=0)
+    v = _adjugate_column(lam, Ms, j)
     with np.errstate(invalid="ignore", over="ignore"):
         res = _times(AT, v) - v * lam[None]
         res = np.sqrt(np.max(np.sum(res.real ** 2 + res.imag ** 2, axis=0), axis=0))
