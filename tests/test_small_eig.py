@@ -135,3 +135,19 @@ def test_quarter_car_grid_residues_as_lapack() -> None:
         # both are within ~κ_F ε of the truth (their difference: median 1e-15, max 5e-14 κ_F, κ_F up to 2e3)
         diff = np.max(np.abs(matched - r_ref), axis=1) / np.max(np.abs(r_ref), axis=1)
         assert np.all(diff <= 1e-13 * ref.cond[rows])
+
+
+@pytest.mark.parametrize("scale", [1e200, 1e80, 1e-200, 0.0])
+def test_extreme_and_non_finite_rows_are_lapacks_without_warnings(scale: float) -> None:
+    """Entries beyond ~1e77 overflow the recursion's A⁴, NaN and inf rows are zeroed by modal_batch: those rows fail
+    their check silently (the suite turns warnings into errors) and modal_batch has LAPACK's decomposition."""
+    A = np.random.default_rng(5).standard_normal((40, 4, 4)) * scale
+    A[3], A[5] = np.nan, np.inf
+    mb = modal_batch(A)
+    old = modal_module._SMALL_EIG_MIN_ROWS
+    try:
+        modal_module._SMALL_EIG_MIN_ROWS = 10 ** 9
+        ref = modal_batch(A)
+    finally:
+        modal_module._SMALL_EIG_MIN_ROWS = old
+    assert np.array_equal(mb.stable, ref.stable) and np.array_equal(mb.ok, ref.ok)

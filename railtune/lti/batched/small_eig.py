@@ -200,8 +200,7 @@ def _adjugate_column(lam: np.ndarray, Ms: list[np.ndarray], j: np.ndarray) -> np
     Mb = [np.take_along_axis(M, np.broadcast_to(idx, (M.shape[0], n, n)), axis=2).transpose(1, 2, 0)
           for M in Ms]                                               # M[N, i, j(eigenvalue)] → (i, eigenvalue, N)
     u = _horner(lr, li, Mb, (np.arange(n)[:, None, None] == j[None]).astype(float))
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        return u / np.sqrt(np.sum(u.real ** 2 + u.imag ** 2, axis=0))
+    return u / np.sqrt(np.sum(u.real ** 2 + u.imag ** 2, axis=0))
 
 
 def _times(AT: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -237,7 +236,13 @@ def small_eig(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _small_eig(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`small_eig` on one block."""
+    """:func:`small_eig` on one block. Floating-point exceptions are silent: a row that overflows (entries
+    beyond ~1e77: the recursion forms A⁴) or divides by zero ends with non-finite values that fail its check."""
+    with np.errstate(all="ignore"):
+        return _small_eig_checked(A)
+
+
+def _small_eig_checked(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     n = A.shape[1]
     c, Ms = char_poly_adjugate(A)
     lam, paired, _ = _as_conjugate_pairs(poly_roots_small(c))
@@ -246,19 +251,17 @@ def _small_eig(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     # root of a spread spectrum): the two-sided Rayleigh quotient wᵀAv / wᵀv of the adjugate's right and left
     # vectors brings each eigenvalue to LAPACK's accuracy (its error is quadratic in theirs)
     v, w = _adjugate_ones(lam, Ms)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        lam_rq = np.sum(w * _times(AT, v), axis=0) / np.sum(w * v, axis=0)
+    lam_rq = np.sum(w * _times(AT, v), axis=0) / np.sum(w * v, axis=0)
     lam, paired_rq, order = _as_conjugate_pairs(np.where(np.isfinite(lam_rq), lam_rq, lam))
     # the eigenvector at the refined λ from the adjugate's largest column: the one of the left vector's largest
     # component (w at the unrefined λ is close enough to choose it; conjugate eigenvalues choose alike), taken
     # along with its eigenvalue when the refined values sort differently
     j = np.take_along_axis(np.argmax(np.abs(w), axis=0), order, axis=0)
     v = _adjugate_column(lam, Ms, j)
-    with np.errstate(invalid="ignore", over="ignore"):
-        res = _times(AT, v) - v * lam[None]
-        res = np.sqrt(np.max(np.sum(res.real ** 2 + res.imag ** 2, axis=0), axis=0))
-        scale = np.sqrt(np.einsum("nij,nij->n", A, A))
-        gap = np.abs(lam[:, None] - lam[None, :]) + np.where(np.eye(n, dtype=bool), np.inf, 0.0)[:, :, None]
-        apart = np.min(gap, axis=(0, 1)) > SEPARATION * np.max(np.abs(lam), axis=0)
-        verified = (res <= RESIDUAL_TOL * scale) & apart & paired & paired_rq & np.all(np.isfinite(lam), axis=0)
+    res = _times(AT, v) - v * lam[None]
+    res = np.sqrt(np.max(np.sum(res.real ** 2 + res.imag ** 2, axis=0), axis=0))
+    scale = np.sqrt(np.einsum("nij,nij->n", A, A))
+    gap = np.abs(lam[:, None] - lam[None, :]) + np.where(np.eye(n, dtype=bool), np.inf, 0.0)[:, :, None]
+    apart = np.min(gap, axis=(0, 1)) > SEPARATION * np.max(np.abs(lam), axis=0)
+    verified = (res <= RESIDUAL_TOL * scale) & apart & paired & paired_rq & np.all(np.isfinite(lam), axis=0)
     return np.ascontiguousarray(lam.T), np.ascontiguousarray(v.transpose(2, 0, 1)), verified
