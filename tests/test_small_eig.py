@@ -22,6 +22,16 @@ from railtune.lti.batched import modal_batch, residues_batch
 from railtune.lti.batched.small_eig import poly_roots_small, small_eig
 
 
+def _lapack_modal(A: np.ndarray):
+    """modal_batch with LAPACK for every row (the closed form's threshold out of reach)."""
+    old = modal_module._SMALL_EIG_MIN_ROWS
+    try:
+        modal_module._SMALL_EIG_MIN_ROWS = 10 ** 9
+        return modal_batch(A)
+    finally:
+        modal_module._SMALL_EIG_MIN_ROWS = old
+
+
 def _random_matrix(rng: np.random.Generator, n: int, n_pairs: int, spread: float) -> np.ndarray:
     """A real n × n matrix with n_pairs complex pairs and the rest real eigenvalues, magnitudes over about
     ``spread`` decades and at least 0.1 decade apart (separated by construction), through a random
@@ -88,12 +98,7 @@ def test_repeated_eigenvalues_are_left_to_lapack(A: np.ndarray) -> None:
     _, _, ok = small_eig(stack)
     assert not np.any(ok)
     mb = modal_batch(stack)                    # ≥ 32 rows: the closed form is tried, LAPACK takes over
-    old = modal_module._SMALL_EIG_MIN_ROWS
-    try:
-        modal_module._SMALL_EIG_MIN_ROWS = 10 ** 9
-        ref = modal_batch(stack)
-    finally:
-        modal_module._SMALL_EIG_MIN_ROWS = old
+    ref = _lapack_modal(stack)
     for field in ("lam", "V", "Vinv", "cond", "stable", "ok"):
         assert np.array_equal(getattr(mb, field), getattr(ref, field), equal_nan=True), field
 
@@ -118,12 +123,7 @@ def test_quarter_car_grid_residues_as_lapack() -> None:
     cl = self_zero_quarter_car_batch(np.full(N, 30e3), np.full(N, 700e3), np.zeros(N), np.zeros(N),
                                      {"c_t": c_t.ravel(), "w_fc": w.ravel(), "zeta": z.ravel()})
     fast = modal_batch(cl.A)
-    old = modal_module._SMALL_EIG_MIN_ROWS
-    try:
-        modal_module._SMALL_EIG_MIN_ROWS = 10 ** 9
-        ref = modal_batch(cl.A)
-    finally:
-        modal_module._SMALL_EIG_MIN_ROWS = old
+    ref = _lapack_modal(cl.A)
     assert np.array_equal(fast.stable, ref.stable) and np.array_equal(fast.ok, ref.ok)
     rows = np.flatnonzero(ref.ok)
     for C in (cl.C_acc, cl.C_defl):
@@ -144,10 +144,5 @@ def test_extreme_and_non_finite_rows_are_lapacks_without_warnings(scale: float) 
     A = np.random.default_rng(5).standard_normal((40, 4, 4)) * scale
     A[3], A[5] = np.nan, np.inf
     mb = modal_batch(A)
-    old = modal_module._SMALL_EIG_MIN_ROWS
-    try:
-        modal_module._SMALL_EIG_MIN_ROWS = 10 ** 9
-        ref = modal_batch(A)
-    finally:
-        modal_module._SMALL_EIG_MIN_ROWS = old
+    ref = _lapack_modal(A)
     assert np.array_equal(mb.stable, ref.stable) and np.array_equal(mb.ok, ref.ok)
