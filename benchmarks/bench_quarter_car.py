@@ -17,8 +17,9 @@ Times, for the self-zero skyhook K = c_t s/(s² + 2ζω_fc s + ω_fc²) on the p
     quarter of them unstable, which cost nearly nothing).
 
 and prints the times, the ratios, and the max relative differences between the three on a sample of
-stable grid points. Timings are the minimum over repeats, as wall and as process CPU time (the machine
-may be shared: then the CPU time is the fairer cost).
+stable grid points; then (c) for the other integer families (skyhook over 10⁴ gains, the passive vehicle
+over a 100 × 100 grid of c_s × k_d), per point. Timings are the minimum over repeats, as wall and as process
+CPU time (the machine may be shared: then the CPU time is the fairer cost).
 """
 
 from __future__ import annotations
@@ -143,6 +144,17 @@ def main() -> None:
           f"   (total {t_b:.3f} s wall)")
     for label, (a, b, c) in (("wall", (t_pc, t_sp, t_b / N)), ("CPU ", (c_pc, c_sp, c_b / N))):
         print(f"ratios ({label}): (a)/(b) = {a / b:7.1f}x   (b)/(c) = {b / c:7.1f}x   (a)/(c) = {a / c:9.1f}x")
+
+    # issue 20's kernel target (<= 5 us a point) holds for every integer family: the other two on 10^4-point grids
+    others = {"skyhook (c_t 10-400 kN s/m, 10^4)": ({"m": m, "k_s": k_s}, "skyhook",
+                                                   {"c_t": np.linspace(10e3, 400e3, N)}),
+              "passive (c_s 20-150 kN s/m x k_d 1-20 MN/m, 100 x 100)": (
+                  {"m": m, "k_s": k_s, "c_s": np.linspace(20e3, 150e3, 100)[:, None],
+                   "k_d": np.linspace(1e6, 20e6, 100)[None, :]}, "passive", {})}
+    for label, (vp, fam, pp) in others.items():
+        assess_quarter_car_batch(vp, fam, pp, grad, irr)
+        t_o, c_o = best_of(lambda vp=vp, fam=fam, pp=pp: assess_quarter_car_batch(vp, fam, pp, grad, irr), rep_b)
+        print(f"(c) batched, {label}: {t_o / N * 1e6:7.2f} µs wall, {c_o / N * 1e6:7.2f} µs CPU per point")
 
     rng = np.random.default_rng(0)
     stable_idx = np.flatnonzero(res["stable"])
