@@ -18,6 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import railtune.lti.batched.modal as modal_module
+from railtune.controllers.skyhook import self_zero_quarter_car_batch
 from railtune.lti.batched import modal_batch, residues_batch
 from railtune.lti.batched.small_eig import poly_roots_small, small_eig
 
@@ -116,8 +117,6 @@ def test_poly_roots_small_match_numpy_roots(n: int, seed: int) -> None:
 
 
 def test_quarter_car_grid_residues_as_lapack() -> None:
-    from railtune.controllers.skyhook import self_zero_quarter_car_batch
-
     c_t, w, z = np.meshgrid(np.linspace(50e3, 400e3, 25), np.linspace(0.1, 4.0, 25), np.linspace(0.3, 1.5, 8))
     N = c_t.size
     cl = self_zero_quarter_car_batch(np.full(N, 30e3), np.full(N, 700e3), np.zeros(N), np.zeros(N),
