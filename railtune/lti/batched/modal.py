@@ -111,7 +111,9 @@ def modal_batch(A: np.ndarray, cond_limit: float = EIGVEC_COND_LIMIT) -> ModalBa
 
 
 #: From this many matrices of order 2..4 the closed-form eigendecomposition (:mod:`.small_eig`) is used: it
-#: costs ~40 NumPy calls whatever N, LAPACK a few µs per matrix (10⁴ 4 × 4 matrices: 63 -> 25 ms measured).
+#: costs ~150 array operations per block whatever N, LAPACK a few µs per matrix (10⁴ 4 × 4 matrices: 37 -> 29 ms
+#: for the eigenpairs, modal_batch 49 -> 40 ms, paired). The threshold of 32 is a judgement, not a measured
+#: crossover: below it the closed form's fixed cost is not worth its risk.
 _SMALL_EIG_MIN_ROWS = 32
 
 

@@ -211,8 +211,8 @@ def _times(AT: np.ndarray, v: np.ndarray) -> np.ndarray:
     return out
 
 
-#: Matrices per block: the (n, n, block) temporaries then stay in cache (10⁴ 4 × 4 matrices: 37 ms in one
-#: block, 26 ms in blocks of 2048, 28 of 1024, 43 of 256, one paired run).
+#: Matrices per block: the (n, n, block) temporaries then stay in cache (10⁴ 4 × 4 matrices, measured on this
+#: module's first version in one paired run: 37 ms in one block, 26 ms in blocks of 2048, 28 of 1024, 43 of 256).
 _BLOCK = 2048
 
 
